@@ -1,0 +1,1 @@
+//! Image reading and writing (filled in).

@@ -1,0 +1,3 @@
+//! Chiaro's file formats: scene files, images in and out.
+
+pub mod image;

@@ -1,0 +1,26 @@
+//! Triangle meshes in object space: the geometry every pipeline stage consumes.
+
+use glam::{Vec2, Vec3};
+
+/// An indexed triangle mesh. Triangles are counter-clockwise when seen from
+/// their front side (three.js / OpenGL convention).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Mesh {
+    pub positions: Vec<Vec3>,
+    /// Unit vertex normals, one per position.
+    pub normals: Vec<Vec3>,
+    /// First uv set, one per position; (0,0) is the image's bottom-left.
+    pub uvs: Vec<Vec2>,
+    /// Three indices per triangle.
+    pub indices: Vec<u32>,
+}
+
+impl Mesh {
+    pub fn triangle_count(&self) -> usize {
+        self.indices.len() / 3
+    }
+
+    pub fn vertex_count(&self) -> usize {
+        self.positions.len()
+    }
+}

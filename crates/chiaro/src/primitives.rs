@@ -1,0 +1,1 @@
+//! three.js primitive geometries (filled in).

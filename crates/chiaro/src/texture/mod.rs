@@ -1,0 +1,1 @@
+//! Textures: mip chains and sampling (filled in).
