@@ -1,8 +1,24 @@
 //! Chiaro: a deterministic CPU rasterizer with a three.js-like scene model.
 //!
 //! The modules follow the pipeline (see `docs/architecture.md`):
-//! `prepare` -> `geometry` -> `setup` -> `bin` -> `raster` -> `shade` -> `resolve`.
+//! scene -> `geometry` (transform, clip) -> `setup` (fixed point, planes) ->
+//! `bin` (tiles) -> `raster` (visibility buffer) -> `shade` -> `render` (resolve).
 
+pub mod bin;
+pub mod camera;
+pub mod color;
+pub mod geometry;
 pub mod mesh;
 pub mod primitives;
+pub mod raster;
+pub mod render;
+pub mod scene;
+pub mod setup;
+pub mod shade;
 pub mod texture;
+
+pub use camera::{Camera, Projection};
+pub use mesh::Mesh;
+pub use render::{Frame, RenderError, RenderOptions, render};
+pub use scene::{Light, LightKind, Material, MaterialKind, Object, RendererSettings, Scene, Side, Transform};
+pub use shade::PassSet;

@@ -1,0 +1,201 @@
+//! Geometry stage: vertex transform to clip space, triangle assembly, and clipping
+//! in homogeneous space (near/far always, x/y only past a guard band).
+
+use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
+use rayon::prelude::*;
+
+use crate::scene::{Object, Side};
+
+/// Every object's vertices after the vertex transform, concatenated in scene order.
+/// Structure-of-arrays so the shade stage touches only what it reads.
+#[derive(Default)]
+pub struct VertexBuffer {
+    pub clip: Vec<Vec4>,
+    pub world: Vec<Vec3>,
+    pub normal: Vec<Vec3>,
+    pub uv: Vec<Vec2>,
+}
+
+/// One input triangle: its object and three indices into the [`VertexBuffer`].
+#[derive(Clone, Copy, Debug)]
+pub struct DrawTriangle {
+    pub object: u32,
+    pub vertices: [u32; 3],
+}
+
+/// Transforms every visible object's vertices (world space and clip space) and
+/// assembles its triangles, in scene order. Objects are transformed in parallel;
+/// the concatenation order is fixed, so the result does not depend on threads.
+pub fn transform_scene(objects: &[Object], view_proj: Mat4) -> (VertexBuffer, Vec<DrawTriangle>) {
+    struct Part {
+        clip: Vec<Vec4>,
+        world: Vec<Vec3>,
+        normal: Vec<Vec3>,
+        uv: Vec<Vec2>,
+    }
+    let parts: Vec<Option<Part>> = objects
+        .par_iter()
+        .map(|object| {
+            if !object.visible {
+                return None;
+            }
+            let mesh = &object.mesh;
+            let model = object.transform.matrix();
+            // Normals transform by the inverse transpose of the model matrix.
+            let normal_matrix = Mat3::from_mat4(model).inverse().transpose();
+            let mvp = view_proj * model;
+            let world = mesh.positions.iter().map(|&p| model.transform_point3(p)).collect();
+            let clip = mesh.positions.iter().map(|&p| mvp * p.extend(1.0)).collect();
+            let normal = mesh
+                .normals
+                .iter()
+                .map(|&n| (normal_matrix * n).normalize_or_zero())
+                .collect();
+            Some(Part { clip, world, normal, uv: mesh.uvs.clone() })
+        })
+        .collect();
+
+    let mut vb = VertexBuffer::default();
+    let mut triangles = Vec::new();
+    for (index, (object, part)) in objects.iter().zip(parts).enumerate() {
+        let Some(part) = part else { continue };
+        let base = vb.clip.len() as u32;
+        vb.clip.extend(part.clip);
+        vb.world.extend(part.world);
+        vb.normal.extend(part.normal);
+        vb.uv.extend(part.uv);
+        triangles.extend(object.mesh.indices.chunks_exact(3).map(|t| DrawTriangle {
+            object: index as u32,
+            vertices: [base + t[0], base + t[1], base + t[2]],
+        }));
+    }
+    (vb, triangles)
+}
+
+/// A vertex of a clipped polygon: its clip position and its barycentric
+/// coordinates with respect to the original triangle (clipping is linear in
+/// clip space, so these locate every attribute exactly).
+#[derive(Clone, Copy, Debug)]
+pub struct ClipVertex {
+    pub clip: Vec4,
+    pub bary: Vec3,
+}
+
+/// NDC x/y beyond which a triangle is clipped against the sides too; inside it
+/// the fixed-point rasterizer handles the overhang (a guard band).
+pub const GUARD_BAND: f32 = 8.0;
+
+/// Clip planes as `dot(plane, clip) >= 0`: near, far, then the guard band.
+const PLANES: [Vec4; 6] = [
+    Vec4::new(0.0, 0.0, 1.0, 1.0),  // z >= -w
+    Vec4::new(0.0, 0.0, -1.0, 1.0), // z <= w
+    Vec4::new(1.0, 0.0, 0.0, GUARD_BAND),
+    Vec4::new(-1.0, 0.0, 0.0, GUARD_BAND),
+    Vec4::new(0.0, 1.0, 0.0, GUARD_BAND),
+    Vec4::new(0.0, -1.0, 0.0, GUARD_BAND),
+];
+
+/// The most vertices a triangle clipped by six planes can have.
+pub const MAX_CLIPPED: usize = 9;
+
+/// Clips one triangle against the near and far planes and the guard band
+/// (Sutherland-Hodgman in homogeneous space, Blinn & Newell 1978).
+/// Returns the polygon's vertex count (0 = fully outside) written to `out`.
+pub fn clip_triangle(v: [Vec4; 3], out: &mut [ClipVertex; MAX_CLIPPED + 3]) -> usize {
+    let mut outside_all = [true; 6];
+    let mut inside_all = true;
+    for p in &v {
+        for (k, plane) in PLANES.iter().enumerate() {
+            let d = plane.dot(*p);
+            if d >= 0.0 {
+                outside_all[k] = false;
+            } else {
+                inside_all = false;
+            }
+        }
+    }
+    if outside_all.iter().any(|&o| o) {
+        return 0;
+    }
+    let corners = [Vec3::X, Vec3::Y, Vec3::Z];
+    for i in 0..3 {
+        out[i] = ClipVertex { clip: v[i], bary: corners[i] };
+    }
+    if inside_all {
+        return 3;
+    }
+    let mut scratch = [ClipVertex { clip: Vec4::ZERO, bary: Vec3::ZERO }; MAX_CLIPPED + 3];
+    let mut count = 3;
+    for plane in &PLANES {
+        if count == 0 {
+            break;
+        }
+        let mut n = 0;
+        for i in 0..count {
+            let a = out[i];
+            let b = out[(i + 1) % count];
+            let da = plane.dot(a.clip);
+            let db = plane.dot(b.clip);
+            if da >= 0.0 {
+                scratch[n] = a;
+                n += 1;
+            }
+            if (da >= 0.0) != (db >= 0.0) {
+                let t = da / (da - db);
+                scratch[n] = ClipVertex {
+                    clip: a.clip + (b.clip - a.clip) * t,
+                    bary: a.bary + (b.bary - a.bary) * t,
+                };
+                n += 1;
+            }
+        }
+        out[..n].copy_from_slice(&scratch[..n]);
+        count = n;
+    }
+    if count < 3 { 0 } else { count }
+}
+
+/// Whether a triangle with this NDC winding is drawn for a material side.
+/// Counter-clockwise in NDC (y up) is front-facing, as in OpenGL.
+pub fn side_keeps(side: Side, front_facing: bool) -> bool {
+    match side {
+        Side::Front => front_facing,
+        Side::Back => !front_facing,
+        Side::Double => true,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn triangle_inside_is_untouched() {
+        let mut out = [ClipVertex { clip: Vec4::ZERO, bary: Vec3::ZERO }; MAX_CLIPPED + 3];
+        let tri = [Vec4::new(0.0, 0.0, 0.0, 1.0), Vec4::new(0.5, 0.0, 0.0, 1.0), Vec4::new(0.0, 0.5, 0.0, 1.0)];
+        assert_eq!(clip_triangle(tri, &mut out), 3);
+    }
+
+    #[test]
+    fn near_plane_cut_keeps_attributes_linear_in_clip_space() {
+        // One vertex behind the near plane: the polygon becomes a quad whose new
+        // vertices lie exactly on z = -w, with barycentrics that reproduce them.
+        let tri = [Vec4::new(0.0, 0.0, -2.0, 1.0), Vec4::new(0.5, 0.0, 0.5, 1.0), Vec4::new(0.0, 0.5, 0.5, 1.0)];
+        let mut out = [ClipVertex { clip: Vec4::ZERO, bary: Vec3::ZERO }; MAX_CLIPPED + 3];
+        let n = clip_triangle(tri, &mut out);
+        assert_eq!(n, 4);
+        for v in &out[..n] {
+            assert!(v.clip.z >= -v.clip.w - 1e-6);
+            let rebuilt = tri[0] * v.bary.x + tri[1] * v.bary.y + tri[2] * v.bary.z;
+            assert!((rebuilt - v.clip).length() < 1e-5);
+            assert!((v.bary.x + v.bary.y + v.bary.z - 1.0).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn triangle_behind_camera_is_dropped() {
+        let tri = [Vec4::new(0.0, 0.0, -2.0, -1.0), Vec4::new(0.5, 0.0, -2.0, -1.0), Vec4::new(0.0, 0.5, -2.0, -1.0)];
+        let mut out = [ClipVertex { clip: Vec4::ZERO, bary: Vec3::ZERO }; MAX_CLIPPED + 3];
+        assert_eq!(clip_triangle(tri, &mut out), 0);
+    }
+}

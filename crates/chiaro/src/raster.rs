@@ -1,0 +1,144 @@
+//! Raster stage: per tile, coverage by integer edge functions and a depth test
+//! into a visibility buffer (depth and triangle id per sample). No shading here:
+//! the shade stage later visits each visible pixel once, whatever the overdraw.
+
+use crate::setup::{RasterTriangle, SUBPIXEL_ONE};
+
+/// Id stored where no triangle covers a sample.
+pub const NO_TRIANGLE: u32 = u32::MAX;
+
+/// Sample offsets from the pixel centre in 1/16 pixel (Direct3D's standard
+/// multisample patterns, which spread samples over distinct rows and columns).
+pub fn sample_offsets(samples: u32) -> &'static [(i8, i8)] {
+    const S1: [(i8, i8); 1] = [(0, 0)];
+    const S4: [(i8, i8); 4] = [(-2, -6), (6, -2), (-6, 2), (2, 6)];
+    const S8: [(i8, i8); 8] = [(1, -3), (-1, 3), (5, 1), (-3, -5), (-5, 5), (-7, -1), (3, 7), (7, -7)];
+    const S16: [(i8, i8); 16] = [
+        (1, 1),
+        (-1, -3),
+        (-3, 2),
+        (4, -1),
+        (-5, -2),
+        (2, 5),
+        (5, 3),
+        (3, -5),
+        (-2, 6),
+        (0, -7),
+        (-4, -6),
+        (-6, 4),
+        (-8, 0),
+        (7, -4),
+        (6, 7),
+        (-7, -8),
+    ];
+    match samples {
+        4 => &S4,
+        8 => &S8,
+        16 => &S16,
+        _ => &S1,
+    }
+}
+
+/// A tile's visibility buffer: for each pixel (row-major) and sample, the nearest
+/// depth so far and the id of the triangle that produced it.
+pub struct VisBuffer {
+    pub width: u32,
+    pub height: u32,
+    pub samples: u32,
+    pub depth: Vec<f32>,
+    pub id: Vec<u32>,
+}
+
+impl VisBuffer {
+    pub fn new(width: u32, height: u32, samples: u32) -> Self {
+        let n = (width * height * samples) as usize;
+        VisBuffer { width, height, samples, depth: vec![f32::INFINITY; n], id: vec![NO_TRIANGLE; n] }
+    }
+
+    /// Ids of the samples of the pixel at tile-local (x, y).
+    #[inline]
+    pub fn pixel_ids(&self, x: u32, y: u32) -> &[u32] {
+        let s = self.samples as usize;
+        let i = (y * self.width + x) as usize * s;
+        &self.id[i..i + s]
+    }
+}
+
+/// Rasterizes the listed triangles into the tile whose top-left pixel is (x0, y0).
+/// Triangles are visited in submission order and the depth test is strict, so
+/// equal depths keep the earlier triangle: the result never depends on threads.
+pub fn raster_tile(
+    vis: &mut VisBuffer,
+    x0: u32,
+    y0: u32,
+    triangles: &[RasterTriangle],
+    list: &[u32],
+    offsets: &[(i8, i8)],
+) {
+    let (tw, th) = (vis.width, vis.height);
+    for &index in list {
+        let t = &triangles[index as usize];
+        let [za, zb, zc] = t.depth_plane;
+        for_each_covered_sample(t, (x0, y0, tw, th), offsets, |px, py, s| {
+            let (ox, oy) = offsets[s];
+            let sx = px as f64 + 0.5 + ox as f64 / 16.0;
+            let sy = py as f64 + 0.5 + oy as f64 / 16.0;
+            let z = (za * sx + zb * sy + zc).clamp(0.0, 1.0) as f32;
+            let slot = (((py - y0) * tw + (px - x0)) * offsets.len() as u32) as usize + s;
+            if z < vis.depth[slot] {
+                vis.depth[slot] = z;
+                vis.id[slot] = index;
+            }
+        });
+    }
+}
+
+/// Calls `covered(x, y, sample)` for every sample of the region (x0, y0, w, h)
+/// that the triangle covers under the top-left fill rule. This is the coverage
+/// test itself; `raster_tile` adds the depth test, and tests count with it.
+#[inline(always)]
+pub fn for_each_covered_sample(
+    t: &RasterTriangle,
+    (x0, y0, w, h): (u32, u32, u32, u32),
+    offsets: &[(i8, i8)],
+    mut covered: impl FnMut(u32, u32, usize),
+) {
+    let min_x = t.min_x.max(x0 as i32);
+    let max_x = t.max_x.min((x0 + w) as i32 - 1);
+    let min_y = t.min_y.max(y0 as i32);
+    let max_y = t.max_y.min((y0 + h) as i32 - 1);
+    if min_x > max_x || min_y > max_y {
+        return;
+    }
+    let edges = [t.edge(0), t.edge(1), t.edge(2)];
+    // Per-sample edge offsets: a sample at (dx, dy)/16 px from the centre.
+    let mut sample_de = [[0i64; 3]; 16];
+    for (s, &(ox, oy)) in offsets.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b, _, _) = edges[k];
+            sample_de[s][k] = a * (ox as i64 * SUBPIXEL_ONE / 16) + b * (oy as i64 * SUBPIXEL_ONE / 16);
+        }
+    }
+    let half = SUBPIXEL_ONE / 2;
+    let step = [edges[0].0 * SUBPIXEL_ONE, edges[1].0 * SUBPIXEL_ONE, edges[2].0 * SUBPIXEL_ONE];
+    for py in min_y..=max_y {
+        let cy = py as i64 * SUBPIXEL_ONE + half;
+        let cx = min_x as i64 * SUBPIXEL_ONE + half;
+        let mut e = [0i64; 3];
+        for k in 0..3 {
+            let (a, b, c, bias) = edges[k];
+            e[k] = a * cx + b * cy + c + bias;
+        }
+        for px in min_x..=max_x {
+            for (s, d) in sample_de[..offsets.len()].iter().enumerate() {
+                // All three edge values non-negative: the sign bit of their OR is clear.
+                if ((e[0] + d[0]) | (e[1] + d[1]) | (e[2] + d[2])) >= 0 {
+                    covered(px as u32, py as u32, s);
+                }
+            }
+            e[0] += step[0];
+            e[1] += step[1];
+            e[2] += step[2];
+        }
+    }
+}

@@ -1,0 +1,238 @@
+//! The whole pipeline for one frame: prepare -> geometry -> setup -> bin ->
+//! raster + shade per tile (in parallel) -> resolve into images.
+
+use glam::{Vec2, Vec3};
+use rayon::prelude::*;
+
+use crate::bin::{TILE_SIZE, bin_triangles};
+use crate::geometry::{ClipVertex, MAX_CLIPPED, clip_triangle, side_keeps, transform_scene};
+use crate::raster::{VisBuffer, raster_tile, sample_offsets};
+use crate::scene::Scene;
+use crate::setup::{RasterTriangle, ShadeTriangle, Viewport, perspective_planes, setup_triangle};
+use crate::shade::lights::LightSetup;
+use crate::shade::{PassSet, ShadeContext, shade_tile};
+
+/// Largest image side and pixel count accepted (about 8k x 8k): bounds memory.
+pub const MAX_IMAGE_SIDE: u32 = 16384;
+pub const MAX_IMAGE_PIXELS: u64 = 1 << 26;
+
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error("invalid render settings: {0}")]
+    InvalidSettings(String),
+    #[error("object {object} ('{name}') refers to material {material}, but the scene has {count}")]
+    MissingMaterial { object: usize, name: String, material: usize, count: usize },
+    #[error("cannot start {0} render threads: {1}")]
+    Threads(usize, String),
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RenderOptions {
+    /// Worker threads; 0 = one per core.
+    pub threads: usize,
+    pub passes: PassSet,
+}
+
+/// Counts that describe a frame's work, for metadata and benchmarks.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RenderStats {
+    pub input_triangles: usize,
+    pub raster_triangles: usize,
+    pub tiles: usize,
+}
+
+/// A rendered frame: linear colour and the requested passes, row 0 at the top.
+pub struct Frame {
+    pub width: u32,
+    pub height: u32,
+    pub color: Vec<Vec3>,
+    pub depth: Option<Vec<f32>>,
+    pub uv: Option<Vec<Vec2>>,
+    pub normal: Option<Vec<Vec3>>,
+    pub object_id: Option<Vec<u32>>,
+    pub albedo: Option<Vec<Vec3>>,
+    pub stats: RenderStats,
+}
+
+impl Frame {
+    /// The colour image as 8-bit sRGB RGB, three.js's output encoding.
+    pub fn to_srgb8(&self) -> Vec<u8> {
+        self.color.iter().flat_map(|c| [c.x, c.y, c.z].map(crate::color::linear_to_srgb8)).collect()
+    }
+}
+
+/// Checks the settings a frame depends on; a scene file loader reports these
+/// with file positions first, this keeps the library safe on its own.
+pub fn validate(scene: &Scene) -> Result<(), RenderError> {
+    let r = &scene.renderer;
+    if r.width == 0 || r.height == 0 || r.width > MAX_IMAGE_SIDE || r.height > MAX_IMAGE_SIDE {
+        return Err(RenderError::InvalidSettings(format!(
+            "image size {}x{}: each side must be 1..={MAX_IMAGE_SIDE}",
+            r.width, r.height
+        )));
+    }
+    if r.width as u64 * r.height as u64 > MAX_IMAGE_PIXELS {
+        return Err(RenderError::InvalidSettings(format!(
+            "image size {}x{} has more than {MAX_IMAGE_PIXELS} pixels",
+            r.width, r.height
+        )));
+    }
+    if ![1, 4, 8, 16].contains(&r.samples) {
+        return Err(RenderError::InvalidSettings(format!("samples = {}: must be 1, 4, 8 or 16", r.samples)));
+    }
+    let c = &scene.camera;
+    if !(c.near > 0.0 || c.is_orthographic()) || c.near >= c.far || !c.far.is_finite() {
+        return Err(RenderError::InvalidSettings(format!(
+            "camera near {} / far {}: need 0 < near < far (orthographic: near < far)",
+            c.near, c.far
+        )));
+    }
+    for (i, o) in scene.objects.iter().enumerate() {
+        if o.material >= scene.materials.len() {
+            return Err(RenderError::MissingMaterial {
+                object: i,
+                name: o.name.clone(),
+                material: o.material,
+                count: scene.materials.len(),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Renders one frame of `scene`.
+pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Frame, RenderError> {
+    validate(scene)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(options.threads)
+        .build()
+        .map_err(|e| RenderError::Threads(options.threads, e.to_string()))?;
+    Ok(pool.install(|| render_in_pool(scene, options)))
+}
+
+fn render_in_pool(scene: &Scene, options: &RenderOptions) -> Frame {
+    let settings = &scene.renderer;
+    let (width, height) = (settings.width, settings.height);
+    let viewport = Viewport { width, height };
+    let camera = &scene.camera;
+    let view_proj = camera.projection_matrix(width as f32 / height as f32) * camera.view_matrix();
+
+    // geometry
+    let (vertices, draw) = transform_scene(&scene.objects, view_proj);
+
+    // geometry (clip) + setup, in parallel over chunks, concatenated in order.
+    const CHUNK: usize = 4096;
+    let perspective = settings.perspective_correct;
+    let set_up: Vec<(Vec<RasterTriangle>, Vec<ShadeTriangle>)> = draw
+        .par_chunks(CHUNK)
+        .map(|chunk| {
+            let mut raster = Vec::with_capacity(chunk.len());
+            let mut shade = Vec::with_capacity(chunk.len());
+            let mut poly = [ClipVertex { clip: glam::Vec4::ZERO, bary: Vec3::ZERO }; MAX_CLIPPED + 3];
+            for t in chunk {
+                let clip = t.vertices.map(|v| vertices.clip[v as usize]);
+                let n = clip_triangle(clip, &mut poly);
+                if n < 3 {
+                    continue;
+                }
+                let side = scene.materials[scene.objects[t.object as usize].material].side;
+                let planes = if perspective {
+                    match perspective_planes(clip, viewport) {
+                        Some(p) => Some(p),
+                        None => continue,
+                    }
+                } else {
+                    None
+                };
+                for k in 1..n - 1 {
+                    let sub = [poly[0], poly[k], poly[k + 1]];
+                    if let Some((r, s)) =
+                        setup_triangle(sub, planes.as_ref(), t.object, t.vertices, viewport, |front| {
+                            side_keeps(side, front)
+                        })
+                    {
+                        raster.push(r);
+                        shade.push(s);
+                    }
+                }
+            }
+            (raster, shade)
+        })
+        .collect();
+    let mut raster_tris = Vec::new();
+    let mut shade_tris = Vec::new();
+    for (r, s) in set_up {
+        raster_tris.extend(r);
+        shade_tris.extend(s);
+    }
+
+    // bin
+    let bins = bin_triangles(&raster_tris, width, height);
+
+    // raster + shade per tile
+    let lights = LightSetup::new(&scene.lights);
+    let ctx = ShadeContext {
+        vertices: &vertices,
+        triangles: &shade_tris,
+        objects: &scene.objects,
+        materials: &scene.materials,
+        lights: &lights,
+        camera_position: camera.position,
+        camera_forward: camera.forward(),
+        orthographic: camera.is_orthographic(),
+        background: settings.background,
+    };
+    let offsets = sample_offsets(settings.samples);
+    let tiles: Vec<_> = (0..bins.tile_count())
+        .into_par_iter()
+        .map(|tile| {
+            let tx = tile as u32 % bins.tiles_x;
+            let ty = tile as u32 / bins.tiles_x;
+            let (x0, y0) = (tx * TILE_SIZE, ty * TILE_SIZE);
+            let tw = TILE_SIZE.min(width - x0);
+            let th = TILE_SIZE.min(height - y0);
+            let mut vis = VisBuffer::new(tw, th, offsets.len() as u32);
+            raster_tile(&mut vis, x0, y0, &raster_tris, &bins.lists[tile], offsets);
+            shade_tile(&ctx, &vis, x0, y0, options.passes)
+        })
+        .collect();
+
+    // resolve: gather tiles into full images.
+    let n = (width * height) as usize;
+    let passes = options.passes;
+    let mut frame = Frame {
+        width,
+        height,
+        color: vec![Vec3::ZERO; n],
+        depth: passes.depth.then(|| vec![0.0; n]),
+        uv: passes.uv.then(|| vec![Vec2::ZERO; n]),
+        normal: passes.normal.then(|| vec![Vec3::ZERO; n]),
+        object_id: passes.object_id.then(|| vec![0; n]),
+        albedo: passes.albedo.then(|| vec![Vec3::ZERO; n]),
+        stats: RenderStats { input_triangles: draw.len(), raster_triangles: raster_tris.len(), tiles: bins.tile_count() },
+    };
+    for (tile, out) in tiles.into_iter().enumerate() {
+        let tx = tile as u32 % bins.tiles_x;
+        let ty = tile as u32 / bins.tiles_x;
+        let (x0, y0) = (tx * TILE_SIZE, ty * TILE_SIZE);
+        let tw = TILE_SIZE.min(width - x0) as usize;
+        let th = TILE_SIZE.min(height - y0) as usize;
+        for row in 0..th {
+            let dst = (y0 as usize + row) * width as usize + x0 as usize;
+            let src = row * tw;
+            frame.color[dst..dst + tw].copy_from_slice(&out.color[src..src + tw]);
+            copy_row(&mut frame.depth, &out.depth, dst, src, tw);
+            copy_row(&mut frame.uv, &out.uv, dst, src, tw);
+            copy_row(&mut frame.normal, &out.normal, dst, src, tw);
+            copy_row(&mut frame.object_id, &out.object_id, dst, src, tw);
+            copy_row(&mut frame.albedo, &out.albedo, dst, src, tw);
+        }
+    }
+    frame
+}
+
+fn copy_row<T: Copy>(dst: &mut Option<Vec<T>>, src: &[T], d: usize, s: usize, len: usize) {
+    if let Some(dst) = dst {
+        dst[d..d + len].copy_from_slice(&src[s..s + len]);
+    }
+}

@@ -1,0 +1,160 @@
+//! The scene model: three.js's objects, materials, lights and camera, as plain values.
+//!
+//! Colours here are linear RGB; files and the CLI convert from sRGB hex on the way in.
+
+use std::sync::Arc;
+
+use glam::{EulerRot, Mat4, Quat, Vec3};
+
+use crate::camera::Camera;
+use crate::mesh::Mesh;
+use crate::texture::TextureMap;
+
+/// Renderer-wide settings (three.js `WebGLRenderer` and its `shadowMap`).
+#[derive(Clone, Debug)]
+pub struct RendererSettings {
+    pub width: u32,
+    pub height: u32,
+    /// Linear RGB background.
+    pub background: Vec3,
+    /// Samples per pixel: 1 (no anti-aliasing), 4, 8 or 16 (MSAA).
+    pub samples: u32,
+    /// Interpolate attributes perspective-correctly (`false` = the affine artifact).
+    pub perspective_correct: bool,
+}
+
+impl Default for RendererSettings {
+    fn default() -> Self {
+        RendererSettings {
+            width: 960,
+            height: 540,
+            background: Vec3::splat(crate::color::srgb_hex_to_linear(0x20)),
+            samples: 1,
+            perspective_correct: true,
+        }
+    }
+}
+
+/// Which faces of a mesh are drawn (three.js `material.side`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Side {
+    #[default]
+    Front,
+    Back,
+    Double,
+}
+
+/// The shading model (three.js `MeshBasicMaterial`, `MeshLambertMaterial`, `MeshPhongMaterial`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum MaterialKind {
+    /// Unlit: colour times map.
+    Basic,
+    /// Lambert diffuse only.
+    Lambert,
+    /// Lambert diffuse plus normalised Blinn-Phong specular with Schlick Fresnel.
+    #[default]
+    Phong,
+}
+
+#[derive(Clone, Debug)]
+pub struct Material {
+    pub name: String,
+    pub kind: MaterialKind,
+    /// Linear base colour, multiplied with `map`.
+    pub color: Vec3,
+    pub map: Option<TextureMap>,
+    /// Linear specular colour (Phong's f0).
+    pub specular: Vec3,
+    pub shininess: f32,
+    /// Linear emissive colour, multiplied with `emissive_map`.
+    pub emissive: Vec3,
+    pub emissive_map: Option<TextureMap>,
+    pub side: Side,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        // three.js MeshPhongMaterial defaults: white, specular 0x111111, shininess 30.
+        let s = crate::color::srgb_hex_to_linear(0x11);
+        Material {
+            name: String::new(),
+            kind: MaterialKind::Phong,
+            color: Vec3::ONE,
+            map: None,
+            specular: Vec3::splat(s),
+            shininess: 30.0,
+            emissive: Vec3::ZERO,
+            emissive_map: None,
+            side: Side::Front,
+        }
+    }
+}
+
+/// Position, Euler XYZ rotation (radians) and scale, composed as three.js does: T * R * S.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Transform {
+    pub position: Vec3,
+    pub rotation: Vec3,
+    pub scale: Vec3,
+}
+
+impl Default for Transform {
+    fn default() -> Self {
+        Transform {
+            position: Vec3::ZERO,
+            rotation: Vec3::ZERO,
+            scale: Vec3::ONE,
+        }
+    }
+}
+
+impl Transform {
+    pub fn matrix(&self) -> Mat4 {
+        // three.js Euler order 'XYZ' means the matrix is Rx * Ry * Rz.
+        let q = Quat::from_euler(EulerRot::XYZ, self.rotation.x, self.rotation.y, self.rotation.z);
+        Mat4::from_scale_rotation_translation(self.scale, q, self.position)
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct Object {
+    pub name: String,
+    pub mesh: Arc<Mesh>,
+    /// Index into `Scene::materials`.
+    pub material: usize,
+    pub transform: Transform,
+    pub cast_shadow: bool,
+    pub receive_shadow: bool,
+    pub visible: bool,
+}
+
+/// Light types and their own parameters (three.js lights, physical units).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LightKind {
+    Ambient,
+    /// Sky colour is the light's `color`; the sky direction is the normalised position.
+    Hemisphere { ground_color: Vec3 },
+    Directional { target: Vec3 },
+    /// `distance` 0 means no cut-off.
+    Point { distance: f32, decay: f32 },
+    /// `angle` in radians (cone half-angle), `penumbra` in [0, 1].
+    Spot { target: Vec3, angle: f32, penumbra: f32, distance: f32, decay: f32 },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Light {
+    pub kind: LightKind,
+    /// Linear colour.
+    pub color: Vec3,
+    pub intensity: f32,
+    pub position: Vec3,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct Scene {
+    pub renderer: RendererSettings,
+    pub camera: Camera,
+    pub materials: Vec<Material>,
+    pub objects: Vec<Object>,
+    pub lights: Vec<Light>,
+}

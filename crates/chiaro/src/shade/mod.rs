@@ -1,0 +1,201 @@
+//! Shade stage: each visible pixel of a tile is shaded once per distinct triangle
+//! covering it, with perspective-correct attributes and exact derivatives; then
+//! samples are resolved into the tile's colour and passes.
+
+pub mod interpolate;
+pub mod lights;
+
+use glam::{Vec2, Vec3};
+
+use crate::geometry::VertexBuffer;
+use crate::raster::{NO_TRIANGLE, VisBuffer};
+use crate::scene::{Material, MaterialKind, Object, Side};
+use crate::setup::ShadeTriangle;
+use interpolate::barycentrics;
+use lights::{LightSetup, brdf_blinn_phong, brdf_lambert};
+
+/// Everything the shade stage reads, shared by all tiles.
+pub struct ShadeContext<'a> {
+    pub vertices: &'a VertexBuffer,
+    pub triangles: &'a [ShadeTriangle],
+    pub objects: &'a [Object],
+    pub materials: &'a [Material],
+    pub lights: &'a LightSetup,
+    pub camera_position: glam::Vec3,
+    /// Unit viewing direction; used as the view vector for orthographic cameras.
+    pub camera_forward: glam::Vec3,
+    pub orthographic: bool,
+    pub background: Vec3,
+}
+
+/// The shaded result of one triangle at one pixel.
+#[derive(Clone, Copy, Debug)]
+pub struct Fragment {
+    /// Linear outgoing radiance.
+    pub color: Vec3,
+    pub albedo: Vec3,
+    /// World-space unit shading normal, facing the viewer's side.
+    pub normal: Vec3,
+    /// First uv set before any texture transform.
+    pub uv: Vec2,
+    /// Distance along the camera's viewing axis.
+    pub depth: f32,
+}
+
+impl ShadeContext<'_> {
+    /// Shades triangle `index` at pixel-space point (x, y).
+    pub fn shade(&self, index: u32, x: f64, y: f64) -> Fragment {
+        let tri = &self.triangles[index as usize];
+        let [i0, i1, i2] = tri.vertices.map(|v| v as usize);
+        let b = barycentrics(&tri.planes, x, y);
+        let vb = self.vertices;
+        let position = interpolate::lerp3(&b.w, [vb.world[i0], vb.world[i1], vb.world[i2]]);
+        let (uv, duv_dx, duv_dy) = b.interpolate([vb.uv[i0], vb.uv[i1], vb.uv[i2]]);
+        let mut normal = interpolate::lerp3(&b.w, [vb.normal[i0], vb.normal[i1], vb.normal[i2]]).normalize_or_zero();
+        let object = &self.objects[tri.object as usize];
+        let material = &self.materials[object.material];
+        // three.js: BackSide negates the normal; DoubleSide flips it on back faces.
+        let flip = match material.side {
+            Side::Front => false,
+            Side::Back => true,
+            Side::Double => !tri.front_facing,
+        };
+        if flip {
+            normal = -normal;
+        }
+        let view_dir = if self.orthographic {
+            -self.camera_forward
+        } else {
+            (self.camera_position - position).normalize_or_zero()
+        };
+        let mut diffuse = material.color;
+        if let Some(map) = &material.map {
+            diffuse *= map.sample(uv, duv_dx, duv_dy).truncate();
+        }
+        let mut emissive = material.emissive;
+        if let Some(map) = &material.emissive_map {
+            emissive *= map.sample(uv, duv_dx, duv_dy).truncate();
+        }
+        let color = match material.kind {
+            MaterialKind::Basic => diffuse,
+            MaterialKind::Lambert | MaterialKind::Phong => {
+                let phong = material.kind == MaterialKind::Phong;
+                let mut direct_diffuse = Vec3::ZERO;
+                let mut direct_specular = Vec3::ZERO;
+                let shininess = material.shininess.max(1e-4);
+                for (_, light) in &self.lights.direct {
+                    let Some(incident) = light.incident(position) else { continue };
+                    let dot_nl = normal.dot(incident.to_light).clamp(0.0, 1.0);
+                    if dot_nl <= 0.0 {
+                        continue;
+                    }
+                    let irradiance = incident.color * dot_nl;
+                    direct_diffuse += irradiance * brdf_lambert(diffuse);
+                    if phong {
+                        direct_specular +=
+                            irradiance * brdf_blinn_phong(incident.to_light, view_dir, normal, material.specular, shininess);
+                    }
+                }
+                let indirect = self.lights.indirect_irradiance(normal) * brdf_lambert(diffuse);
+                direct_diffuse + direct_specular + indirect + emissive
+            }
+        };
+        Fragment {
+            color,
+            albedo: diffuse,
+            normal,
+            uv,
+            depth: (position - self.camera_position).dot(self.camera_forward),
+        }
+    }
+}
+
+/// Which render passes a tile fills besides colour.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PassSet {
+    pub depth: bool,
+    pub uv: bool,
+    pub normal: bool,
+    pub object_id: bool,
+    pub albedo: bool,
+}
+
+/// A tile's resolved pixels (row-major); pass vectors are empty unless requested.
+#[derive(Default)]
+pub struct TileOutput {
+    pub color: Vec<Vec3>,
+    pub depth: Vec<f32>,
+    pub uv: Vec<Vec2>,
+    pub normal: Vec<Vec3>,
+    pub object_id: Vec<u32>,
+    pub albedo: Vec<Vec3>,
+}
+
+/// Shades and resolves a rasterized tile. Each distinct triangle in a pixel is
+/// shaded once at the pixel centre and weighted by the samples it covers (MSAA);
+/// passes other than colour and albedo take the triangle covering most samples.
+pub fn shade_tile(ctx: &ShadeContext, vis: &VisBuffer, x0: u32, y0: u32, passes: PassSet) -> TileOutput {
+    let n = (vis.width * vis.height) as usize;
+    let mut out = TileOutput { color: Vec::with_capacity(n), ..Default::default() };
+    let reserve = |on: bool| if on { n } else { 0 };
+    out.depth.reserve(reserve(passes.depth));
+    out.uv.reserve(reserve(passes.uv));
+    out.normal.reserve(reserve(passes.normal));
+    out.object_id.reserve(reserve(passes.object_id));
+    out.albedo.reserve(reserve(passes.albedo));
+    let inv_samples = 1.0 / vis.samples as f32;
+    for y in 0..vis.height {
+        for x in 0..vis.width {
+            let ids = vis.pixel_ids(x, y);
+            let px = (x0 + x) as f64 + 0.5;
+            let py = (y0 + y) as f64 + 0.5;
+            // Distinct triangles in this pixel with their sample counts, in sample order.
+            let mut distinct: [(u32, u32); 16] = [(NO_TRIANGLE, 0); 16];
+            let mut count = 0;
+            for &id in ids {
+                match distinct[..count].iter_mut().find(|(d, _)| *d == id) {
+                    Some(entry) => entry.1 += 1,
+                    None => {
+                        distinct[count] = (id, 1);
+                        count += 1;
+                    }
+                }
+            }
+            let mut color = Vec3::ZERO;
+            let mut albedo = Vec3::ZERO;
+            // The triangle covering most samples (the first such in sample order).
+            let mut dominant: Option<(u32, u32, Fragment)> = None;
+            for &(id, covered) in &distinct[..count] {
+                let weight = covered as f32 * inv_samples;
+                if id == NO_TRIANGLE {
+                    color += ctx.background * weight;
+                    continue;
+                }
+                let f = ctx.shade(id, px, py);
+                color += f.color * weight;
+                albedo += f.albedo * weight;
+                if dominant.is_none_or(|(c, _, _)| covered > c) {
+                    dominant = Some((covered, id, f));
+                }
+            }
+            out.color.push(color);
+            if passes.albedo {
+                out.albedo.push(albedo);
+            }
+            let f = dominant.map(|(_, _, f)| f);
+            if passes.depth {
+                out.depth.push(f.map_or(f32::INFINITY, |f| f.depth));
+            }
+            if passes.uv {
+                out.uv.push(f.map_or(Vec2::NAN, |f| f.uv));
+            }
+            if passes.normal {
+                out.normal.push(f.map_or(Vec3::NAN, |f| f.normal));
+            }
+            if passes.object_id {
+                out.object_id.push(dominant.map_or(u32::MAX, |(_, id, _)| ctx.triangles[id as usize].object));
+            }
+        }
+    }
+    out
+}
