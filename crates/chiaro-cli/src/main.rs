@@ -1,1 +1,50 @@
-fn main() {}
+//! `chiaro`: render scene files, the lecture's demos, and benchmarks.
+
+mod bench;
+mod demo;
+mod render_cmd;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "chiaro", version, about = "A deterministic CPU renderer for textured, lit 3D scenes")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene file (TOML or JSON) to an image and optional passes.
+    Render(render_cmd::RenderArgs),
+    /// Render the lecture's demos (scene files, textures and images) into a folder.
+    Demo {
+        /// Output folder (created if missing).
+        #[arg(short, long, default_value = "demo-out")]
+        output: PathBuf,
+        /// Worker threads (0 = one per core).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+    },
+    /// Time the example scenes at a given size for 1 and 2 threads.
+    Bench(bench::BenchArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Render(args) => render_cmd::run(&args),
+        Command::Demo { output, threads } => demo::run(&output, threads),
+        Command::Bench(args) => bench::run(&args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

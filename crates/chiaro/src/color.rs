@@ -8,11 +8,7 @@ use glam::Vec3;
 /// piecewise sRGB EOTF (IEC 61966-2-1; three.js `SRGBToLinear`).
 #[inline]
 pub fn srgb_to_linear(c: f32) -> f32 {
-    if c <= 0.04045 {
-        c * (1.0 / 12.92)
-    } else {
-        ((c + 0.055) * (1.0 / 1.055)).powf(2.4)
-    }
+    if c <= 0.04045 { c * (1.0 / 12.92) } else { ((c + 0.055) * (1.0 / 1.055)).powf(2.4) }
 }
 
 /// Encodes linear light to sRGB the way three.js's output stage does
@@ -20,11 +16,7 @@ pub fn srgb_to_linear(c: f32) -> f32 {
 /// so that 8-bit output matches a browser bit for bit.
 #[inline]
 pub fn linear_to_srgb(c: f32) -> f32 {
-    if c <= 0.003_130_8 {
-        c * 12.92
-    } else {
-        1.055 * c.powf(0.41666) - 0.055
-    }
+    if c <= 0.003_130_8 { c * 12.92 } else { 1.055 * c.powf(0.41666) - 0.055 }
 }
 
 /// The 256 decoded values of 8-bit sRGB, so a whole image is decoded with
@@ -62,7 +54,6 @@ pub fn hex_to_linear(hex: u32) -> Vec3 {
 mod tests {
     use super::*;
 
-
     #[test]
     fn decode_known_values() {
         // ((188/255 + 0.055) / 1.055)^2.4 = 0.50289..., computed by hand.
@@ -94,7 +85,6 @@ mod tests {
         assert_eq!(t[0], 0.0);
         assert_eq!(t[188], srgb_to_linear(188.0 / 255.0));
     }
-
 
     #[test]
     fn one_over_pi_encodes_to_153() {

@@ -46,11 +46,7 @@ pub fn transform_scene(objects: &[Object], view_proj: Mat4) -> (VertexBuffer, Ve
             let mvp = view_proj * model;
             let world = mesh.positions.iter().map(|&p| model.transform_point3(p)).collect();
             let clip = mesh.positions.iter().map(|&p| mvp * p.extend(1.0)).collect();
-            let normal = mesh
-                .normals
-                .iter()
-                .map(|&n| (normal_matrix * n).normalize_or_zero())
-                .collect();
+            let normal = mesh.normals.iter().map(|&n| (normal_matrix * n).normalize_or_zero()).collect();
             Some(Part { clip, world, normal, uv: mesh.uvs.clone() })
         })
         .collect();
@@ -64,10 +60,13 @@ pub fn transform_scene(objects: &[Object], view_proj: Mat4) -> (VertexBuffer, Ve
         vb.world.extend(part.world);
         vb.normal.extend(part.normal);
         vb.uv.extend(part.uv);
-        triangles.extend(object.mesh.indices.chunks_exact(3).map(|t| DrawTriangle {
-            object: index as u32,
-            vertices: [base + t[0], base + t[1], base + t[2]],
-        }));
+        triangles.extend(
+            object
+                .mesh
+                .indices
+                .chunks_exact(3)
+                .map(|t| DrawTriangle { object: index as u32, vertices: [base + t[0], base + t[1], base + t[2]] }),
+        );
     }
     (vb, triangles)
 }
@@ -142,10 +141,7 @@ pub fn clip_triangle(v: [Vec4; 3], out: &mut [ClipVertex; MAX_CLIPPED + 3]) -> u
             }
             if (da >= 0.0) != (db >= 0.0) {
                 let t = da / (da - db);
-                scratch[n] = ClipVertex {
-                    clip: a.clip + (b.clip - a.clip) * t,
-                    bary: a.bary + (b.bary - a.bary) * t,
-                };
+                scratch[n] = ClipVertex { clip: a.clip + (b.clip - a.clip) * t, bary: a.bary + (b.bary - a.bary) * t };
                 n += 1;
             }
         }

@@ -37,11 +37,7 @@ pub struct PrimitiveError {
 }
 
 fn error(geometry: &'static str, parameter: &'static str, reason: String) -> PrimitiveError {
-    PrimitiveError {
-        geometry,
-        parameter,
-        reason,
-    }
+    PrimitiveError { geometry, parameter, reason }
 }
 
 /// A length: finite, not negative, and (unless `allow_zero`) not zero.
@@ -52,18 +48,10 @@ fn check_size(
     allow_zero: bool,
 ) -> Result<(), PrimitiveError> {
     if !value.is_finite() {
-        return Err(error(
-            geometry,
-            parameter,
-            format!("must be finite, got {value}"),
-        ));
+        return Err(error(geometry, parameter, format!("must be finite, got {value}")));
     }
     if value < 0.0 {
-        return Err(error(
-            geometry,
-            parameter,
-            format!("must not be negative, got {value}"),
-        ));
+        return Err(error(geometry, parameter, format!("must not be negative, got {value}")));
     }
     if !allow_zero && value == 0.0 {
         return Err(error(
@@ -75,48 +63,24 @@ fn check_size(
     Ok(())
 }
 
-fn check_angle(
-    geometry: &'static str,
-    parameter: &'static str,
-    value: f32,
-) -> Result<(), PrimitiveError> {
+fn check_angle(geometry: &'static str, parameter: &'static str, value: f32) -> Result<(), PrimitiveError> {
     if value.is_finite() {
         Ok(())
     } else {
-        Err(error(
-            geometry,
-            parameter,
-            format!("must be a finite angle in radians, got {value}"),
-        ))
+        Err(error(geometry, parameter, format!("must be a finite angle in radians, got {value}")))
     }
 }
 
-fn check_segments(
-    geometry: &'static str,
-    parameter: &'static str,
-    value: u32,
-    min: u32,
-) -> Result<(), PrimitiveError> {
+fn check_segments(geometry: &'static str, parameter: &'static str, value: u32, min: u32) -> Result<(), PrimitiveError> {
     if value < min {
-        let why = if value == 0 {
-            "three.js would build nothing usable"
-        } else {
-            "fewer gives only degenerate triangles"
-        };
-        return Err(error(
-            geometry,
-            parameter,
-            format!("must be at least {min} ({why}), got {value}"),
-        ));
+        let why =
+            if value == 0 { "three.js would build nothing usable" } else { "fewer gives only degenerate triangles" };
+        return Err(error(geometry, parameter, format!("must be at least {min} ({why}), got {value}")));
     }
     Ok(())
 }
 
-fn check_budget(
-    geometry: &'static str,
-    parameter: &'static str,
-    triangles: u128,
-) -> Result<(), PrimitiveError> {
+fn check_budget(geometry: &'static str, parameter: &'static str, triangles: u128) -> Result<(), PrimitiveError> {
     if triangles > MAX_TRIANGLES as u128 {
         return Err(error(
             geometry,
@@ -195,12 +159,7 @@ pub struct PlaneGeometry {
 
 impl Default for PlaneGeometry {
     fn default() -> Self {
-        PlaneGeometry {
-            width: 1.0,
-            height: 1.0,
-            width_segments: 1,
-            height_segments: 1,
-        }
+        PlaneGeometry { width: 1.0, height: 1.0, width_segments: 1, height_segments: 1 }
     }
 }
 
@@ -220,20 +179,12 @@ impl PlaneGeometry {
         let (gx, gy) = (self.width_segments, self.height_segments);
         let (width, height) = (self.width as f64, self.height as f64);
         let (segment_width, segment_height) = (width / gx as f64, height / gy as f64);
-        let mut b = Builder::with_capacity(
-            (gx as usize + 1) * (gy as usize + 1),
-            2 * gx as usize * gy as usize,
-        );
+        let mut b = Builder::with_capacity((gx as usize + 1) * (gy as usize + 1), 2 * gx as usize * gy as usize);
         for iy in 0..=gy {
             let y = iy as f64 * segment_height - height / 2.0;
             for ix in 0..=gx {
                 let x = ix as f64 * segment_width - width / 2.0;
-                b.vertex(
-                    DVec3::new(x, -y, 0.0),
-                    DVec3::Z,
-                    ix as f64 / gx as f64,
-                    1.0 - iy as f64 / gy as f64,
-                );
+                b.vertex(DVec3::new(x, -y, 0.0), DVec3::Z, ix as f64 / gx as f64, 1.0 - iy as f64 / gy as f64);
             }
         }
         b.grid(0, gx, gy);
@@ -260,14 +211,7 @@ pub struct BoxGeometry {
 
 impl Default for BoxGeometry {
     fn default() -> Self {
-        BoxGeometry {
-            width: 1.0,
-            height: 1.0,
-            depth: 1.0,
-            width_segments: 1,
-            height_segments: 1,
-            depth_segments: 1,
-        }
+        BoxGeometry { width: 1.0, height: 1.0, depth: 1.0, width_segments: 1, height_segments: 1, depth_segments: 1 }
     }
 }
 
@@ -296,10 +240,7 @@ impl BoxGeometry {
         check_size(Self::NAME, "width", self.width, true)?;
         check_size(Self::NAME, "height", self.height, true)?;
         check_size(Self::NAME, "depth", self.depth, true)?;
-        let zeros = [self.width, self.height, self.depth]
-            .iter()
-            .filter(|&&s| s == 0.0)
-            .count();
+        let zeros = [self.width, self.height, self.depth].iter().filter(|&&s| s == 0.0).count();
         if zeros >= 2 {
             let parameter = if self.depth == 0.0 { "depth" } else { "height" };
             return Err(error(
@@ -313,25 +254,13 @@ impl BoxGeometry {
         check_segments(Self::NAME, "width_segments", self.width_segments, 1)?;
         check_segments(Self::NAME, "height_segments", self.height_segments, 1)?;
         check_segments(Self::NAME, "depth_segments", self.depth_segments, 1)?;
-        let (w, h, d) = (
-            self.width_segments as u128,
-            self.height_segments as u128,
-            self.depth_segments as u128,
-        );
-        check_budget(
-            Self::NAME,
-            "width_segments, height_segments, depth_segments",
-            4 * (d * h + w * d + w * h),
-        )
+        let (w, h, d) = (self.width_segments as u128, self.height_segments as u128, self.depth_segments as u128);
+        check_budget(Self::NAME, "width_segments, height_segments, depth_segments", 4 * (d * h + w * d + w * h))
     }
 
     fn faces(&self) -> [BoxFace; 6] {
         let (w, h, d) = (self.width as f64, self.height as f64, self.depth as f64);
-        let (ws, hs, ds) = (
-            self.width_segments,
-            self.height_segments,
-            self.depth_segments,
-        );
+        let (ws, hs, ds) = (self.width_segments, self.height_segments, self.depth_segments);
         let face = |u, v, w_axis, u_dir, v_dir, width, height, depth, facing, gx, gy| BoxFace {
             u,
             v,
@@ -347,25 +276,19 @@ impl BoxGeometry {
         };
         // Axes: 0 = x, 1 = y, 2 = z.
         [
-            face(2, 1, 0, -1.0, -1.0, d, h, w, 1.0, ds, hs), // px
-            face(2, 1, 0, 1.0, -1.0, d, h, -w, -1.0, ds, hs), // nx
-            face(0, 2, 1, 1.0, 1.0, w, d, h, 1.0, ws, ds),   // py
-            face(0, 2, 1, 1.0, -1.0, w, d, -h, -1.0, ws, ds), // ny
-            face(0, 1, 2, 1.0, -1.0, w, h, d, 1.0, ws, hs),  // pz
+            face(2, 1, 0, -1.0, -1.0, d, h, w, 1.0, ds, hs),   // px
+            face(2, 1, 0, 1.0, -1.0, d, h, -w, -1.0, ds, hs),  // nx
+            face(0, 2, 1, 1.0, 1.0, w, d, h, 1.0, ws, ds),     // py
+            face(0, 2, 1, 1.0, -1.0, w, d, -h, -1.0, ws, ds),  // ny
+            face(0, 1, 2, 1.0, -1.0, w, h, d, 1.0, ws, hs),    // pz
             face(0, 1, 2, -1.0, -1.0, w, h, -d, -1.0, ws, hs), // nz
         ]
     }
 
     pub fn mesh(&self) -> Mesh {
         let faces = self.faces();
-        let vertices: usize = faces
-            .iter()
-            .map(|f| (f.grid_x as usize + 1) * (f.grid_y as usize + 1))
-            .sum();
-        let triangles: usize = faces
-            .iter()
-            .map(|f| 2 * f.grid_x as usize * f.grid_y as usize)
-            .sum();
+        let vertices: usize = faces.iter().map(|f| (f.grid_x as usize + 1) * (f.grid_y as usize + 1)).sum();
+        let triangles: usize = faces.iter().map(|f| 2 * f.grid_x as usize * f.grid_y as usize).sum();
         let mut b = Builder::with_capacity(vertices, triangles);
         for f in &faces {
             let base = b.index();
@@ -381,12 +304,7 @@ impl BoxGeometry {
                     p[f.u] = x * f.u_dir;
                     p[f.v] = y * f.v_dir;
                     p[f.w] = f.depth / 2.0;
-                    b.vertex(
-                        p,
-                        normal,
-                        ix as f64 / f.grid_x as f64,
-                        1.0 - iy as f64 / f.grid_y as f64,
-                    );
+                    b.vertex(p, normal, ix as f64 / f.grid_x as f64, 1.0 - iy as f64 / f.grid_y as f64);
                 }
             }
             b.grid(base, f.grid_x, f.grid_y);
@@ -445,11 +363,7 @@ impl SphereGeometry {
         check_angle(Self::NAME, "theta_start", self.theta_start)?;
         check_angle(Self::NAME, "theta_length", self.theta_length)?;
         let (ws, hs) = self.segments();
-        check_budget(
-            Self::NAME,
-            "width_segments * height_segments",
-            2 * ws as u128 * hs as u128,
-        )
+        check_budget(Self::NAME, "width_segments * height_segments", 2 * ws as u128 * hs as u128)
     }
 
     pub fn mesh(&self) -> Mesh {
@@ -460,10 +374,7 @@ impl SphereGeometry {
         let theta_end = (theta_start + theta_length).min(PI);
         let south_pole = theta_end >= PI - POLE_EPSILON;
         let row = ws + 1;
-        let mut b = Builder::with_capacity(
-            row as usize * (hs as usize + 1),
-            2 * ws as usize * hs as usize,
-        );
+        let mut b = Builder::with_capacity(row as usize * (hs as usize + 1), 2 * ws as usize * hs as usize);
         for iy in 0..=hs {
             let v = iy as f64 / hs as f64;
             let u_offset = if iy == 0 && theta_start == 0.0 {
@@ -556,11 +467,7 @@ impl CylinderGeometry {
         check_segments(Self::NAME, "radial_segments", self.radial_segments, 1)?;
         check_segments(Self::NAME, "height_segments", self.height_segments, 1)?;
         let (rs, hs) = (self.radial_segments as u128, self.height_segments as u128);
-        check_budget(
-            Self::NAME,
-            "radial_segments * height_segments",
-            2 * rs * hs + 2 * rs,
-        )
+        check_budget(Self::NAME, "radial_segments * height_segments", 2 * rs * hs + 2 * rs)
     }
 
     pub fn mesh(&self) -> Mesh {
@@ -586,11 +493,7 @@ impl CylinderGeometry {
             for x in 0..=rs {
                 let u = x as f64 / rs as f64;
                 let (sin_theta, cos_theta) = (u * theta_length + theta_start).sin_cos();
-                let position = DVec3::new(
-                    radius * sin_theta,
-                    -v * height + half_height,
-                    radius * cos_theta,
-                );
+                let position = DVec3::new(radius * sin_theta, -v * height + half_height, radius * cos_theta);
                 let normal = DVec3::new(sin_theta, slope, cos_theta).normalize();
                 b.vertex(position, normal, u, 1.0 - v);
             }
@@ -611,10 +514,7 @@ impl CylinderGeometry {
         }
 
         // Caps.
-        for (top, radius, enabled) in [
-            (true, radius_top, top_cap),
-            (false, radius_bottom, bottom_cap),
-        ] {
+        for (top, radius, enabled) in [(true, radius_top, top_cap), (false, radius_bottom, bottom_cap)] {
             if !enabled {
                 continue;
             }
@@ -663,13 +563,7 @@ pub struct TorusGeometry {
 
 impl Default for TorusGeometry {
     fn default() -> Self {
-        TorusGeometry {
-            radius: 1.0,
-            tube: 0.4,
-            radial_segments: 12,
-            tubular_segments: 48,
-            arc: std::f32::consts::TAU,
-        }
+        TorusGeometry { radius: 1.0, tube: 0.4, radial_segments: 12, tubular_segments: 48, arc: std::f32::consts::TAU }
     }
 }
 
@@ -694,28 +588,17 @@ impl TorusGeometry {
     pub fn mesh(&self) -> Mesh {
         let (rs, ts) = (self.radial_segments, self.tubular_segments);
         let (radius, tube, arc) = (self.radius as f64, self.tube as f64, self.arc as f64);
-        let mut b = Builder::with_capacity(
-            (rs as usize + 1) * (ts as usize + 1),
-            2 * rs as usize * ts as usize,
-        );
+        let mut b = Builder::with_capacity((rs as usize + 1) * (ts as usize + 1), 2 * rs as usize * ts as usize);
         for j in 0..=rs {
             let v = j as f64 / rs as f64 * TAU;
             let (sin_v, cos_v) = v.sin_cos();
             for i in 0..=ts {
                 let u = i as f64 / ts as f64 * arc;
                 let (sin_u, cos_u) = u.sin_cos();
-                let position = DVec3::new(
-                    (radius + tube * cos_v) * cos_u,
-                    (radius + tube * cos_v) * sin_u,
-                    tube * sin_v,
-                );
+                let position =
+                    DVec3::new((radius + tube * cos_v) * cos_u, (radius + tube * cos_v) * sin_u, tube * sin_v);
                 let centre = DVec3::new(radius * cos_u, radius * sin_u, 0.0);
-                b.vertex(
-                    position,
-                    (position - centre).normalize(),
-                    i as f64 / ts as f64,
-                    j as f64 / rs as f64,
-                );
+                b.vertex(position, (position - centre).normalize(), i as f64 / ts as f64, j as f64 / rs as f64);
             }
         }
         let row = ts + 1;
@@ -750,14 +633,7 @@ pub struct TorusKnotGeometry {
 
 impl Default for TorusKnotGeometry {
     fn default() -> Self {
-        TorusKnotGeometry {
-            radius: 1.0,
-            tube: 0.4,
-            tubular_segments: 64,
-            radial_segments: 8,
-            p: 2,
-            q: 3,
-        }
+        TorusKnotGeometry { radius: 1.0, tube: 0.4, tubular_segments: 64, radial_segments: 8, p: 2, q: 3 }
     }
 }
 
@@ -766,11 +642,7 @@ fn torus_knot_curve(u: f64, p: f64, q: f64, radius: f64) -> DVec3 {
     let (su, cu) = u.sin_cos();
     let qu_over_p = q / p * u;
     let cs = qu_over_p.cos();
-    DVec3::new(
-        radius * (2.0 + cs) * 0.5 * cu,
-        radius * (2.0 + cs) * su * 0.5,
-        radius * qu_over_p.sin() * 0.5,
-    )
+    DVec3::new(radius * (2.0 + cs) * 0.5 * cu, radius * (2.0 + cs) * su * 0.5, radius * qu_over_p.sin() * 0.5)
 }
 
 impl TorusKnotGeometry {
@@ -784,11 +656,7 @@ impl TorusKnotGeometry {
         check_segments(Self::NAME, "tubular_segments", self.tubular_segments, 2)?;
         check_segments(Self::NAME, "radial_segments", self.radial_segments, 2)?;
         if self.p == 0 {
-            return Err(error(
-                Self::NAME,
-                "p",
-                "must be at least 1 (three.js divides by p)".to_string(),
-            ));
+            return Err(error(Self::NAME, "p", "must be at least 1 (three.js divides by p)".to_string()));
         }
         check_budget(
             Self::NAME,
@@ -801,10 +669,7 @@ impl TorusKnotGeometry {
         let (ts, rs) = (self.tubular_segments, self.radial_segments);
         let (radius, tube) = (self.radius as f64, self.tube as f64);
         let (p, q) = (self.p as f64, self.q as f64);
-        let mut b = Builder::with_capacity(
-            (rs as usize + 1) * (ts as usize + 1),
-            2 * rs as usize * ts as usize,
-        );
+        let mut b = Builder::with_capacity((rs as usize + 1) * (ts as usize + 1), 2 * rs as usize * ts as usize);
         for i in 0..=ts {
             let u = i as f64 / ts as f64 * p * TAU;
             let p1 = torus_knot_curve(u, p, q, radius);
@@ -819,12 +684,7 @@ impl TorusKnotGeometry {
                 let cx = -tube * v.cos();
                 let cy = tube * v.sin();
                 let offset = cx * n + cy * bitangent;
-                b.vertex(
-                    p1 + offset,
-                    offset.normalize(),
-                    i as f64 / ts as f64,
-                    j as f64 / rs as f64,
-                );
+                b.vertex(p1 + offset, offset.normalize(), i as f64 / ts as f64, j as f64 / rs as f64);
             }
         }
         let row = rs + 1;
@@ -941,9 +801,7 @@ mod tests {
     }
 
     fn triangles(m: &Mesh) -> impl Iterator<Item = [usize; 3]> + '_ {
-        m.indices
-            .chunks_exact(3)
-            .map(|t| [t[0] as usize, t[1] as usize, t[2] as usize])
+        m.indices.chunks_exact(3).map(|t| [t[0] as usize, t[1] as usize, t[2] as usize])
     }
 
     /// Buffers line up, indices are in range, everything is finite and
@@ -957,11 +815,7 @@ mod tests {
         assert!(m.indices.iter().all(|&i| (i as usize) < n));
         for (k, (p, nrm)) in m.positions.iter().zip(&m.normals).enumerate() {
             assert!(p.is_finite(), "position {k} = {p}");
-            assert!(
-                (nrm.length() - 1.0).abs() < 1e-5,
-                "normal {k} = {nrm} has length {}",
-                nrm.length()
-            );
+            assert!((nrm.length() - 1.0).abs() < 1e-5, "normal {k} = {nrm} has length {}", nrm.length());
         }
         assert!(m.uvs.iter().all(|uv| uv.is_finite()));
     }
@@ -972,11 +826,7 @@ mod tests {
     fn check_winding(m: &Mesh) -> usize {
         let mut checked = 0;
         for [a, b, c] in triangles(m) {
-            let (pa, pb, pc) = (
-                p64(m.positions[a]),
-                p64(m.positions[b]),
-                p64(m.positions[c]),
-            );
+            let (pa, pb, pc) = (p64(m.positions[a]), p64(m.positions[b]), p64(m.positions[c]));
             let (e1, e2) = (pb - pa, pc - pa);
             let n = e1.cross(e2);
             if n.length_squared() <= 1e-12 * e1.length_squared() * e2.length_squared() {
@@ -985,10 +835,7 @@ mod tests {
             let n = n.normalize();
             for i in [a, b, c] {
                 let d = n.dot(p64(m.normals[i]));
-                assert!(
-                    d > 0.0,
-                    "triangle {a},{b},{c}: vertex {i} normal disagrees ({d})"
-                );
+                assert!(d > 0.0, "triangle {a},{b},{c}: vertex {i} normal disagrees ({d})");
             }
             checked += 1;
         }
@@ -999,33 +846,24 @@ mod tests {
     /// for a closed mesh wound outward.
     fn signed_volume(m: &Mesh) -> f64 {
         triangles(m)
-            .map(|[a, b, c]| {
-                p64(m.positions[a]).dot(p64(m.positions[b]).cross(p64(m.positions[c]))) / 6.0
-            })
+            .map(|[a, b, c]| p64(m.positions[a]).dot(p64(m.positions[b]).cross(p64(m.positions[c]))) / 6.0)
             .sum()
     }
 
     fn assert_close(actual: f64, expected: f64, rel: f64, what: &str) {
         let err = (actual - expected).abs() / expected.abs().max(1e-12);
-        assert!(
-            err <= rel,
-            "{what}: got {actual}, expected {expected} (relative error {err})"
-        );
+        assert!(err <= rel, "{what}: got {actual}, expected {expected} (relative error {err})");
     }
 
     fn uvs_in_unit_square(uvs: &[Vec2]) {
         for (k, uv) in uvs.iter().enumerate() {
-            assert!(
-                (0.0..=1.0).contains(&uv.x) && (0.0..=1.0).contains(&uv.y),
-                "uv {k} = {uv} outside [0,1]"
-            );
+            assert!((0.0..=1.0).contains(&uv.x) && (0.0..=1.0).contains(&uv.y), "uv {k} = {uv} outside [0,1]");
         }
     }
 
     fn err_of(p: impl Into<Primitive>) -> PrimitiveError {
         let p = p.into();
-        p.validate()
-            .expect_err(&format!("{p:?} should have been refused"))
+        p.validate().expect_err(&format!("{p:?} should have been refused"))
     }
 
     /// The refusal names the parameter, both in the field and the message.
@@ -1045,58 +883,22 @@ mod tests {
     fn defaults_match_three_js() {
         assert_eq!(
             PlaneGeometry::default(),
-            PlaneGeometry {
-                width: 1.0,
-                height: 1.0,
-                width_segments: 1,
-                height_segments: 1
-            }
+            PlaneGeometry { width: 1.0, height: 1.0, width_segments: 1, height_segments: 1 }
         );
         let b = BoxGeometry::default();
         assert_eq!((b.width, b.height, b.depth), (1.0, 1.0, 1.0));
-        assert_eq!(
-            (b.width_segments, b.height_segments, b.depth_segments),
-            (1, 1, 1)
-        );
+        assert_eq!((b.width_segments, b.height_segments, b.depth_segments), (1, 1, 1));
         let s = SphereGeometry::default();
-        assert_eq!(
-            (s.radius, s.width_segments, s.height_segments),
-            (1.0, 32, 16)
-        );
-        assert_eq!(
-            (s.phi_start, s.phi_length, s.theta_start, s.theta_length),
-            (0.0, TAU32, 0.0, PI32)
-        );
+        assert_eq!((s.radius, s.width_segments, s.height_segments), (1.0, 32, 16));
+        assert_eq!((s.phi_start, s.phi_length, s.theta_start, s.theta_length), (0.0, TAU32, 0.0, PI32));
         let c = CylinderGeometry::default();
         assert_eq!((c.radius_top, c.radius_bottom, c.height), (1.0, 1.0, 1.0));
         assert_eq!((c.radial_segments, c.height_segments), (32, 1));
-        assert_eq!(
-            (c.open_ended, c.theta_start, c.theta_length),
-            (false, 0.0, TAU32)
-        );
+        assert_eq!((c.open_ended, c.theta_start, c.theta_length), (false, 0.0, TAU32));
         let t = TorusGeometry::default();
-        assert_eq!(
-            (
-                t.radius,
-                t.tube,
-                t.radial_segments,
-                t.tubular_segments,
-                t.arc
-            ),
-            (1.0, 0.4, 12, 48, TAU32)
-        );
+        assert_eq!((t.radius, t.tube, t.radial_segments, t.tubular_segments, t.arc), (1.0, 0.4, 12, 48, TAU32));
         let k = TorusKnotGeometry::default();
-        assert_eq!(
-            (
-                k.radius,
-                k.tube,
-                k.tubular_segments,
-                k.radial_segments,
-                k.p,
-                k.q
-            ),
-            (1.0, 0.4, 64, 8, 2, 3)
-        );
+        assert_eq!((k.radius, k.tube, k.tubular_segments, k.radial_segments, k.p, k.q), (1.0, 0.4, 64, 8, 2, 3));
     }
 
     /// Vertex / index counts of three.js's default geometries, as reported
@@ -1125,12 +927,7 @@ mod tests {
     #[test]
     fn plane_counts_uvs_and_winding() {
         for (w, h, gx, gy) in [(1.0, 1.0, 1, 1), (4.0, 2.0, 3, 5), (0.5, 7.0, 10, 1)] {
-            let g = PlaneGeometry {
-                width: w,
-                height: h,
-                width_segments: gx,
-                height_segments: gy,
-            };
+            let g = PlaneGeometry { width: w, height: h, width_segments: gx, height_segments: gy };
             g.validate().unwrap();
             let m = g.mesh();
             check_well_formed(&m);
@@ -1155,11 +952,7 @@ mod tests {
             // The triangles tile the rectangle exactly once.
             let area: f64 = triangles(&m)
                 .map(|[a, b, c]| {
-                    let (pa, pb, pc) = (
-                        p64(m.positions[a]),
-                        p64(m.positions[b]),
-                        p64(m.positions[c]),
-                    );
+                    let (pa, pb, pc) = (p64(m.positions[a]), p64(m.positions[b]), p64(m.positions[c]));
                     (pb - pa).cross(pc - pa).z / 2.0
                 })
                 .sum();
@@ -1171,11 +964,7 @@ mod tests {
 
     #[test]
     fn box_counts_faces_volume_and_winding() {
-        for (w, h, d, ws, hs, ds) in [
-            (1.0, 1.0, 1.0, 1, 1, 1),
-            (2.0, 3.0, 4.0, 2, 3, 4),
-            (0.5, 1.5, 2.5, 5, 1, 3),
-        ] {
+        for (w, h, d, ws, hs, ds) in [(1.0, 1.0, 1.0, 1, 1, 1), (2.0, 3.0, 4.0, 2, 3, 4), (0.5, 1.5, 2.5, 5, 1, 3)] {
             let g = BoxGeometry {
                 width: w,
                 height: h,
@@ -1195,10 +984,7 @@ mod tests {
                 // On the face the normal points out of, inside the box's bounds.
                 let axis = n.abs().max_position();
                 assert_eq!(n.abs()[axis], 1.0);
-                assert!(
-                    (p[axis] - n[axis] * half[axis]).abs() < 1e-6,
-                    "{p} not on face {n}"
-                );
+                assert!((p[axis] - n[axis] * half[axis]).abs() < 1e-6, "{p} not on face {n}");
                 assert!((0..3).all(|k| p[k].abs() <= half[k] + 1e-6));
             }
             // Face order: +x, -x, +y, -y, +z, -z.
@@ -1226,13 +1012,7 @@ mod tests {
     #[test]
     fn box_positive_x_face_uvs() {
         // Seen from +x, u runs from +z (left) to -z (right), v from -y to +y.
-        let m = BoxGeometry {
-            width: 2.0,
-            height: 4.0,
-            depth: 6.0,
-            ..Default::default()
-        }
-        .mesh();
+        let m = BoxGeometry { width: 2.0, height: 4.0, depth: 6.0, ..Default::default() }.mesh();
         let corners = [
             (Vec3::new(1.0, 2.0, 3.0), Vec2::new(0.0, 1.0)),
             (Vec3::new(1.0, 2.0, -3.0), Vec2::new(1.0, 1.0)),
@@ -1250,10 +1030,7 @@ mod tests {
 
     #[test]
     fn flat_box_is_a_two_sided_card() {
-        let g = BoxGeometry {
-            depth: 0.0,
-            ..Default::default()
-        };
+        let g = BoxGeometry { depth: 0.0, ..Default::default() };
         g.validate().unwrap();
         let m = g.mesh();
         check_well_formed(&m);
@@ -1294,17 +1071,10 @@ mod tests {
             let m = g.mesh();
             check_well_formed(&m);
             assert_eq!(m.vertex_count() as u32, (ws + 1) * (hs + 1));
-            assert_eq!(
-                m.triangle_count() as u32,
-                sphere_triangles(ws, hs, north, south),
-                "{g:?}"
-            );
+            assert_eq!(m.triangle_count() as u32, sphere_triangles(ws, hs, north, south), "{g:?}");
             for (p, n) in m.positions.iter().zip(&m.normals) {
                 assert!((p.length() - r).abs() < 1e-5 * r, "{p} not on the sphere");
-                assert!(
-                    (*n - *p / r).length() < 1e-5,
-                    "normal {n} not radial at {p}"
-                );
+                assert!((*n - *p / r).length() < 1e-5, "normal {n} not radial at {p}");
                 // Inside the theta range.
                 let theta = (p.y / r).clamp(-1.0, 1.0).acos();
                 assert!(theta >= ts - 1e-3 && theta <= ts + tl + 1e-3);
@@ -1316,48 +1086,25 @@ mod tests {
 
     #[test]
     fn sphere_clamps_segments_like_three_js() {
-        let g = SphereGeometry {
-            width_segments: 0,
-            height_segments: 1,
-            ..Default::default()
-        };
+        let g = SphereGeometry { width_segments: 0, height_segments: 1, ..Default::default() };
         g.validate().unwrap();
         let m = g.mesh();
         assert_eq!(m.vertex_count(), 4 * 3);
-        assert_eq!(
-            m.triangle_count() as u32,
-            sphere_triangles(3, 2, true, true)
-        );
+        assert_eq!(m.triangle_count() as u32, sphere_triangles(3, 2, true, true));
     }
 
     #[test]
     fn sphere_volume() {
-        let g = SphereGeometry {
-            radius: 2.0,
-            width_segments: 256,
-            height_segments: 128,
-            ..Default::default()
-        };
+        let g = SphereGeometry { radius: 2.0, width_segments: 256, height_segments: 128, ..Default::default() };
         let v = signed_volume(&g.mesh());
-        assert_close(
-            v,
-            4.0 / 3.0 * std::f64::consts::PI * 8.0,
-            2e-3,
-            "sphere volume",
-        );
+        assert_close(v, 4.0 / 3.0 * std::f64::consts::PI * 8.0, 2e-3, "sphere volume");
     }
 
     #[test]
     fn sphere_uvs() {
         let (ws, hs) = (8u32, 4u32);
         let r = 2.0;
-        let m = SphereGeometry {
-            radius: r,
-            width_segments: ws,
-            height_segments: hs,
-            ..Default::default()
-        }
-        .mesh();
+        let m = SphereGeometry { radius: r, width_segments: ws, height_segments: hs, ..Default::default() }.mesh();
         let row = (ws + 1) as usize;
         // North pole row: v = 1, every vertex at (0, r, 0), u shifted half a segment.
         for ix in 0..row {
@@ -1375,20 +1122,10 @@ mod tests {
         // Equator (row hs/2): u = 0 on the -x side, 0.25 on +z, 0.5 on +x,
         // 0.75 on -z, 1 back on -x; v = 0.5.
         let equator = (hs / 2) as usize * row;
-        let expected = [
-            (0, -Vec3::X),
-            (2, Vec3::Z),
-            (4, Vec3::X),
-            (6, -Vec3::Z),
-            (8, -Vec3::X),
-        ];
+        let expected = [(0, -Vec3::X), (2, Vec3::Z), (4, Vec3::X), (6, -Vec3::Z), (8, -Vec3::X)];
         for (ix, dir) in expected {
             let k = equator + ix;
-            assert!(
-                (m.positions[k] - r * dir).length() < 1e-5,
-                "{}",
-                m.positions[k]
-            );
+            assert!((m.positions[k] - r * dir).length() < 1e-5, "{}", m.positions[k]);
             assert!((m.uvs[k].x - ix as f32 / ws as f32).abs() < 1e-6);
             assert!((m.uvs[k].y - 0.5).abs() < 1e-6);
         }
@@ -1396,20 +1133,11 @@ mod tests {
         uvs_in_unit_square(&m.uvs[row..south]);
         // The pole rows stray half a segment beyond it, as in three.js.
         let half = 0.5 / ws as f32;
-        assert!(
-            m.uvs
-                .iter()
-                .all(|uv| uv.x >= -half - 1e-6 && uv.x <= 1.0 + half + 1e-6)
-        );
+        assert!(m.uvs.iter().all(|uv| uv.x >= -half - 1e-6 && uv.x <= 1.0 + half + 1e-6));
 
         // u = 0 follows phi_start.
-        let m = SphereGeometry {
-            phi_start: FRAC_PI_2,
-            width_segments: 8,
-            height_segments: 4,
-            ..Default::default()
-        }
-        .mesh();
+        let m =
+            SphereGeometry { phi_start: FRAC_PI_2, width_segments: 8, height_segments: 4, ..Default::default() }.mesh();
         assert!((m.positions[equator] - Vec3::Z).length() < 1e-5);
         assert_eq!(m.uvs[equator].x, 0.0);
     }
@@ -1479,18 +1207,8 @@ mod tests {
                 height_segments: 1,
                 ..base
             },
-            CylinderGeometry {
-                open_ended: true,
-                radial_segments: 9,
-                height_segments: 2,
-                ..base
-            },
-            CylinderGeometry {
-                theta_start: 1.0,
-                theta_length: PI32,
-                radial_segments: 6,
-                ..base
-            },
+            CylinderGeometry { open_ended: true, radial_segments: 9, height_segments: 2, ..base },
+            CylinderGeometry { theta_start: 1.0, theta_length: PI32, radial_segments: 6, ..base },
         ]
     }
 
@@ -1512,10 +1230,7 @@ mod tests {
                     // Radius varies linearly from bottom to top.
                     let t = (p.y + half) / g.height;
                     let expected = g.radius_bottom + (g.radius_top - g.radius_bottom) * t;
-                    assert!(
-                        (rho - expected).abs() < 1e-5,
-                        "{p}: radius {rho} vs {expected}"
-                    );
+                    assert!((rho - expected).abs() < 1e-5, "{p}: radius {rho} vs {expected}");
                     // The normal is perpendicular to the slanted side line.
                     let horizontal = (n.x * n.x + n.z * n.z).sqrt();
                     assert!(horizontal > 0.0);
@@ -1531,11 +1246,7 @@ mod tests {
                     // Caps: flat at y = +-h/2, facing up or down, inside the rim.
                     assert!((p.y.abs() - half).abs() < 1e-6);
                     assert_eq!(*n, Vec3::new(0.0, p.y.signum(), 0.0));
-                    let rim = if p.y > 0.0 {
-                        g.radius_top
-                    } else {
-                        g.radius_bottom
-                    };
+                    let rim = if p.y > 0.0 { g.radius_top } else { g.radius_bottom };
                     assert!(rho <= rim + 1e-5);
                 }
             }
@@ -1547,43 +1258,13 @@ mod tests {
     #[test]
     fn cylinder_volume() {
         use std::f64::consts::PI;
-        let base = CylinderGeometry {
-            radial_segments: 512,
-            ..Default::default()
-        };
-        let cylinder = CylinderGeometry {
-            radius_top: 2.0,
-            radius_bottom: 2.0,
-            height: 3.0,
-            ..base
-        };
-        assert_close(
-            signed_volume(&cylinder.mesh()),
-            PI * 4.0 * 3.0,
-            1e-4,
-            "cylinder",
-        );
-        let frustum = CylinderGeometry {
-            radius_top: 0.5,
-            radius_bottom: 1.5,
-            height: 2.0,
-            height_segments: 3,
-            ..base
-        };
+        let base = CylinderGeometry { radial_segments: 512, ..Default::default() };
+        let cylinder = CylinderGeometry { radius_top: 2.0, radius_bottom: 2.0, height: 3.0, ..base };
+        assert_close(signed_volume(&cylinder.mesh()), PI * 4.0 * 3.0, 1e-4, "cylinder");
+        let frustum = CylinderGeometry { radius_top: 0.5, radius_bottom: 1.5, height: 2.0, height_segments: 3, ..base };
         let (r1, r2, h) = (0.5, 1.5, 2.0);
-        assert_close(
-            signed_volume(&frustum.mesh()),
-            PI * h / 3.0 * (r1 * r1 + r1 * r2 + r2 * r2),
-            1e-4,
-            "frustum",
-        );
-        let cone = CylinderGeometry {
-            radius_top: 0.0,
-            radius_bottom: 1.0,
-            height: 2.0,
-            height_segments: 4,
-            ..base
-        };
+        assert_close(signed_volume(&frustum.mesh()), PI * h / 3.0 * (r1 * r1 + r1 * r2 + r2 * r2), 1e-4, "frustum");
+        let cone = CylinderGeometry { radius_top: 0.0, radius_bottom: 1.0, height: 2.0, height_segments: 4, ..base };
         assert_close(signed_volume(&cone.mesh()), PI * 2.0 / 3.0, 1e-4, "cone");
     }
 
@@ -1630,13 +1311,7 @@ mod tests {
             (2.0, 0.25, 8, 10, PI32), // half ring
             (0.6, 0.5, 6, 20, TAU32), // fat torus, small hole
         ] {
-            let g = TorusGeometry {
-                radius: r,
-                tube: t,
-                radial_segments: rs,
-                tubular_segments: ts,
-                arc,
-            };
+            let g = TorusGeometry { radius: r, tube: t, radial_segments: rs, tubular_segments: ts, arc };
             g.validate().unwrap();
             let m = g.mesh();
             check_well_formed(&m);
@@ -1665,14 +1340,8 @@ mod tests {
     #[test]
     fn torus_volume_and_uvs() {
         let (r, t) = (2.0, 0.5);
-        let m = TorusGeometry {
-            radius: r,
-            tube: t,
-            radial_segments: 96,
-            tubular_segments: 384,
-            ..Default::default()
-        }
-        .mesh();
+        let m = TorusGeometry { radius: r, tube: t, radial_segments: 96, tubular_segments: 384, ..Default::default() }
+            .mesh();
         let expected = 2.0 * std::f64::consts::PI.powi(2) * r as f64 * (t as f64).powi(2);
         assert_close(signed_volume(&m), expected, 1e-3, "torus volume");
         // The first vertex is the outermost point on +x with uv (0, 0); the
@@ -1703,20 +1372,10 @@ mod tests {
 
     #[test]
     fn torus_knot_counts_surface_and_winding() {
-        for (r, t, ts, rs, p, q) in [
-            (1.0, 0.4, 64, 8, 2, 3),
-            (2.0, 0.3, 100, 6, 3, 2),
-            (1.5, 0.2, 40, 5, 1, 0),
-            (1.0, 0.1, 128, 12, 3, 7),
-        ] {
-            let g = TorusKnotGeometry {
-                radius: r,
-                tube: t,
-                tubular_segments: ts,
-                radial_segments: rs,
-                p,
-                q,
-            };
+        for (r, t, ts, rs, p, q) in
+            [(1.0, 0.4, 64, 8, 2, 3), (2.0, 0.3, 100, 6, 3, 2), (1.5, 0.2, 40, 5, 1, 0), (1.0, 0.1, 128, 12, 3, 7)]
+        {
+            let g = TorusKnotGeometry { radius: r, tube: t, tubular_segments: ts, radial_segments: rs, p, q };
             g.validate().unwrap();
             let m = g.mesh();
             check_well_formed(&m);
@@ -1749,15 +1408,7 @@ mod tests {
     #[test]
     fn torus_knot_volume_is_tube_area_times_length() {
         let (r, t, p, q) = (2.0f32, 0.15f32, 2u32, 3u32);
-        let m = TorusKnotGeometry {
-            radius: r,
-            tube: t,
-            tubular_segments: 1024,
-            radial_segments: 48,
-            p,
-            q,
-        }
-        .mesh();
+        let m = TorusKnotGeometry { radius: r, tube: t, tubular_segments: 1024, radial_segments: 48, p, q }.mesh();
         // Curve length by fine sampling.
         let (pf, qf, rf) = (p as f64, q as f64, r as f64);
         let steps = 200_000;
@@ -1778,181 +1429,39 @@ mod tests {
     #[test]
     fn validate_refuses_bad_sizes() {
         for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
-            let m = refused(
-                PlaneGeometry {
-                    width: bad,
-                    ..Default::default()
-                },
-                "width",
-            );
+            let m = refused(PlaneGeometry { width: bad, ..Default::default() }, "width");
             assert!(m.contains("finite"), "{m}");
-            refused(
-                BoxGeometry {
-                    depth: bad,
-                    ..Default::default()
-                },
-                "depth",
-            );
-            refused(
-                SphereGeometry {
-                    radius: bad,
-                    ..Default::default()
-                },
-                "radius",
-            );
-            refused(
-                SphereGeometry {
-                    theta_length: bad,
-                    ..Default::default()
-                },
-                "theta_length",
-            );
-            refused(
-                CylinderGeometry {
-                    theta_start: bad,
-                    ..Default::default()
-                },
-                "theta_start",
-            );
-            refused(
-                TorusGeometry {
-                    arc: bad,
-                    ..Default::default()
-                },
-                "arc",
-            );
-            refused(
-                TorusKnotGeometry {
-                    tube: bad,
-                    ..Default::default()
-                },
-                "tube",
-            );
+            refused(BoxGeometry { depth: bad, ..Default::default() }, "depth");
+            refused(SphereGeometry { radius: bad, ..Default::default() }, "radius");
+            refused(SphereGeometry { theta_length: bad, ..Default::default() }, "theta_length");
+            refused(CylinderGeometry { theta_start: bad, ..Default::default() }, "theta_start");
+            refused(TorusGeometry { arc: bad, ..Default::default() }, "arc");
+            refused(TorusKnotGeometry { tube: bad, ..Default::default() }, "tube");
         }
-        let m = refused(
-            PlaneGeometry {
-                height: -1.0,
-                ..Default::default()
-            },
-            "height",
-        );
+        let m = refused(PlaneGeometry { height: -1.0, ..Default::default() }, "height");
         assert!(m.contains("negative"), "{m}");
-        refused(
-            BoxGeometry {
-                width: -0.5,
-                ..Default::default()
-            },
-            "width",
-        );
-        refused(
-            SphereGeometry {
-                radius: -1.0,
-                ..Default::default()
-            },
-            "radius",
-        );
-        refused(
-            SphereGeometry {
-                radius: 0.0,
-                ..Default::default()
-            },
-            "radius",
-        );
-        refused(
-            CylinderGeometry {
-                radius_top: -1.0,
-                ..Default::default()
-            },
-            "radius_top",
-        );
-        refused(
-            CylinderGeometry {
-                radius_bottom: -1.0,
-                ..Default::default()
-            },
-            "radius_bottom",
-        );
-        refused(
-            CylinderGeometry {
-                height: 0.0,
-                ..Default::default()
-            },
-            "height",
-        );
-        refused(
-            CylinderGeometry {
-                radius_top: 0.0,
-                radius_bottom: 0.0,
-                ..Default::default()
-            },
-            "radius_bottom",
-        );
-        refused(
-            TorusGeometry {
-                tube: 0.0,
-                ..Default::default()
-            },
-            "tube",
-        );
-        refused(
-            TorusGeometry {
-                radius: -2.0,
-                ..Default::default()
-            },
-            "radius",
-        );
-        refused(
-            TorusKnotGeometry {
-                radius: 0.0,
-                ..Default::default()
-            },
-            "radius",
-        );
-        refused(
-            BoxGeometry {
-                width: 0.0,
-                depth: 0.0,
-                ..Default::default()
-            },
-            "depth",
-        );
+        refused(BoxGeometry { width: -0.5, ..Default::default() }, "width");
+        refused(SphereGeometry { radius: -1.0, ..Default::default() }, "radius");
+        refused(SphereGeometry { radius: 0.0, ..Default::default() }, "radius");
+        refused(CylinderGeometry { radius_top: -1.0, ..Default::default() }, "radius_top");
+        refused(CylinderGeometry { radius_bottom: -1.0, ..Default::default() }, "radius_bottom");
+        refused(CylinderGeometry { height: 0.0, ..Default::default() }, "height");
+        refused(CylinderGeometry { radius_top: 0.0, radius_bottom: 0.0, ..Default::default() }, "radius_bottom");
+        refused(TorusGeometry { tube: 0.0, ..Default::default() }, "tube");
+        refused(TorusGeometry { radius: -2.0, ..Default::default() }, "radius");
+        refused(TorusKnotGeometry { radius: 0.0, ..Default::default() }, "radius");
+        refused(BoxGeometry { width: 0.0, depth: 0.0, ..Default::default() }, "depth");
     }
 
     #[test]
     fn validate_accepts_what_three_js_allows() {
         let ok: [Primitive; 6] = [
-            CylinderGeometry {
-                radius_top: 0.0,
-                ..Default::default()
-            }
-            .into(),
-            CylinderGeometry {
-                radius_bottom: 0.0,
-                open_ended: true,
-                ..Default::default()
-            }
-            .into(),
-            TorusGeometry {
-                radius: 0.0,
-                ..Default::default()
-            }
-            .into(),
-            BoxGeometry {
-                height: 0.0,
-                ..Default::default()
-            }
-            .into(),
-            SphereGeometry {
-                width_segments: 0,
-                height_segments: 0,
-                ..Default::default()
-            }
-            .into(),
-            TorusKnotGeometry {
-                q: 0,
-                ..Default::default()
-            }
-            .into(),
+            CylinderGeometry { radius_top: 0.0, ..Default::default() }.into(),
+            CylinderGeometry { radius_bottom: 0.0, open_ended: true, ..Default::default() }.into(),
+            TorusGeometry { radius: 0.0, ..Default::default() }.into(),
+            BoxGeometry { height: 0.0, ..Default::default() }.into(),
+            SphereGeometry { width_segments: 0, height_segments: 0, ..Default::default() }.into(),
+            TorusKnotGeometry { q: 0, ..Default::default() }.into(),
         ];
         for p in ok {
             p.validate().unwrap();
@@ -1962,106 +1471,29 @@ mod tests {
 
     #[test]
     fn validate_refuses_zero_segments() {
-        refused(
-            PlaneGeometry {
-                width_segments: 0,
-                ..Default::default()
-            },
-            "width_segments",
-        );
-        refused(
-            PlaneGeometry {
-                height_segments: 0,
-                ..Default::default()
-            },
-            "height_segments",
-        );
+        refused(PlaneGeometry { width_segments: 0, ..Default::default() }, "width_segments");
+        refused(PlaneGeometry { height_segments: 0, ..Default::default() }, "height_segments");
         for (b, name) in [
-            (
-                BoxGeometry {
-                    width_segments: 0,
-                    ..Default::default()
-                },
-                "width_segments",
-            ),
-            (
-                BoxGeometry {
-                    height_segments: 0,
-                    ..Default::default()
-                },
-                "height_segments",
-            ),
-            (
-                BoxGeometry {
-                    depth_segments: 0,
-                    ..Default::default()
-                },
-                "depth_segments",
-            ),
+            (BoxGeometry { width_segments: 0, ..Default::default() }, "width_segments"),
+            (BoxGeometry { height_segments: 0, ..Default::default() }, "height_segments"),
+            (BoxGeometry { depth_segments: 0, ..Default::default() }, "depth_segments"),
         ] {
             refused(b, name);
         }
-        refused(
-            CylinderGeometry {
-                radial_segments: 0,
-                ..Default::default()
-            },
-            "radial_segments",
-        );
-        refused(
-            CylinderGeometry {
-                height_segments: 0,
-                ..Default::default()
-            },
-            "height_segments",
-        );
-        refused(
-            TorusGeometry {
-                radial_segments: 1,
-                ..Default::default()
-            },
-            "radial_segments",
-        );
-        refused(
-            TorusGeometry {
-                tubular_segments: 0,
-                ..Default::default()
-            },
-            "tubular_segments",
-        );
-        refused(
-            TorusKnotGeometry {
-                tubular_segments: 1,
-                ..Default::default()
-            },
-            "tubular_segments",
-        );
-        refused(
-            TorusKnotGeometry {
-                radial_segments: 0,
-                ..Default::default()
-            },
-            "radial_segments",
-        );
-        refused(
-            TorusKnotGeometry {
-                p: 0,
-                ..Default::default()
-            },
-            "p",
-        );
+        refused(CylinderGeometry { radial_segments: 0, ..Default::default() }, "radial_segments");
+        refused(CylinderGeometry { height_segments: 0, ..Default::default() }, "height_segments");
+        refused(TorusGeometry { radial_segments: 1, ..Default::default() }, "radial_segments");
+        refused(TorusGeometry { tubular_segments: 0, ..Default::default() }, "tubular_segments");
+        refused(TorusKnotGeometry { tubular_segments: 1, ..Default::default() }, "tubular_segments");
+        refused(TorusKnotGeometry { radial_segments: 0, ..Default::default() }, "radial_segments");
+        refused(TorusKnotGeometry { p: 0, ..Default::default() }, "p");
     }
 
     #[test]
     fn validate_refuses_huge_meshes_before_allocating() {
         let huge: [(Primitive, &str); 6] = [
             (
-                PlaneGeometry {
-                    width_segments: u32::MAX,
-                    height_segments: u32::MAX,
-                    ..Default::default()
-                }
-                .into(),
+                PlaneGeometry { width_segments: u32::MAX, height_segments: u32::MAX, ..Default::default() }.into(),
                 "width_segments",
             ),
             (
@@ -2075,37 +1507,13 @@ mod tests {
                 "depth_segments",
             ),
             (
-                SphereGeometry {
-                    width_segments: 4000,
-                    height_segments: 2001,
-                    ..Default::default()
-                }
-                .into(),
+                SphereGeometry { width_segments: 4000, height_segments: 2001, ..Default::default() }.into(),
                 "height_segments",
             ),
+            (CylinderGeometry { radial_segments: 8_000_000, ..Default::default() }.into(), "radial_segments"),
+            (TorusGeometry { tubular_segments: u32::MAX, ..Default::default() }.into(), "tubular_segments"),
             (
-                CylinderGeometry {
-                    radial_segments: 8_000_000,
-                    ..Default::default()
-                }
-                .into(),
-                "radial_segments",
-            ),
-            (
-                TorusGeometry {
-                    tubular_segments: u32::MAX,
-                    ..Default::default()
-                }
-                .into(),
-                "tubular_segments",
-            ),
-            (
-                TorusKnotGeometry {
-                    tubular_segments: 1_000_001,
-                    radial_segments: 8,
-                    ..Default::default()
-                }
-                .into(),
+                TorusKnotGeometry { tubular_segments: 1_000_001, radial_segments: 8, ..Default::default() }.into(),
                 "tubular_segments",
             ),
         ];
@@ -2114,20 +1522,8 @@ mod tests {
             assert!(message.contains("16 million"), "{message}");
         }
         // Just under the limit is accepted (but not built here).
-        PlaneGeometry {
-            width_segments: 4000,
-            height_segments: 2000,
-            ..Default::default()
-        }
-        .validate()
-        .unwrap();
-        TorusKnotGeometry {
-            tubular_segments: 1_000_000,
-            radial_segments: 8,
-            ..Default::default()
-        }
-        .validate()
-        .unwrap();
+        PlaneGeometry { width_segments: 4000, height_segments: 2000, ..Default::default() }.validate().unwrap();
+        TorusKnotGeometry { tubular_segments: 1_000_000, radial_segments: 8, ..Default::default() }.validate().unwrap();
     }
 
     #[test]
@@ -2147,14 +1543,8 @@ mod tests {
             check_well_formed(&m);
             assert_eq!(check_winding(&m), m.triangle_count(), "{name}");
         }
-        assert_eq!(
-            Primitive::Sphere(SphereGeometry::default()).mesh(),
-            SphereGeometry::default().mesh()
-        );
-        let e = err_of(SphereGeometry {
-            radius: -1.0,
-            ..Default::default()
-        });
+        assert_eq!(Primitive::Sphere(SphereGeometry::default()).mesh(), SphereGeometry::default().mesh());
+        let e = err_of(SphereGeometry { radius: -1.0, ..Default::default() });
         assert!(e.to_string().starts_with("SphereGeometry.radius:"), "{e}");
     }
 }

@@ -209,7 +209,11 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions) -> Frame {
         normal: passes.normal.then(|| vec![Vec3::ZERO; n]),
         object_id: passes.object_id.then(|| vec![0; n]),
         albedo: passes.albedo.then(|| vec![Vec3::ZERO; n]),
-        stats: RenderStats { input_triangles: draw.len(), raster_triangles: raster_tris.len(), tiles: bins.tile_count() },
+        stats: RenderStats {
+            input_triangles: draw.len(),
+            raster_triangles: raster_tris.len(),
+            tiles: bins.tile_count(),
+        },
     };
     for (tile, out) in tiles.into_iter().enumerate() {
         let tx = tile as u32 % bins.tiles_x;

@@ -100,11 +100,7 @@ pub struct Transform {
 
 impl Default for Transform {
     fn default() -> Self {
-        Transform {
-            position: Vec3::ZERO,
-            rotation: Vec3::ZERO,
-            scale: Vec3::ONE,
-        }
+        Transform { position: Vec3::ZERO, rotation: Vec3::ZERO, scale: Vec3::ONE }
     }
 }
 
@@ -133,12 +129,25 @@ pub struct Object {
 pub enum LightKind {
     Ambient,
     /// Sky colour is the light's `color`; the sky direction is the normalised position.
-    Hemisphere { ground_color: Vec3 },
-    Directional { target: Vec3 },
+    Hemisphere {
+        ground_color: Vec3,
+    },
+    Directional {
+        target: Vec3,
+    },
     /// `distance` 0 means no cut-off.
-    Point { distance: f32, decay: f32 },
+    Point {
+        distance: f32,
+        decay: f32,
+    },
     /// `angle` in radians (cone half-angle), `penumbra` in [0, 1].
-    Spot { target: Vec3, angle: f32, penumbra: f32, distance: f32, decay: f32 },
+    Spot {
+        target: Vec3,
+        angle: f32,
+        penumbra: f32,
+        distance: f32,
+        decay: f32,
+    },
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -181,15 +181,7 @@ pub fn setup_triangle(
         None => affine_planes(screen, [sub[0].bary, sub[1].bary, sub[2].bary]),
     };
     Some((
-        RasterTriangle {
-            x,
-            y,
-            min_x,
-            min_y,
-            max_x,
-            max_y,
-            depth_plane: dp,
-        },
+        RasterTriangle { x, y, min_x, min_y, max_x, max_y, depth_plane: dp },
         ShadeTriangle { object, vertices, planes, front_facing },
     ))
 }

@@ -18,8 +18,16 @@ pub struct Hemisphere {
 /// A light that arrives from one direction at a point (it can cast shadows).
 #[derive(Clone, Copy, Debug)]
 pub enum DirectLight {
-    Directional { to_light: Vec3, color: Vec3 },
-    Point { position: Vec3, color: Vec3, distance: f32, decay: f32 },
+    Directional {
+        to_light: Vec3,
+        color: Vec3,
+    },
+    Point {
+        position: Vec3,
+        color: Vec3,
+        distance: f32,
+        decay: f32,
+    },
     Spot {
         position: Vec3,
         /// Unit vector from the target towards the light (three.js `spotLight.direction`).

@@ -92,8 +92,8 @@ impl ShadeContext<'_> {
                     let irradiance = incident.color * dot_nl;
                     direct_diffuse += irradiance * brdf_lambert(diffuse);
                     if phong {
-                        direct_specular +=
-                            irradiance * brdf_blinn_phong(incident.to_light, view_dir, normal, material.specular, shininess);
+                        direct_specular += irradiance
+                            * brdf_blinn_phong(incident.to_light, view_dir, normal, material.specular, shininess);
                     }
                 }
                 let indirect = self.lights.indirect_irradiance(normal) * brdf_lambert(diffuse);

@@ -19,11 +19,7 @@ impl MipLevel {
     /// Wraps a texel buffer; the caller guarantees `texels.len() == width * height`.
     pub(crate) fn new(width: u32, height: u32, texels: Vec<Vec4>) -> Self {
         debug_assert_eq!(texels.len(), width as usize * height as usize);
-        MipLevel {
-            width,
-            height,
-            texels,
-        }
+        MipLevel { width, height, texels }
     }
 
     /// The texel in column `x`, row `y` counted from the top row.
@@ -123,11 +119,7 @@ fn axis_taps(n: usize, m: usize) -> Vec<Taps> {
                 let overlap = hi.min((j + 1) * m) - lo.max(j * m);
                 *w = (overlap as f64 / n as f64) as f32;
             }
-            Taps {
-                first,
-                count: last - first + 1,
-                weights,
-            }
+            Taps { first, count: last - first + 1, weights }
         })
         .collect()
 }
@@ -161,15 +153,9 @@ fn downsample(src: &MipLevel) -> MipLevel {
         }
     };
     if dw * dh >= PARALLEL_TEXELS {
-        texels
-            .par_chunks_mut(dw)
-            .enumerate()
-            .for_each(|(y, row)| fill_row(y, row));
+        texels.par_chunks_mut(dw).enumerate().for_each(|(y, row)| fill_row(y, row));
     } else {
-        texels
-            .chunks_mut(dw)
-            .enumerate()
-            .for_each(|(y, row)| fill_row(y, row));
+        texels.chunks_mut(dw).enumerate().for_each(|(y, row)| fill_row(y, row));
     }
     MipLevel::new(dw as u32, dh as u32, texels)
 }
@@ -193,11 +179,7 @@ mod tests {
     use super::*;
 
     fn level_from_r(width: u32, height: u32, r: &[f32]) -> MipLevel {
-        MipLevel::new(
-            width,
-            height,
-            r.iter().map(|&v| Vec4::new(v, 0.0, 0.0, 1.0)).collect(),
-        )
+        MipLevel::new(width, height, r.iter().map(|&v| Vec4::new(v, 0.0, 0.0, 1.0)).collect())
     }
 
     fn reds(level: &MipLevel) -> Vec<f32> {

@@ -29,12 +29,7 @@ pub enum TextureError {
     #[error("texture size {width}x{height} exceeds the maximum of {max} texels per side")]
     TooLarge { width: u32, height: u32, max: u32 },
     #[error("texture {width}x{height} needs {expected} values but was given {actual}")]
-    BufferLength {
-        width: u32,
-        height: u32,
-        expected: usize,
-        actual: usize,
-    },
+    BufferLength { width: u32, height: u32, expected: usize, actual: usize },
 }
 
 /// An image with its mip chain, ready to sample. Texels are linear RGBA f32.
@@ -55,20 +50,10 @@ impl Texture {
     /// decoders give it. With [`ColorSpace::Srgb`] the colour channels are
     /// decoded to linear before the mips are built (alpha is always linear),
     /// as WebGL does for `SRGB8_ALPHA8` uploads.
-    pub fn from_rgba8(
-        width: u32,
-        height: u32,
-        rgba: &[u8],
-        color_space: ColorSpace,
-    ) -> Result<Texture, TextureError> {
+    pub fn from_rgba8(width: u32, height: u32, rgba: &[u8], color_space: ColorSpace) -> Result<Texture, TextureError> {
         let expected = check_size(width, height)? * 4;
         if rgba.len() != expected {
-            return Err(TextureError::BufferLength {
-                width,
-                height,
-                expected,
-                actual: rgba.len(),
-            });
+            return Err(TextureError::BufferLength { width, height, expected, actual: rgba.len() });
         }
         let mut table = [0.0f32; 256];
         for (code, out) in table.iter_mut().enumerate() {
@@ -80,42 +65,23 @@ impl Texture {
         }
         let texels = rgba
             .chunks_exact(4)
-            .map(|p| {
-                Vec4::new(
-                    table[p[0] as usize],
-                    table[p[1] as usize],
-                    table[p[2] as usize],
-                    alpha[p[3] as usize],
-                )
-            })
+            .map(|p| Vec4::new(table[p[0] as usize], table[p[1] as usize], table[p[2] as usize], alpha[p[3] as usize]))
             .collect();
         Ok(Self::from_level(MipLevel::new(width, height, texels)))
     }
 
     /// Makes a texture from linear RGBA texels, row 0 = the image's top row.
-    pub fn from_linear_rgba(
-        width: u32,
-        height: u32,
-        texels: Vec<Vec4>,
-    ) -> Result<Texture, TextureError> {
+    pub fn from_linear_rgba(width: u32, height: u32, texels: Vec<Vec4>) -> Result<Texture, TextureError> {
         let expected = check_size(width, height)?;
         if texels.len() != expected {
-            return Err(TextureError::BufferLength {
-                width,
-                height,
-                expected,
-                actual: texels.len(),
-            });
+            return Err(TextureError::BufferLength { width, height, expected, actual: texels.len() });
         }
         Ok(Self::from_level(MipLevel::new(width, height, texels)))
     }
 
     fn from_level(base: MipLevel) -> Texture {
         let size = Vec2::new(base.width as f32, base.height as f32);
-        Texture {
-            levels: mip::build_chain(base),
-            size,
-        }
+        Texture { levels: mip::build_chain(base), size }
     }
 
     /// Width of level 0 in texels.
@@ -255,18 +221,10 @@ impl Texture {
         px: f32,
         py: f32,
     ) -> Vec4 {
-        let (p_max, p_min, major) = if px >= py {
-            (px, py, duv_dx)
-        } else {
-            (py, px, duv_dy)
-        };
+        let (p_max, p_min, major) = if px >= py { (px, py, duv_dx) } else { (py, px, duv_dy) };
         // p_max > 1 here; a zero or NaN minor axis means "as anisotropic as allowed".
         let ratio = (p_max / p_min).ceil();
-        let n = if ratio.is_nan() {
-            max_aniso
-        } else {
-            ratio.min(max_aniso as f32) as u32
-        };
+        let n = if ratio.is_nan() { max_aniso } else { ratio.min(max_aniso as f32) as u32 };
         if n <= 1 {
             return self.between_levels(p_max.log2(), sampler, true, uv);
         }
@@ -291,11 +249,7 @@ const UV_LIMIT: f32 = (1u32 << 24) as f32;
 fn sanitize_uv(uv: Vec2) -> Vec2 {
     #[inline]
     fn one(x: f32) -> f32 {
-        if x.is_nan() {
-            0.0
-        } else {
-            x.clamp(-UV_LIMIT, UV_LIMIT)
-        }
+        if x.is_nan() { 0.0 } else { x.clamp(-UV_LIMIT, UV_LIMIT) }
     }
     Vec2::new(one(uv.x), one(uv.y))
 }
@@ -306,11 +260,7 @@ fn check_size(width: u32, height: u32) -> Result<usize, TextureError> {
         return Err(TextureError::ZeroSize { width, height });
     }
     if width > Texture::MAX_SIZE || height > Texture::MAX_SIZE {
-        return Err(TextureError::TooLarge {
-            width,
-            height,
-            max: Texture::MAX_SIZE,
-        });
+        return Err(TextureError::TooLarge { width, height, max: Texture::MAX_SIZE });
     }
     Ok(width as usize * height as usize)
 }
@@ -327,11 +277,7 @@ pub struct TextureMap {
 impl TextureMap {
     /// A map with three.js's default sampler and no uv transform.
     pub fn new(texture: Arc<Texture>) -> Self {
-        TextureMap {
-            texture,
-            sampler: Sampler::default(),
-            transform: UvTransform::default(),
-        }
+        TextureMap { texture, sampler: Sampler::default(), transform: UvTransform::default() }
     }
 
     /// Samples at mesh uv: the uv transform maps the point, and its linear

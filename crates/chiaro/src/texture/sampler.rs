@@ -53,10 +53,7 @@ impl MinFilter {
     /// Whether texels within a level are blended bilinearly.
     #[inline]
     pub(crate) fn is_linear_within_level(self) -> bool {
-        matches!(
-            self,
-            MinFilter::Linear | MinFilter::LinearMipmapNearest | MinFilter::LinearMipmapLinear
-        )
+        matches!(self, MinFilter::Linear | MinFilter::LinearMipmapNearest | MinFilter::LinearMipmapLinear)
     }
 }
 
@@ -95,11 +92,7 @@ impl Sampler {
 
     /// A sampler with the same filters wrapping `wrap` on both axes.
     pub fn with_wrap(self, wrap: Wrap) -> Self {
-        Sampler {
-            wrap_s: wrap,
-            wrap_t: wrap,
-            ..self
-        }
+        Sampler { wrap_s: wrap, wrap_t: wrap, ..self }
     }
 
     /// `anisotropy` clamped to 1..=16.
@@ -146,17 +139,11 @@ mod tests {
     fn wrap_indices_by_hand() {
         // Size 4: indices -5..=8.
         let idx: Vec<i64> = (-5..=8).collect();
-        let repeat: Vec<usize> = idx
-            .iter()
-            .map(|&i| wrap_index(i, 4, Wrap::Repeat))
-            .collect();
+        let repeat: Vec<usize> = idx.iter().map(|&i| wrap_index(i, 4, Wrap::Repeat)).collect();
         assert_eq!(repeat, [3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0]);
         let clamp: Vec<usize> = idx.iter().map(|&i| wrap_index(i, 4, Wrap::Clamp)).collect();
         assert_eq!(clamp, [0, 0, 0, 0, 0, 0, 1, 2, 3, 3, 3, 3, 3, 3]);
-        let mirror: Vec<usize> = idx
-            .iter()
-            .map(|&i| wrap_index(i, 4, Wrap::Mirror))
-            .collect();
+        let mirror: Vec<usize> = idx.iter().map(|&i| wrap_index(i, 4, Wrap::Mirror)).collect();
         // ... 3 2 1 0 | 0 1 2 3 | 3 2 1 0 | 0 ...
         assert_eq!(mirror, [3, 3, 2, 1, 0, 0, 1, 2, 3, 3, 2, 1, 0, 0]);
     }

@@ -13,26 +13,19 @@ fn grey(width: u32, height: u32, values: &[f32]) -> Texture {
 
 /// Deterministic pseudo-random texel values in [0, 1).
 fn hashed(width: u32, height: u32) -> Texture {
-    let values: Vec<f32> = (0..width as u64 * height as u64)
-        .map(|i| ((i * 2_654_435_761) % 1000) as f32 / 1000.0)
-        .collect();
+    let values: Vec<f32> =
+        (0..width as u64 * height as u64).map(|i| ((i * 2_654_435_761) % 1000) as f32 / 1000.0).collect();
     grey(width, height, &values)
 }
 
 /// 1-texel checker: white where x + y is even.
 fn checker(size: u32) -> Texture {
-    let values: Vec<f32> = (0..size * size)
-        .map(|i| ((i % size + i / size + 1) % 2) as f32)
-        .collect();
+    let values: Vec<f32> = (0..size * size).map(|i| ((i % size + i / size + 1) % 2) as f32).collect();
     grey(size, size, &values)
 }
 
 fn sampler(mag: MagFilter, min: MinFilter) -> Sampler {
-    Sampler {
-        mag_filter: mag,
-        min_filter: min,
-        ..Sampler::default()
-    }
+    Sampler { mag_filter: mag, min_filter: min, ..Sampler::default() }
 }
 
 fn r(tex: &Texture, s: &Sampler, u: f32, v: f32) -> f32 {
@@ -45,10 +38,7 @@ fn assert_close(got: f32, want: f32, what: &str) {
 
 /// uv of the centre of texel (x, y), y counted from the top row, in a w x h level.
 fn texel_centre(x: u32, y: u32, w: u32, h: u32) -> Vec2 {
-    Vec2::new(
-        (x as f32 + 0.5) / w as f32,
-        1.0 - (y as f32 + 0.5) / h as f32,
-    )
+    Vec2::new((x as f32 + 0.5) / w as f32, 1.0 - (y as f32 + 0.5) / h as f32)
 }
 
 // Top row [0, 1], bottom row [2, 3].
@@ -93,14 +83,8 @@ fn rgba8_row_zero_is_top() {
     let rgba = [255, 0, 0, 255, 0, 255, 0, 255];
     let t = Texture::from_rgba8(1, 2, &rgba, ColorSpace::Srgb).unwrap();
     let s = sampler(MagFilter::Nearest, MinFilter::Nearest);
-    assert_eq!(
-        t.sample(&s, Vec2::new(0.5, 0.25), Z, Z),
-        Vec4::new(0.0, 1.0, 0.0, 1.0)
-    );
-    assert_eq!(
-        t.sample(&s, Vec2::new(0.5, 0.75), Z, Z),
-        Vec4::new(1.0, 0.0, 0.0, 1.0)
-    );
+    assert_eq!(t.sample(&s, Vec2::new(0.5, 0.25), Z, Z), Vec4::new(0.0, 1.0, 0.0, 1.0));
+    assert_eq!(t.sample(&s, Vec2::new(0.5, 0.75), Z, Z), Vec4::new(1.0, 0.0, 0.0, 1.0));
 }
 
 #[test]
@@ -137,21 +121,10 @@ fn wrap_modes_along_v_count_from_the_bottom() {
     let t = grey(1, 4, &[0.0, 1.0, 2.0, 3.0]);
     let nearest = sampler(MagFilter::Nearest, MinFilter::Nearest);
     // v -> floor(4v) from the bottom: -0.125 -> -1, 1.125 -> 4.
-    let cases = [
-        (Wrap::Repeat, [0.0, 3.0]),
-        (Wrap::Clamp, [3.0, 0.0]),
-        (Wrap::Mirror, [3.0, 0.0]),
-    ];
+    let cases = [(Wrap::Repeat, [0.0, 3.0]), (Wrap::Clamp, [3.0, 0.0]), (Wrap::Mirror, [3.0, 0.0])];
     for (wrap, want) in cases {
-        let s = Sampler {
-            wrap_t: wrap,
-            ..nearest
-        };
-        assert_eq!(
-            [r(&t, &s, 0.5, -0.125), r(&t, &s, 0.5, 1.125)],
-            want,
-            "{wrap:?}"
-        );
+        let s = Sampler { wrap_t: wrap, ..nearest };
+        assert_eq!([r(&t, &s, 0.5, -0.125), r(&t, &s, 0.5, 1.125)], want, "{wrap:?}");
     }
 }
 
@@ -159,9 +132,7 @@ fn wrap_modes_along_v_count_from_the_bottom() {
 fn mip_chain_of_checker_averages_to_mean() {
     let t = checker(4);
     assert_eq!(t.level_count(), 3);
-    let sizes: Vec<(u32, u32)> = (0..3)
-        .map(|i| (t.level(i).width, t.level(i).height))
-        .collect();
+    let sizes: Vec<(u32, u32)> = (0..3).map(|i| (t.level(i).width, t.level(i).height)).collect();
     assert_eq!(sizes, [(4, 4), (2, 2), (1, 1)]);
     for level in 1..3 {
         for texel in t.level(level).texels() {
@@ -182,11 +153,7 @@ fn odd_mip_preserves_mean() {
     let t = grey(5, 3, &values);
     assert_eq!(t.level_count(), 3);
     let l1 = t.level(1);
-    assert_close(
-        (l1.texel(0, 0).x + l1.texel(1, 0).x) / 2.0,
-        mean,
-        "5x3 level 1 mean",
-    );
+    assert_close((l1.texel(0, 0).x + l1.texel(1, 0).x) / 2.0, mean, "5x3 level 1 mean");
     assert_close(t.level(2).texel(0, 0).x, mean, "5x3 level 2 mean");
 }
 
@@ -214,28 +181,12 @@ fn srgb_is_decoded_before_filtering() {
 fn lod_counts_texels_per_pixel() {
     let t = hashed(64, 64);
     let texels = |n: f32| n / 64.0;
-    assert_eq!(
-        t.lod(Vec2::new(texels(1.0), 0.0), Vec2::new(0.0, texels(1.0))),
-        0.0
-    );
-    assert_eq!(
-        t.lod(Vec2::new(texels(2.0), 0.0), Vec2::new(0.0, texels(2.0))),
-        1.0
-    );
-    assert_eq!(
-        t.lod(Vec2::new(texels(4.0), 0.0), Vec2::new(0.0, texels(4.0))),
-        2.0
-    );
+    assert_eq!(t.lod(Vec2::new(texels(1.0), 0.0), Vec2::new(0.0, texels(1.0))), 0.0);
+    assert_eq!(t.lod(Vec2::new(texels(2.0), 0.0), Vec2::new(0.0, texels(2.0))), 1.0);
+    assert_eq!(t.lod(Vec2::new(texels(4.0), 0.0), Vec2::new(0.0, texels(4.0))), 2.0);
     // The larger axis wins; lengths are Euclidean: |(3, 4)| = 5 texels.
-    assert_eq!(
-        t.lod(Vec2::new(texels(1.0), 0.0), Vec2::new(0.0, texels(4.0))),
-        2.0
-    );
-    assert_close(
-        t.lod(Vec2::new(texels(3.0), texels(4.0)), Z),
-        5f32.log2(),
-        "diagonal",
-    );
+    assert_eq!(t.lod(Vec2::new(texels(1.0), 0.0), Vec2::new(0.0, texels(4.0))), 2.0);
+    assert_close(t.lod(Vec2::new(texels(3.0), texels(4.0)), Z), 5f32.log2(), "diagonal");
     // Non-square textures scale each axis by its own size.
     let wide = hashed(64, 16);
     assert_eq!(wide.lod(Z, Vec2::new(0.0, 4.0 / 16.0)), 2.0);
@@ -247,8 +198,7 @@ fn sample_reads_the_level_lod_selects() {
     let t = hashed(64, 64);
     // Level 1 is the 2x2 mean of level 0, computed directly here.
     let l0 = t.level(0);
-    let want =
-        (l0.texel(10, 6).x + l0.texel(11, 6).x + l0.texel(10, 7).x + l0.texel(11, 7).x) / 4.0;
+    let want = (l0.texel(10, 6).x + l0.texel(11, 6).x + l0.texel(10, 7).x + l0.texel(11, 7).x) / 4.0;
     assert_close(t.level(1).texel(5, 3).x, want, "level 1 texel");
 
     let filters = [
@@ -262,14 +212,7 @@ fn sample_reads_the_level_lod_selects() {
             let scale = (1u32 << level) as f32 / 64.0;
             let w = 64 >> level;
             let (x, y) = (w / 3, w / 2 + 1);
-            let got = t
-                .sample(
-                    &s,
-                    texel_centre(x, y, w, w),
-                    Vec2::new(scale, 0.0),
-                    Vec2::new(0.0, scale),
-                )
-                .x;
+            let got = t.sample(&s, texel_centre(x, y, w, w), Vec2::new(scale, 0.0), Vec2::new(0.0, scale)).x;
             let want = t.level(level as usize).texel(x, y).x;
             assert_close(got, want, &format!("{s:?} level {level}"));
         }
@@ -321,11 +264,7 @@ fn non_mipmapped_min_filters_use_level_zero() {
         assert_eq!(t.sample(&s, uv, d, Z).x, 1.0, "{min:?}");
     }
     // Trilinear at λ = 3 reads the uniform grey level 3.
-    assert_close(
-        t.sample(&Sampler::default(), uv, d, Z).x,
-        0.5,
-        "trilinear λ=3",
-    );
+    assert_close(t.sample(&Sampler::default(), uv, d, Z).x, 0.5, "trilinear λ=3");
 }
 
 /// 64x64 horizontal stripes one texel tall: rows with even index (from the top) white.
@@ -347,10 +286,7 @@ fn anisotropic_keeps_contrast_across_the_minor_axis() {
     assert_close(t.sample(&tri, white, dx, dy).x, 0.5, "trilinear white row");
     assert_close(t.sample(&tri, black, dx, dy).x, 0.5, "trilinear black row");
     // 16x anisotropic: N = 8 probes at λ = log2(8/8) = 0, along the stripes.
-    let aniso = Sampler {
-        anisotropy: 16,
-        ..Sampler::default()
-    };
+    let aniso = Sampler { anisotropy: 16, ..Sampler::default() };
     assert_close(t.sample(&aniso, white, dx, dy).x, 1.0, "aniso white row");
     assert_close(t.sample(&aniso, black, dx, dy).x, 0.0, "aniso black row");
     // Same footprint with dx and dy swapped roles (major axis along y).
@@ -360,43 +296,22 @@ fn anisotropic_keeps_contrast_across_the_minor_axis() {
     };
     let v_white = texel_centre(10, 31, 64, 64);
     let (dx_r, dy_r) = (Vec2::new(1.0 / 64.0, 0.0), Vec2::new(0.0, 8.0 / 64.0));
-    assert_close(
-        t_rot.sample(&aniso, v_white, dx_r, dy_r).x,
-        1.0,
-        "aniso columns",
-    );
+    assert_close(t_rot.sample(&aniso, v_white, dx_r, dy_r).x, 1.0, "aniso columns");
     // Capped at 4 probes: λ = log2(8/4) = 1, level 1 of 1-texel stripes is grey.
-    let aniso4 = Sampler {
-        anisotropy: 4,
-        ..Sampler::default()
-    };
+    let aniso4 = Sampler { anisotropy: 4, ..Sampler::default() };
     assert_close(t.sample(&aniso4, white, dx, dy).x, 0.5, "aniso 4");
     // Anisotropy needs LinearMipmapLinear.
-    let lmn = Sampler {
-        anisotropy: 16,
-        min_filter: MinFilter::LinearMipmapNearest,
-        ..Sampler::default()
-    };
-    assert_close(
-        t.sample(&lmn, white, dx, dy).x,
-        0.5,
-        "no aniso with mipmap-nearest",
-    );
+    let lmn = Sampler { anisotropy: 16, min_filter: MinFilter::LinearMipmapNearest, ..Sampler::default() };
+    assert_close(t.sample(&lmn, white, dx, dy).x, 0.5, "no aniso with mipmap-nearest");
 }
 
 #[test]
 fn anisotropic_on_an_isotropic_footprint_is_trilinear() {
     let t = hashed(64, 64);
-    let aniso = Sampler {
-        anisotropy: 16,
-        ..Sampler::default()
-    };
+    let aniso = Sampler { anisotropy: 16, ..Sampler::default() };
     let uv = Vec2::new(0.3, 0.6);
     let (dx, dy) = (Vec2::new(2.5 / 64.0, 0.0), Vec2::new(0.0, 2.5 / 64.0));
-    assert_eq!(
-        t.sample(&aniso, uv, dx, dy),
-        t.sample(&Sampler::default(), uv, dx, dy)
-    );
+    assert_eq!(t.sample(&aniso, uv, dx, dy), t.sample(&Sampler::default(), uv, dx, dy));
 }
 
 #[test]
@@ -406,17 +321,9 @@ fn anisotropic_probes_tile_the_major_axis() {
     // each a 50/50 blend, so the average is 0.5; a single probe would read 1.
     let values: Vec<f32> = (0..64 * 64).map(|i| ((i % 64 + 1) % 2) as f32).collect();
     let t = grey(64, 64, &values);
-    let aniso = Sampler {
-        anisotropy: 16,
-        ..Sampler::default()
-    };
+    let aniso = Sampler { anisotropy: 16, ..Sampler::default() };
     let uv = texel_centre(10, 5, 64, 64);
-    let got = t.sample(
-        &aniso,
-        uv,
-        Vec2::new(2.0 / 64.0, 0.0),
-        Vec2::new(0.0, 1.0 / 64.0),
-    );
+    let got = t.sample(&aniso, uv, Vec2::new(2.0 / 64.0, 0.0), Vec2::new(0.0, 1.0 / 64.0));
     assert_close(got.x, 0.5, "two probes");
 }
 
@@ -427,37 +334,20 @@ fn texture_map_applies_the_uv_transform() {
     let map = TextureMap {
         texture: tex.clone(),
         sampler,
-        transform: UvTransform {
-            repeat: Vec2::splat(2.0),
-            ..UvTransform::default()
-        },
+        transform: UvTransform { repeat: Vec2::splat(2.0), ..UvTransform::default() },
     };
-    let (uv, dx, dy) = (
-        Vec2::new(0.75, 0.3),
-        Vec2::new(0.1, 0.0),
-        Vec2::new(0.0, 0.05),
-    );
+    let (uv, dx, dy) = (Vec2::new(0.75, 0.3), Vec2::new(0.1, 0.0), Vec2::new(0.0, 0.05));
     let want = tex.sample(&sampler, Vec2::new(1.5, 0.6), dx * 2.0, dy * 2.0);
     assert_eq!(map.sample(uv, dx, dy), want);
     // Identity transform samples directly.
     let plain = TextureMap::new(tex.clone());
-    assert_eq!(
-        plain.sample(uv, dx, dy),
-        tex.sample(&Sampler::default(), uv, dx, dy)
-    );
+    assert_eq!(plain.sample(uv, dx, dy), tex.sample(&Sampler::default(), uv, dx, dy));
 }
 
 #[test]
 fn non_finite_inputs_give_finite_colours() {
     let t = hashed(16, 8);
-    let bad = [
-        f32::NAN,
-        f32::INFINITY,
-        f32::NEG_INFINITY,
-        1e30,
-        -1e30,
-        f32::MAX,
-    ];
+    let bad = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 1e30, -1e30, f32::MAX];
     let mut samplers = Vec::new();
     for min in [
         MinFilter::Nearest,
@@ -470,13 +360,7 @@ fn non_finite_inputs_give_finite_colours() {
         for mag in [MagFilter::Nearest, MagFilter::Linear] {
             for wrap in [Wrap::Repeat, Wrap::Clamp, Wrap::Mirror] {
                 for anisotropy in [0, 1, 16, 1000] {
-                    samplers.push(Sampler {
-                        wrap_s: wrap,
-                        wrap_t: wrap,
-                        mag_filter: mag,
-                        min_filter: min,
-                        anisotropy,
-                    });
+                    samplers.push(Sampler { wrap_s: wrap, wrap_t: wrap, mag_filter: mag, min_filter: min, anisotropy });
                 }
             }
         }
@@ -486,10 +370,7 @@ fn non_finite_inputs_give_finite_colours() {
             let uv = Vec2::new(x, 0.5);
             for d in [Z, Vec2::new(x, 0.0), Vec2::new(0.1, x), Vec2::splat(x)] {
                 assert!(t.sample(s, uv, d, Z).is_finite(), "{s:?} {x}");
-                assert!(
-                    t.sample(s, Vec2::splat(0.3), d, Vec2::new(0.01, 0.0))
-                        .is_finite()
-                );
+                assert!(t.sample(s, Vec2::splat(0.3), d, Vec2::new(0.01, 0.0)).is_finite());
                 assert!(t.sample(s, Vec2::new(0.5, x), Z, d).is_finite());
             }
         }
@@ -498,45 +379,19 @@ fn non_finite_inputs_give_finite_colours() {
 
 #[test]
 fn invalid_sizes_are_errors() {
-    assert_eq!(
-        Texture::from_rgba8(0, 4, &[], ColorSpace::Srgb),
-        Err(TextureError::ZeroSize {
-            width: 0,
-            height: 4
-        })
-    );
-    assert_eq!(
-        Texture::from_linear_rgba(3, 0, Vec::new()),
-        Err(TextureError::ZeroSize {
-            width: 3,
-            height: 0
-        })
-    );
+    assert_eq!(Texture::from_rgba8(0, 4, &[], ColorSpace::Srgb), Err(TextureError::ZeroSize { width: 0, height: 4 }));
+    assert_eq!(Texture::from_linear_rgba(3, 0, Vec::new()), Err(TextureError::ZeroSize { width: 3, height: 0 }));
     assert_eq!(
         Texture::from_rgba8(2, 2, &[0; 15], ColorSpace::Linear),
-        Err(TextureError::BufferLength {
-            width: 2,
-            height: 2,
-            expected: 16,
-            actual: 15
-        })
+        Err(TextureError::BufferLength { width: 2, height: 2, expected: 16, actual: 15 })
     );
     assert_eq!(
         Texture::from_linear_rgba(2, 2, vec![Vec4::ZERO; 5]),
-        Err(TextureError::BufferLength {
-            width: 2,
-            height: 2,
-            expected: 4,
-            actual: 5
-        })
+        Err(TextureError::BufferLength { width: 2, height: 2, expected: 4, actual: 5 })
     );
     assert_eq!(
         Texture::from_rgba8(16385, 1, &[], ColorSpace::Srgb),
-        Err(TextureError::TooLarge {
-            width: 16385,
-            height: 1,
-            max: 16384
-        })
+        Err(TextureError::TooLarge { width: 16385, height: 1, max: 16384 })
     );
     let err = Texture::from_linear_rgba(1, 16385, Vec::new()).unwrap_err();
     assert!(err.to_string().contains("16384"), "{err}");

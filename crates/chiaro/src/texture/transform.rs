@@ -21,12 +21,7 @@ pub struct UvTransform {
 impl Default for UvTransform {
     /// three.js `Texture` defaults: no offset, repeat 1, no rotation, center 0.
     fn default() -> Self {
-        UvTransform {
-            offset: Vec2::ZERO,
-            repeat: Vec2::ONE,
-            rotation: 0.0,
-            center: Vec2::ZERO,
-        }
+        UvTransform { offset: Vec2::ZERO, repeat: Vec2::ONE, rotation: 0.0, center: Vec2::ZERO }
     }
 }
 
@@ -46,19 +41,13 @@ impl UvTransform {
     /// Build it once per map when transforming many points.
     #[inline]
     pub fn matrix(&self) -> Affine2 {
-        let (s, c) = if self.rotation == 0.0 {
-            (0.0, 1.0)
-        } else {
-            self.rotation.sin_cos()
-        };
+        let (s, c) = if self.rotation == 0.0 { (0.0, 1.0) } else { self.rotation.sin_cos() };
         let Vec2 { x: sx, y: sy } = self.repeat;
         let Vec2 { x: cx, y: cy } = self.center;
         // glam matrices are column-major: columns are (m00, m10) and (m01, m11).
         let linear = Mat2::from_cols(Vec2::new(sx * c, -sy * s), Vec2::new(sx * s, sy * c));
-        let translation = Vec2::new(
-            -sx * (c * cx + s * cy) + cx + self.offset.x,
-            -sy * (-s * cx + c * cy) + cy + self.offset.y,
-        );
+        let translation =
+            Vec2::new(-sx * (c * cx + s * cy) + cx + self.offset.x, -sy * (-s * cx + c * cy) + cy + self.offset.y);
         Affine2::from_mat2_translation(linear, translation)
     }
 
@@ -89,64 +78,33 @@ mod tests {
         let t = UvTransform::default();
         assert!(t.is_identity());
         assert_eq!(t.apply_point(Vec2::new(0.3, 0.7)), Vec2::new(0.3, 0.7));
-        let centred = UvTransform {
-            center: Vec2::splat(0.5),
-            ..Default::default()
-        };
+        let centred = UvTransform { center: Vec2::splat(0.5), ..Default::default() };
         assert!(centred.is_identity());
-        assert!(close(
-            centred.apply_point(Vec2::new(0.3, 0.7)),
-            Vec2::new(0.3, 0.7)
-        ));
+        assert!(close(centred.apply_point(Vec2::new(0.3, 0.7)), Vec2::new(0.3, 0.7)));
     }
 
     #[test]
     fn repeat_scales_about_origin() {
-        let t = UvTransform {
-            repeat: Vec2::splat(2.0),
-            ..Default::default()
-        };
+        let t = UvTransform { repeat: Vec2::splat(2.0), ..Default::default() };
         assert!(!t.is_identity());
         // u' = sx*u = 2 * 0.75.
-        assert!(close(
-            t.apply_point(Vec2::new(0.75, 0.25)),
-            Vec2::new(1.5, 0.5)
-        ));
-        assert!(close(
-            t.apply_vector(Vec2::new(0.1, 0.2)),
-            Vec2::new(0.2, 0.4)
-        ));
+        assert!(close(t.apply_point(Vec2::new(0.75, 0.25)), Vec2::new(1.5, 0.5)));
+        assert!(close(t.apply_vector(Vec2::new(0.1, 0.2)), Vec2::new(0.2, 0.4)));
     }
 
     #[test]
     fn repeat_about_center_keeps_center_fixed() {
-        let t = UvTransform {
-            repeat: Vec2::splat(2.0),
-            center: Vec2::splat(0.5),
-            ..Default::default()
-        };
+        let t = UvTransform { repeat: Vec2::splat(2.0), center: Vec2::splat(0.5), ..Default::default() };
         // u' = 2u - 2*0.5 + 0.5 = 2u - 0.5.
         assert!(close(t.apply_point(Vec2::splat(0.5)), Vec2::splat(0.5)));
-        assert!(close(
-            t.apply_point(Vec2::new(1.0, 0.0)),
-            Vec2::new(1.5, -0.5)
-        ));
+        assert!(close(t.apply_point(Vec2::new(1.0, 0.0)), Vec2::new(1.5, -0.5)));
     }
 
     #[test]
     fn offset_translates_points_not_vectors() {
-        let t = UvTransform {
-            offset: Vec2::new(0.25, -0.5),
-            ..Default::default()
-        };
-        assert!(close(
-            t.apply_point(Vec2::new(0.1, 0.2)),
-            Vec2::new(0.35, -0.3)
-        ));
-        assert!(close(
-            t.apply_vector(Vec2::new(0.1, 0.2)),
-            Vec2::new(0.1, 0.2)
-        ));
+        let t = UvTransform { offset: Vec2::new(0.25, -0.5), ..Default::default() };
+        assert!(close(t.apply_point(Vec2::new(0.1, 0.2)), Vec2::new(0.35, -0.3)));
+        assert!(close(t.apply_vector(Vec2::new(0.1, 0.2)), Vec2::new(0.1, 0.2)));
     }
 
     #[test]
@@ -154,24 +112,11 @@ mod tests {
         // θ = 90°: c = 0, s = 1, center (0.5, 0.5), so from the matrix
         // u' = v + (-(0*0.5 + 1*0.5) + 0.5) = v
         // v' = -u + (-(-1*0.5 + 0*0.5) + 0.5) = 1 - u.
-        let t = UvTransform {
-            rotation: std::f32::consts::FRAC_PI_2,
-            center: Vec2::splat(0.5),
-            ..Default::default()
-        };
-        assert!(close(
-            t.apply_point(Vec2::new(1.0, 0.5)),
-            Vec2::new(0.5, 0.0)
-        ));
-        assert!(close(
-            t.apply_point(Vec2::new(0.5, 1.0)),
-            Vec2::new(1.0, 0.5)
-        ));
+        let t = UvTransform { rotation: std::f32::consts::FRAC_PI_2, center: Vec2::splat(0.5), ..Default::default() };
+        assert!(close(t.apply_point(Vec2::new(1.0, 0.5)), Vec2::new(0.5, 0.0)));
+        assert!(close(t.apply_point(Vec2::new(0.5, 1.0)), Vec2::new(1.0, 0.5)));
         assert!(close(t.apply_point(Vec2::splat(0.5)), Vec2::splat(0.5)));
-        assert!(close(
-            t.apply_vector(Vec2::new(1.0, 0.0)),
-            Vec2::new(0.0, -1.0)
-        ));
+        assert!(close(t.apply_vector(Vec2::new(1.0, 0.0)), Vec2::new(0.0, -1.0)));
     }
 
     #[test]
@@ -186,9 +131,6 @@ mod tests {
             center: Vec2::new(0.5, 0.25),
         };
         let p = Vec2::new(0.3, 0.4);
-        assert!(close(
-            t.apply_point(p),
-            Vec2::new(2.0 * 0.4 + 0.1, -3.0 * 0.3 + 1.95)
-        ));
+        assert!(close(t.apply_point(p), Vec2::new(2.0 * 0.4 + 0.1, -3.0 * 0.3 + 1.95)));
     }
 }

@@ -1,0 +1,141 @@
+//! `chiaro bench`: ms per frame and Mpixels/s of the example scenes and of the
+//! overdraw scene, for each thread count, as a Markdown table.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Instant;
+
+use anyhow::Result;
+use chiaro::primitives::PlaneGeometry;
+use chiaro::scene::{Material, MaterialKind, Object, Transform};
+use chiaro::texture::{ColorSpace, Sampler, Texture, TextureMap, UvTransform, Wrap};
+use chiaro::{Camera, PassSet, Projection, RenderOptions, Scene};
+use glam::Vec3;
+
+#[derive(clap::Args)]
+pub struct BenchArgs {
+    /// Scene files to time (default: the demo scenes, written to a temporary folder).
+    pub scenes: Vec<PathBuf>,
+    #[arg(long, default_value_t = 1920)]
+    pub width: u32,
+    #[arg(long, default_value_t = 1080)]
+    pub height: u32,
+    /// Thread counts to compare, comma-separated.
+    #[arg(long, default_value = "1,2", value_delimiter = ',')]
+    pub threads: Vec<usize>,
+    /// Timed frames per case (after one warm-up); the median is reported.
+    #[arg(long, default_value_t = 5)]
+    pub frames: usize,
+}
+
+/// `layers` full-screen textured quads, drawn back to front (worst case for overdraw).
+pub fn overdraw_scene(layers: usize, width: u32, height: u32) -> Scene {
+    let t = crate::demo::checker();
+    let texture = Arc::new(Texture::from_rgba8(t.width, t.height, &t.rgba, ColorSpace::Srgb).expect("valid texture"));
+    let map = TextureMap {
+        texture,
+        sampler: Sampler::default().with_wrap(Wrap::Repeat),
+        transform: UvTransform { repeat: glam::Vec2::splat(8.0), ..UvTransform::default() },
+    };
+    let material = Material { kind: MaterialKind::Phong, map: Some(map), ..Material::default() };
+    let mesh = Arc::new(PlaneGeometry { width: 4.0, height: 4.0, width_segments: 1, height_segments: 1 }.mesh());
+    let objects = (0..layers)
+        .map(|i| Object {
+            name: format!("quad{i}"),
+            mesh: mesh.clone(),
+            material: 0,
+            // Back to front: the first quad is the farthest.
+            transform: Transform { position: Vec3::new(0.0, 0.0, -(layers as f32) + i as f32), ..Transform::default() },
+            cast_shadow: false,
+            receive_shadow: false,
+            visible: true,
+        })
+        .collect();
+    let mut scene = Scene {
+        camera: Camera {
+            projection: Projection::Orthographic { left: -1.0, right: 1.0, top: 1.0, bottom: -1.0 },
+            near: 0.1,
+            far: 100.0,
+            position: Vec3::new(0.0, 0.0, 5.0),
+            look_at: Vec3::ZERO,
+            up: Vec3::Y,
+        },
+        materials: vec![material],
+        objects,
+        lights: vec![chiaro::Light {
+            kind: chiaro::LightKind::Directional { target: Vec3::ZERO },
+            color: Vec3::ONE,
+            intensity: 1.0,
+            position: Vec3::new(1.0, 1.0, 3.0),
+        }],
+        ..Scene::default()
+    };
+    scene.renderer.width = width;
+    scene.renderer.height = height;
+    scene
+}
+
+fn time(scene: &Scene, threads: usize, frames: usize) -> Result<f64> {
+    let options = RenderOptions { threads, passes: PassSet::default() };
+    chiaro::render(scene, &options)?;
+    let mut ms: Vec<f64> = (0..frames.max(1))
+        .map(|_| {
+            let start = Instant::now();
+            chiaro::render(scene, &options).map(|_| start.elapsed().as_secs_f64() * 1e3)
+        })
+        .collect::<Result<_, _>>()?;
+    ms.sort_by(f64::total_cmp);
+    Ok(ms[ms.len() / 2])
+}
+
+pub fn run(args: &BenchArgs) -> Result<()> {
+    let mut cases: Vec<(String, Scene)> = Vec::new();
+    let scenes = if args.scenes.is_empty() {
+        let dir = std::env::temp_dir().join(format!("chiaro-bench-{}", std::process::id()));
+        crate::demo::write_textures(&dir.join("textures"))?;
+        let mut paths = Vec::new();
+        for (name, text) in crate::demo::SCENES {
+            let p = dir.join(name);
+            std::fs::write(&p, text)?;
+            paths.push(p);
+        }
+        paths
+    } else {
+        args.scenes.clone()
+    };
+    for path in &scenes {
+        let mut scene = chiaro_io::load_scene(path)?;
+        scene.renderer.width = args.width;
+        scene.renderer.height = args.height;
+        cases.push((path.file_name().unwrap_or_default().to_string_lossy().into_owned(), scene));
+    }
+    cases.push(("overdraw x1 (1 full-screen quad)".into(), overdraw_scene(1, args.width, args.height)));
+    cases.push(("overdraw x8 (8 quads, back to front)".into(), overdraw_scene(8, args.width, args.height)));
+
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    println!(
+        "{}x{}, median of {} frames, {cpu}, {} cores\n",
+        args.width,
+        args.height,
+        args.frames,
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    );
+    println!("| scene | triangles | threads | ms/frame | Mpixels/s |");
+    println!("|---|---:|---:|---:|---:|");
+    let mpix = args.width as f64 * args.height as f64 / 1e6;
+    for (name, scene) in &cases {
+        let tris: usize = scene.objects.iter().map(|o| o.mesh.triangle_count()).sum();
+        for &t in &args.threads {
+            let ms = time(scene, t, args.frames)?;
+            println!("| {name} | {tris} | {t} | {ms:.1} | {:.1} |", mpix / (ms / 1e3));
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,201 @@
+//! `chiaro render`: one scene file to an image, passes and metadata.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use chiaro::{Frame, PassSet, RenderOptions, Scene};
+use chiaro_io::image::{Pass, PassData, PassKind, write_pass};
+
+#[derive(clap::Args)]
+pub struct RenderArgs {
+    /// Scene file (.toml, or .json with the same structure).
+    pub scene: PathBuf,
+    /// Output image: .png (8-bit sRGB), or .exr / .npy (linear float colour).
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    #[arg(long)]
+    pub width: Option<u32>,
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// Worker threads (0 = one per core). The image is the same for any count.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Samples per pixel: 1, 4, 8 or 16 (MSAA).
+    #[arg(long)]
+    pub samples: Option<u32>,
+    /// Interpolate attributes affinely in screen space (the lecture's artifact).
+    #[arg(long)]
+    pub affine: bool,
+    /// Write a render pass: NAME=PATH with NAME one of color, depth, uv, normal,
+    /// object_id, albedo and PATH ending in .npy, .exr or .png. Repeatable.
+    #[arg(long = "aov", value_name = "NAME=PATH")]
+    pub aovs: Vec<String>,
+    /// Write a JSON file describing the render (size, timing, objects, passes).
+    #[arg(long)]
+    pub metadata: Option<PathBuf>,
+}
+
+const OUTPUT_EXTENSIONS: [&str; 3] = ["png", "exr", "npy"];
+
+fn check_extension(path: &Path, what: &str) -> Result<()> {
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
+    if !OUTPUT_EXTENSIONS.contains(&ext.as_str()) {
+        bail!("{what} '{}': unsupported extension; use .png, .exr or .npy", path.display());
+    }
+    Ok(())
+}
+
+/// A requested pass parsed from `NAME=PATH`.
+pub struct AovRequest {
+    pub kind: PassKind,
+    pub path: PathBuf,
+}
+
+pub fn parse_aov(spec: &str) -> Result<AovRequest> {
+    let Some((name, path)) = spec.split_once('=') else {
+        bail!("--aov '{spec}': expected NAME=PATH, e.g. depth=depth.npy");
+    };
+    let kind = match name {
+        "color" => PassKind::Color,
+        "depth" => PassKind::Depth,
+        "uv" => PassKind::Uv,
+        "normal" => PassKind::Normal,
+        "object_id" => PassKind::ObjectId,
+        "albedo" => PassKind::Albedo,
+        _ => bail!("--aov '{spec}': unknown pass '{name}'; known: color, depth, uv, normal, object_id, albedo"),
+    };
+    let path = PathBuf::from(path);
+    check_extension(&path, "--aov path")?;
+    Ok(AovRequest { kind, path })
+}
+
+/// Applies the command line's overrides to a loaded scene.
+pub fn apply_overrides(scene: &mut Scene, args: &RenderArgs) -> Result<()> {
+    if let Some(w) = args.width {
+        scene.renderer.width = w;
+    }
+    if let Some(h) = args.height {
+        scene.renderer.height = h;
+    }
+    if let Some(s) = args.samples {
+        if ![1, 4, 8, 16].contains(&s) {
+            bail!("--samples {s}: must be 1, 4, 8 or 16");
+        }
+        scene.renderer.samples = s;
+    }
+    if args.affine {
+        scene.renderer.perspective_correct = false;
+    }
+    Ok(())
+}
+
+pub fn pass_set(aovs: &[AovRequest]) -> PassSet {
+    let mut passes = PassSet::default();
+    for a in aovs {
+        match a.kind {
+            PassKind::Depth => passes.depth = true,
+            PassKind::Uv => passes.uv = true,
+            PassKind::Normal => passes.normal = true,
+            PassKind::ObjectId => passes.object_id = true,
+            PassKind::Albedo => passes.albedo = true,
+            _ => {}
+        }
+    }
+    passes
+}
+
+fn flatten3(v: &[glam::Vec3]) -> Vec<f32> {
+    v.iter().flat_map(|c| c.to_array()).collect()
+}
+
+/// The frame's data for one pass kind.
+pub fn frame_pass(frame: &Frame, kind: PassKind) -> Pass {
+    let data = match kind {
+        PassKind::Color => PassData::F32 { channels: 3, data: flatten3(&frame.color) },
+        PassKind::Depth => PassData::F32 { channels: 1, data: frame.depth.clone().unwrap_or_default() },
+        PassKind::Uv => PassData::F32 {
+            channels: 2,
+            data: frame.uv.as_deref().unwrap_or_default().iter().flat_map(|u| u.to_array()).collect(),
+        },
+        PassKind::Normal => PassData::F32 { channels: 3, data: flatten3(frame.normal.as_deref().unwrap_or_default()) },
+        PassKind::Albedo => PassData::F32 { channels: 3, data: flatten3(frame.albedo.as_deref().unwrap_or_default()) },
+        PassKind::ObjectId => PassData::U32 { data: frame.object_id.clone().unwrap_or_default() },
+        PassKind::Shadow | PassKind::LightDepth => unreachable!("not requested by parse_aov"),
+    };
+    Pass { kind, width: frame.width, height: frame.height, data }
+}
+
+/// Writes the colour image: PNG as 8-bit sRGB, EXR/NPY as linear float.
+pub fn write_color(path: &Path, frame: &Frame) -> Result<()> {
+    let is_png = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    if is_png {
+        chiaro_io::image::write_png_rgb8(path, frame.width, frame.height, &frame.to_srgb8())?;
+    } else {
+        write_pass(path, &frame_pass(frame, PassKind::Color))?;
+    }
+    Ok(())
+}
+
+pub fn run(args: &RenderArgs) -> Result<()> {
+    let output = args
+        .output
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(args.scene.file_stem().unwrap_or_default()).with_extension("png"));
+    // Every output is checked before rendering, so a bad request writes nothing.
+    check_extension(&output, "output")?;
+    let aovs = args.aovs.iter().map(|s| parse_aov(s)).collect::<Result<Vec<_>>>()?;
+    if let Some(m) = &args.metadata {
+        if m.extension().and_then(|e| e.to_str()) != Some("json") {
+            bail!("--metadata '{}': must end in .json", m.display());
+        }
+    }
+    let mut scene = chiaro_io::load_scene(&args.scene)?;
+    apply_overrides(&mut scene, args)?;
+    let options = RenderOptions { threads: args.threads, passes: pass_set(&aovs) };
+    let start = Instant::now();
+    let frame = chiaro::render(&scene, &options).with_context(|| format!("rendering {}", args.scene.display()))?;
+    let elapsed = start.elapsed();
+
+    write_color(&output, &frame)?;
+    for a in &aovs {
+        write_pass(&a.path, &frame_pass(&frame, a.kind))?;
+    }
+    if let Some(m) = &args.metadata {
+        let json = metadata(&scene, &frame, elapsed.as_secs_f64() * 1e3, &aovs, &output);
+        let text = serde_json::to_string_pretty(&json)?;
+        chiaro_io::image::write_atomic(m, |w| w.write_all(text.as_bytes()))
+            .with_context(|| format!("writing {}", m.display()))?;
+    }
+    eprintln!(
+        "{}: {}x{} in {:.1} ms ({} triangles) -> {}",
+        args.scene.display(),
+        frame.width,
+        frame.height,
+        elapsed.as_secs_f64() * 1e3,
+        frame.stats.input_triangles,
+        output.display()
+    );
+    Ok(())
+}
+
+fn metadata(scene: &Scene, frame: &Frame, ms: f64, aovs: &[AovRequest], output: &Path) -> serde_json::Value {
+    serde_json::json!({
+        "width": frame.width,
+        "height": frame.height,
+        "samples": scene.renderer.samples,
+        "perspective_correct": scene.renderer.perspective_correct,
+        "render_ms": ms,
+        "triangles": frame.stats.input_triangles,
+        "raster_triangles": frame.stats.raster_triangles,
+        "output": output.display().to_string(),
+        "objects": scene.objects.iter().enumerate().map(|(i, o)| serde_json::json!({"id": i, "name": o.name})).collect::<Vec<_>>(),
+        "passes": aovs.iter().map(|a| serde_json::json!({"name": a.kind.name(), "path": a.path.display().to_string()})).collect::<Vec<_>>(),
+        "camera": {
+            "position": scene.camera.position.to_array(),
+            "look_at": scene.camera.look_at.to_array(),
+            "near": scene.camera.near,
+            "far": scene.camera.far,
+        },
+    })
+}

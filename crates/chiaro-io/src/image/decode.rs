@@ -1,0 +1,259 @@
+//! PNG and JPEG decoding to RGBA8.
+
+use std::io::Cursor;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::Path;
+
+use png::{BitDepth, ColorType, Transformations};
+use zune_jpeg::JpegDecoder;
+use zune_jpeg::zune_core::bytestream::ZCursor;
+use zune_jpeg::zune_core::colorspace::ColorSpace;
+use zune_jpeg::zune_core::options::DecoderOptions;
+
+use super::{ImageError, Rgba8Image, check_size, expected_len};
+
+const PNG_MAGIC: &[u8] = b"\x89PNG\r\n\x1a\n";
+const JPEG_MAGIC: &[u8] = &[0xFF, 0xD8, 0xFF];
+
+/// Reads a PNG or JPEG file (recognised by its first bytes, whatever its
+/// extension) as RGBA8. The size in the header is checked before the pixels
+/// are allocated: a side of 0 or over [`super::MAX_SIDE`], or more than
+/// [`super::MAX_PIXELS`] pixels, is refused. PNG gamma and colour-profile
+/// chunks are ignored: the stored values are returned as they are.
+pub fn read_image(path: &Path) -> Result<Rgba8Image, ImageError> {
+    let bytes =
+        std::fs::read(path).map_err(|source| ImageError::Io { path: path.to_path_buf(), action: "read", source })?;
+    decode(&bytes, path)
+}
+
+/// Decodes a PNG or JPEG held in memory (e.g. embedded in a glTF file);
+/// `name` stands for the file in error messages. Otherwise as [`read_image`].
+pub fn decode_image(bytes: &[u8], name: &str) -> Result<Rgba8Image, ImageError> {
+    decode(bytes, Path::new(name))
+}
+
+fn decode(bytes: &[u8], path: &Path) -> Result<Rgba8Image, ImageError> {
+    let (format, result) = if bytes.starts_with(PNG_MAGIC) {
+        ("PNG", catch_unwind(AssertUnwindSafe(|| decode_png(bytes, path))))
+    } else if bytes.starts_with(JPEG_MAGIC) {
+        ("JPEG", catch_unwind(AssertUnwindSafe(|| decode_jpeg(bytes, path))))
+    } else {
+        let start = if bytes.is_empty() {
+            "nothing: the file is empty".to_string()
+        } else {
+            let hex: Vec<String> = bytes.iter().take(8).map(|b| format!("{b:02x}")).collect();
+            format!("bytes {}", hex.join(" "))
+        };
+        return Err(ImageError::UnknownFormat { path: path.to_path_buf(), start });
+    };
+    // The decoders are not expected to panic; should one do so on a strange
+    // file, that is still an error about the file, not a crash.
+    result.unwrap_or_else(|_| Err(decode_error(path, format, "the decoder failed (panicked)")))
+}
+
+fn decode_error(path: &Path, format: &'static str, message: impl ToString) -> ImageError {
+    ImageError::Decode { path: path.to_path_buf(), format, message: message.to_string() }
+}
+
+/// 16-bit to 8-bit, rounded to nearest.
+fn u16_to_u8(v: u16) -> u8 {
+    ((u32::from(v) * 255 + 32767) / 65535) as u8
+}
+
+fn decode_png(bytes: &[u8], path: &Path) -> Result<Rgba8Image, ImageError> {
+    let err = |e: png::DecodingError| {
+        let message = match e {
+            png::DecodingError::IoError(ref io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
+                "the file is truncated".to_string()
+            }
+            e => e.to_string(),
+        };
+        decode_error(path, "PNG", message)
+    };
+    let mut decoder = png::Decoder::new(Cursor::new(bytes));
+    // EXPAND: palette to RGB(A), tRNS to alpha, 1/2/4-bit to 8-bit; 16-bit
+    // samples stay 16-bit and are rounded below (STRIP_16 would truncate).
+    decoder.set_transformations(Transformations::EXPAND);
+    let (width, height) = {
+        let info = decoder.read_header_info().map_err(err)?;
+        (info.width, info.height)
+    };
+    check_size(path, width, height)?;
+
+    let mut reader = decoder.read_info().map_err(err)?;
+    let size =
+        reader.output_buffer_size().ok_or_else(|| decode_error(path, "PNG", "the image does not fit in memory"))?;
+    let mut buf = vec![0u8; size];
+    let frame = reader.next_frame(&mut buf).map_err(err)?;
+    // Read on to IEND, so that a file cut after its image data is refused
+    // too.
+    reader.finish().map_err(err)?;
+    let (color, depth) = (frame.color_type, frame.bit_depth);
+    let line = frame.line_size;
+
+    let channels = match color {
+        ColorType::Grayscale => 1,
+        ColorType::GrayscaleAlpha => 2,
+        ColorType::Rgb => 3,
+        ColorType::Rgba => 4,
+        ColorType::Indexed => {
+            return Err(decode_error(path, "PNG", "palette was not expanded"));
+        }
+    };
+    let bytes_per_sample = match depth {
+        BitDepth::Eight => 1,
+        BitDepth::Sixteen => 2,
+        d => {
+            return Err(decode_error(path, "PNG", format!("unexpected bit depth {d:?}")));
+        }
+    };
+
+    let mut pixels = vec![0u8; expected_len(path, width, height, 4)?];
+    let w = width as usize;
+    for (y, out_row) in pixels.chunks_exact_mut(w * 4).enumerate() {
+        let row = &buf[y * line..y * line + w * channels * bytes_per_sample];
+        for (x, out) in out_row.chunks_exact_mut(4).enumerate() {
+            let mut s = [0u8; 4];
+            for (c, v) in s.iter_mut().take(channels).enumerate() {
+                let i = (x * channels + c) * bytes_per_sample;
+                *v = if bytes_per_sample == 2 { u16_to_u8(u16::from_be_bytes([row[i], row[i + 1]])) } else { row[i] };
+            }
+            let rgba = match channels {
+                1 => [s[0], s[0], s[0], 255],
+                2 => [s[0], s[0], s[0], s[1]],
+                3 => [s[0], s[1], s[2], 255],
+                _ => s,
+            };
+            out.copy_from_slice(&rgba);
+        }
+    }
+    Ok(Rgba8Image { width, height, pixels })
+}
+
+fn decode_jpeg(bytes: &[u8], path: &Path) -> Result<Rgba8Image, ImageError> {
+    let err = |e: zune_jpeg::errors::DecodeErrors| {
+        let message = match e {
+            // Reading past the end of the data.
+            zune_jpeg::errors::DecodeErrors::IoErrors(io) => {
+                format!("the file is truncated ({})", format!("{io:?}").trim())
+            }
+            e => e.to_string().trim().to_string(),
+        };
+        decode_error(path, "JPEG", message)
+    };
+    // Let the decoder accept any size JPEG can express, so that the size
+    // check below gives the message.
+    let options = DecoderOptions::default()
+        .set_max_width(usize::from(u16::MAX))
+        .set_max_height(usize::from(u16::MAX))
+        .jpeg_set_out_colorspace(ColorSpace::RGBA);
+    let mut decoder = JpegDecoder::new_with_options(ZCursor::new(bytes), options);
+    decoder.decode_headers().map_err(err)?;
+    let info = decoder.info().ok_or_else(|| decode_error(path, "JPEG", "no frame header"))?;
+    let (width, height) = (u32::from(info.width), u32::from(info.height));
+    check_size(path, width, height)?;
+    // zune-jpeg fills in missing data rather than failing; a complete file
+    // ends with an EOI marker after its scans.
+    check_jpeg_complete(bytes).map_err(|m| decode_error(path, "JPEG", m))?;
+
+    let want = expected_len(path, width, height, 4)?;
+    if decoder.output_buffer_size() != Some(want) {
+        return Err(decode_error(path, "JPEG", "unexpected output size"));
+    }
+    let mut pixels = vec![0u8; want];
+    decoder.decode_into(&mut pixels).map_err(err)?;
+    Ok(Rgba8Image { width, height, pixels })
+}
+
+/// Walks the JPEG's segments from SOI to EOI, skipping over entropy-coded
+/// scan data, and says what is wrong if the walk runs out of bytes first.
+fn check_jpeg_complete(bytes: &[u8]) -> Result<(), String> {
+    const TRUNCATED: &str = "the file is truncated (it ends before the end-of-image marker)";
+    let mut i = 2; // after SOI
+    let mut scans = 0;
+    loop {
+        // Find the next marker: 0xFF followed by a marker code (fill bytes
+        // 0xFF may repeat).
+        if i >= bytes.len() {
+            return Err(TRUNCATED.into());
+        }
+        if bytes[i] != 0xFF {
+            return Err(format!("expected a marker at byte {i}, found 0x{:02x}", bytes[i]));
+        }
+        while i < bytes.len() && bytes[i] == 0xFF {
+            i += 1;
+        }
+        let Some(&marker) = bytes.get(i) else {
+            return Err(TRUNCATED.into());
+        };
+        i += 1;
+        match marker {
+            0xD9 => {
+                return if scans > 0 { Ok(()) } else { Err("the file has no image data".into()) };
+            }
+            0x01 | 0xD0..=0xD7 => continue, // markers without a length
+            _ => {}
+        }
+        let len = match bytes.get(i..i + 2) {
+            Some(b) => usize::from(u16::from_be_bytes([b[0], b[1]])),
+            None => return Err(TRUNCATED.into()),
+        };
+        if len < 2 {
+            return Err(format!("segment 0x{marker:02x} at byte {i} has length {len}"));
+        }
+        i += len;
+        if i > bytes.len() {
+            return Err(TRUNCATED.into());
+        }
+        if marker == 0xDA {
+            // Start of scan: entropy-coded data until a marker other than a
+            // stuffed 0xFF00 or a restart marker.
+            scans += 1;
+            loop {
+                match bytes.get(i..i + 2) {
+                    None => return Err(TRUNCATED.into()),
+                    Some([0xFF, next]) if *next == 0x00 || (0xD0..=0xD7).contains(next) => i += 2,
+                    Some([0xFF, 0xFF]) => i += 1,
+                    Some([0xFF, _]) => break,
+                    Some(_) => i += 1,
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sixteen_bit_rounding() {
+        assert_eq!(u16_to_u8(0), 0);
+        assert_eq!(u16_to_u8(65535), 255);
+        assert_eq!(u16_to_u8(0x8080), 128);
+        assert_eq!(u16_to_u8(128), 0); // 0.498 -> 0
+        assert_eq!(u16_to_u8(129), 1); // 0.502 -> 1
+        for v in [1u16, 1000, 30000, 40000, 65000] {
+            let exact = f64::from(v) * 255.0 / 65535.0;
+            assert_eq!(u16_to_u8(v), exact.round() as u8, "{v}");
+        }
+    }
+
+    #[test]
+    fn unknown_format_names_the_bytes() {
+        let e = decode_image(b"GIF89a....", "x.gif").unwrap_err();
+        let m = e.to_string();
+        assert!(m.starts_with("x.gif: not a PNG or JPEG"), "{m}");
+        assert!(m.contains("47 49 46 38"), "{m}");
+        let e = decode_image(b"", "empty.png").unwrap_err();
+        assert!(e.to_string().contains("empty"), "{e}");
+    }
+
+    #[test]
+    fn jpeg_walk_rejects_garbage() {
+        assert!(check_jpeg_complete(&[0xFF, 0xD8]).is_err());
+        assert!(check_jpeg_complete(&[0xFF, 0xD8, 0xFF, 0xD9]).is_err()); // no scan
+        assert!(check_jpeg_complete(&[0xFF, 0xD8, 0xFF, 0xE0, 0x00, 0x00]).is_err());
+        assert!(check_jpeg_complete(&[0xFF, 0xD8, 0xFF, 0xE0, 0xFF, 0xFF]).is_err());
+    }
+}

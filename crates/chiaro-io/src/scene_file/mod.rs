@@ -1,0 +1,423 @@
+//! Scene files (TOML, or JSON with the same structure) into a [`chiaro::Scene`].
+//!
+//! Parsing and range checks happen in one serde pass, so every refusal names
+//! the file, the line and the key; references between parts (material names,
+//! texture files) are resolved after, and located by searching the source.
+
+mod schema;
+mod values;
+
+use std::collections::HashMap;
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use chiaro::camera::{Camera, Projection};
+use chiaro::primitives::{
+    BoxGeometry, CylinderGeometry, PlaneGeometry, Primitive, SphereGeometry, TorusGeometry, TorusKnotGeometry,
+};
+use chiaro::scene::{Light, LightKind, Material, MaterialKind, Object, RendererSettings, Scene, Side, Transform};
+use chiaro::texture::{ColorSpace, MagFilter, MinFilter, Sampler, Texture, TextureMap, UvTransform, Wrap};
+use glam::{Vec2, Vec3};
+
+use schema::*;
+
+/// Largest scene file read, so a wrong path (a huge binary) fails fast.
+const MAX_SCENE_BYTES: u64 = 64 << 20;
+
+/// A scene file that cannot be used: where, and what is wrong.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneError {
+    pub file: String,
+    /// 1-based line, when the problem has one.
+    pub line: Option<usize>,
+    pub message: String,
+}
+
+impl fmt::Display for SceneError {
+    fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        match self.line {
+            Some(line) => write!(f, "{}:{}: {}", self.file, line, self.message),
+            None => write!(f, "{}: {}", self.file, self.message),
+        }
+    }
+}
+
+impl std::error::Error for SceneError {}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SceneFormat {
+    Toml,
+    Json,
+}
+
+impl SceneFormat {
+    /// `.json` is JSON; anything else is read as TOML.
+    pub fn from_path(path: &Path) -> SceneFormat {
+        match path.extension().and_then(|e| e.to_str()) {
+            Some(e) if e.eq_ignore_ascii_case("json") => SceneFormat::Json,
+            _ => SceneFormat::Toml,
+        }
+    }
+}
+
+/// Reads and resolves a scene file; relative paths in it are relative to its folder.
+pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
+    let file = path.display().to_string();
+    let error = |message: String| SceneError { file: file.clone(), line: None, message };
+    let meta = std::fs::metadata(path).map_err(|e| error(format!("cannot read scene file: {e}")))?;
+    if meta.len() > MAX_SCENE_BYTES {
+        return Err(error(format!("scene file is {} bytes; the limit is {MAX_SCENE_BYTES}", meta.len())));
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| error(format!("cannot read scene file: {e}")))?;
+    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    parse_scene(&text, SceneFormat::from_path(path), &base, &file)
+}
+
+/// Parses scene text. `base_dir` resolves texture paths; `file` names the source in errors.
+pub fn parse_scene(text: &str, format: SceneFormat, base_dir: &Path, file: &str) -> Result<Scene, SceneError> {
+    let desc: SceneFile = match format {
+        SceneFormat::Toml => toml::from_str(text).map_err(|e| {
+            let line = e.span().map(|s| line_of_offset(text, s.start));
+            SceneError { file: file.to_string(), line, message: e.message().trim().to_string() }
+        })?,
+        SceneFormat::Json => serde_json::from_str(text).map_err(|e| {
+            let mut message = e.to_string();
+            if let Some(i) = message.rfind(" at line ") {
+                message.truncate(i);
+            }
+            SceneError { file: file.to_string(), line: Some(e.line()).filter(|&l| l > 0), message }
+        })?,
+    };
+    Resolver { text, file, base_dir, textures: HashMap::new() }.scene(desc)
+}
+
+/// 1-based line of a byte offset.
+fn line_of_offset(text: &str, offset: usize) -> usize {
+    text[..offset.min(text.len())].bytes().filter(|&b| b == b'\n').count() + 1
+}
+
+/// Turns the parsed description into the scene model: names to indices,
+/// degrees to radians, texture files to textures (each file decoded once).
+struct Resolver<'a> {
+    text: &'a str,
+    file: &'a str,
+    base_dir: &'a Path,
+    textures: HashMap<(PathBuf, bool), Arc<Texture>>,
+}
+
+impl Resolver<'_> {
+    /// An error located at the first line where `needle` appears as a string literal.
+    fn error_at(&self, needle: &str, message: String) -> SceneError {
+        let quoted = [format!("\"{needle}\""), format!("'{needle}'")];
+        let line = quoted.iter().filter_map(|q| self.text.find(q.as_str())).min().map(|o| line_of_offset(self.text, o));
+        SceneError { file: self.file.to_string(), line, message }
+    }
+
+    fn error(&self, message: String) -> SceneError {
+        SceneError { file: self.file.to_string(), line: None, message }
+    }
+
+    fn scene(mut self, desc: SceneFile) -> Result<Scene, SceneError> {
+        let renderer = self.renderer(&desc.renderer)?;
+        let camera = self.camera(&desc.camera)?;
+        let mut materials = Vec::new();
+        let mut by_name = HashMap::new();
+        for (name, m) in &desc.materials {
+            by_name.insert(name.clone(), materials.len());
+            materials.push(self.material(name, m, &format!("materials.{name}"))?);
+        }
+        let mut default_material = None;
+        let mut objects = Vec::new();
+        for (i, o) in desc.objects.iter().enumerate() {
+            let name = o.name.clone().unwrap_or_else(|| format!("object{i}"));
+            let material = match &o.material {
+                Some(MaterialRef::Name(m)) => *by_name.get(m).ok_or_else(|| {
+                    let known: Vec<_> = by_name.keys().map(String::as_str).collect();
+                    self.error_at(
+                        m,
+                        format!(
+                            "objects[{i}].material: no material named '{m}' (defined: {})",
+                            if known.is_empty() { "none".to_string() } else { known.join(", ") }
+                        ),
+                    )
+                })?,
+                Some(MaterialRef::Inline(m)) => {
+                    materials.push(self.material(&name, m, &format!("objects[{i}].material"))?);
+                    materials.len() - 1
+                }
+                None => *default_material.get_or_insert_with(|| {
+                    materials.push(Material { name: "default".into(), ..Material::default() });
+                    materials.len() - 1
+                }),
+            };
+            let primitive = primitive(&o.geometry);
+            primitive.validate().map_err(|e| self.error(format!("objects[{i}] ('{name}').geometry: {e}")))?;
+            objects.push(Object {
+                name,
+                mesh: Arc::new(primitive.mesh()),
+                material,
+                transform: Transform {
+                    position: o.position.map_or(Vec3::ZERO, |v| v.0),
+                    rotation: o.rotation.map_or(Vec3::ZERO, |v| v.0 * (std::f32::consts::PI / 180.0)),
+                    scale: o.scale.map_or(Vec3::ONE, |v| v.0),
+                },
+                cast_shadow: o.cast_shadow,
+                receive_shadow: o.receive_shadow,
+                visible: o.visible,
+            });
+        }
+        let lights = desc.lights.iter().map(light).collect();
+        Ok(Scene { renderer, camera, materials, objects, lights })
+    }
+
+    fn renderer(&self, r: &RendererDesc) -> Result<RendererSettings, SceneError> {
+        let pixels = r.width as u64 * r.height as u64;
+        if pixels > chiaro::render::MAX_IMAGE_PIXELS {
+            return Err(self.error(format!(
+                "renderer: width x height = {}x{} is {pixels} pixels; the limit is {}",
+                r.width,
+                r.height,
+                chiaro::render::MAX_IMAGE_PIXELS
+            )));
+        }
+        Ok(RendererSettings {
+            width: r.width,
+            height: r.height,
+            background: r.background.map_or(Vec3::ZERO, |c| c.0),
+            samples: r.samples.unwrap_or(if r.antialias { 4 } else { 1 }),
+            perspective_correct: r.perspective_correct,
+        })
+    }
+
+    fn camera(&self, c: &CameraDesc) -> Result<Camera, SceneError> {
+        let projection = match c.kind {
+            CameraType::Perspective => {
+                if c.near <= 0.0 {
+                    return Err(self.error(format!("camera.near = {}: must be greater than 0", c.near)));
+                }
+                Projection::Perspective { fov_y: c.fov.to_radians() }
+            }
+            CameraType::Orthographic => {
+                if c.left >= c.right || c.bottom >= c.top {
+                    return Err(self.error(format!(
+                        "camera: need left < right and bottom < top (got left {}, right {}, bottom {}, top {})",
+                        c.left, c.right, c.bottom, c.top
+                    )));
+                }
+                Projection::Orthographic { left: c.left, right: c.right, top: c.top, bottom: c.bottom }
+            }
+        };
+        if c.near >= c.far {
+            return Err(self.error(format!("camera: near ({}) must be less than far ({})", c.near, c.far)));
+        }
+        let position = c.position.map_or(Vec3::ZERO, |v| v.0);
+        // three.js cameras look down -Z until told otherwise.
+        let look_at = c.look_at.map_or(position - Vec3::Z, |v| v.0);
+        if look_at == position {
+            return Err(self.error("camera: look_at equals position, so there is no view direction".into()));
+        }
+        let up = c.up.map_or(Vec3::Y, |v| v.0);
+        if up.length_squared() == 0.0 {
+            return Err(self.error("camera.up must not be the zero vector".into()));
+        }
+        Ok(Camera { projection, near: c.near, far: c.far, position, look_at, up })
+    }
+
+    fn material(&mut self, name: &str, m: &MaterialDesc, key: &str) -> Result<Material, SceneError> {
+        let defaults = Material::default();
+        let kind = match m.kind {
+            MaterialType::Basic => MaterialKind::Basic,
+            MaterialType::Lambert => MaterialKind::Lambert,
+            MaterialType::Phong => MaterialKind::Phong,
+        };
+        Ok(Material {
+            name: name.to_string(),
+            kind,
+            color: m.color.map_or(defaults.color, |c| c.0),
+            map: m.map.as_ref().map(|t| self.texture(t, ColorSpace::Srgb, &format!("{key}.map"))).transpose()?,
+            specular: m.specular.map_or(defaults.specular, |c| c.0),
+            shininess: m.shininess,
+            emissive: m.emissive.map_or(Vec3::ZERO, |c| c.0),
+            emissive_map: m
+                .emissive_map
+                .as_ref()
+                .map(|t| self.texture(t, ColorSpace::Srgb, &format!("{key}.emissive_map")))
+                .transpose()?,
+            side: match m.side {
+                SideDesc::Front => Side::Front,
+                SideDesc::Back => Side::Back,
+                SideDesc::Double => Side::Double,
+            },
+        })
+    }
+
+    /// Loads a texture map; `default_space` is sRGB for colour maps, linear for data maps.
+    fn texture(&mut self, t: &TextureDesc, default_space: ColorSpace, key: &str) -> Result<TextureMap, SceneError> {
+        let table = match t {
+            TextureDesc::Path(path) => TextureTable {
+                path: path.clone(),
+                color_space: None,
+                wrap: None,
+                wrap_s: None,
+                wrap_t: None,
+                mag_filter: None,
+                min_filter: None,
+                anisotropy: None,
+                repeat: None,
+                offset: None,
+                rotation: None,
+                center: None,
+            },
+            TextureDesc::Table(table) => table.clone(),
+        };
+        let space = match table.color_space {
+            Some(ColorSpaceDesc::Srgb) => ColorSpace::Srgb,
+            Some(ColorSpaceDesc::Linear) => ColorSpace::Linear,
+            None => default_space,
+        };
+        let full = self.base_dir.join(&table.path);
+        let cache_key = (full.clone(), space == ColorSpace::Srgb);
+        let texture = match self.textures.get(&cache_key) {
+            Some(t) => t.clone(),
+            None => {
+                let image = crate::image::read_image(&full)
+                    .map_err(|e| self.error_at(&table.path, format!("{key}: cannot use texture: {e}")))?;
+                let texture = Texture::from_rgba8(image.width, image.height, &image.pixels, space)
+                    .map_err(|e| self.error_at(&table.path, format!("{key}: {e}")))?;
+                let texture = Arc::new(texture);
+                self.textures.insert(cache_key, texture.clone());
+                texture
+            }
+        };
+        let wrap = |w: Option<WrapDesc>| match w.or(table.wrap) {
+            Some(WrapDesc::Repeat) => Wrap::Repeat,
+            Some(WrapDesc::Mirror) => Wrap::Mirror,
+            Some(WrapDesc::Clamp) | None => Wrap::Clamp,
+        };
+        let sampler = Sampler {
+            wrap_s: wrap(table.wrap_s),
+            wrap_t: wrap(table.wrap_t),
+            mag_filter: match table.mag_filter {
+                Some(MagFilterDesc::Nearest) => MagFilter::Nearest,
+                Some(MagFilterDesc::Linear) | None => MagFilter::Linear,
+            },
+            min_filter: match table.min_filter {
+                Some(MinFilterDesc::Nearest) => MinFilter::Nearest,
+                Some(MinFilterDesc::Linear) => MinFilter::Linear,
+                Some(MinFilterDesc::NearestMipmapNearest) => MinFilter::NearestMipmapNearest,
+                Some(MinFilterDesc::LinearMipmapNearest) => MinFilter::LinearMipmapNearest,
+                Some(MinFilterDesc::NearestMipmapLinear) => MinFilter::NearestMipmapLinear,
+                Some(MinFilterDesc::LinearMipmapLinear) | Some(MinFilterDesc::Trilinear) | None => {
+                    MinFilter::LinearMipmapLinear
+                }
+            },
+            anisotropy: table.anisotropy.unwrap_or(1),
+        };
+        let transform = UvTransform {
+            offset: table.offset.map_or(Vec2::ZERO, |v| v.0),
+            repeat: table.repeat.map_or(Vec2::ONE, |v| v.0),
+            rotation: table.rotation.unwrap_or(0.0).to_radians(),
+            center: table.center.map_or(Vec2::ZERO, |v| v.0),
+        };
+        Ok(TextureMap { texture, sampler, transform })
+    }
+}
+
+fn deg(d: f32) -> f32 {
+    d.to_radians()
+}
+
+fn primitive(g: &GeometryDesc) -> Primitive {
+    match *g {
+        GeometryDesc::Plane { width, height, width_segments, height_segments } => {
+            Primitive::Plane(PlaneGeometry { width, height, width_segments, height_segments })
+        }
+        GeometryDesc::Box { width, height, depth, width_segments, height_segments, depth_segments } => {
+            Primitive::Box(BoxGeometry { width, height, depth, width_segments, height_segments, depth_segments })
+        }
+        GeometryDesc::Sphere {
+            radius,
+            width_segments,
+            height_segments,
+            phi_start,
+            phi_length,
+            theta_start,
+            theta_length,
+        } => Primitive::Sphere(SphereGeometry {
+            radius,
+            width_segments,
+            height_segments,
+            phi_start: deg(phi_start),
+            phi_length: deg(phi_length),
+            theta_start: deg(theta_start),
+            theta_length: deg(theta_length),
+        }),
+        GeometryDesc::Cylinder {
+            radius_top,
+            radius_bottom,
+            height,
+            radial_segments,
+            height_segments,
+            open_ended,
+            theta_start,
+            theta_length,
+        } => Primitive::Cylinder(CylinderGeometry {
+            radius_top,
+            radius_bottom,
+            height,
+            radial_segments,
+            height_segments,
+            open_ended,
+            theta_start: deg(theta_start),
+            theta_length: deg(theta_length),
+        }),
+        GeometryDesc::Torus { radius, tube, radial_segments, tubular_segments, arc } => {
+            Primitive::Torus(TorusGeometry { radius, tube, radial_segments, tubular_segments, arc: deg(arc) })
+        }
+        GeometryDesc::TorusKnot { radius, tube, tubular_segments, radial_segments, p, q } => {
+            Primitive::TorusKnot(TorusKnotGeometry { radius, tube, tubular_segments, radial_segments, p, q })
+        }
+    }
+}
+
+fn light(l: &LightDesc) -> Light {
+    let white = |c: &Option<values::Color>| c.map_or(Vec3::ONE, |c| c.0);
+    let up = |p: &Option<values::V3>| p.map_or(Vec3::Y, |v| v.0);
+    let origin = |p: &Option<values::V3>| p.map_or(Vec3::ZERO, |v| v.0);
+    match l {
+        LightDesc::Ambient { color, intensity } => {
+            Light { kind: LightKind::Ambient, color: white(color), intensity: *intensity, position: Vec3::ZERO }
+        }
+        LightDesc::Hemisphere { color, ground_color, intensity, position } => Light {
+            kind: LightKind::Hemisphere { ground_color: ground_color.map_or(Vec3::ONE, |c| c.0) },
+            color: white(color),
+            intensity: *intensity,
+            position: up(position),
+        },
+        LightDesc::Directional { color, intensity, position, target } => Light {
+            kind: LightKind::Directional { target: origin(target) },
+            color: white(color),
+            intensity: *intensity,
+            position: up(position),
+        },
+        LightDesc::Point { color, intensity, position, distance, decay } => Light {
+            kind: LightKind::Point { distance: *distance, decay: *decay },
+            color: white(color),
+            intensity: *intensity,
+            position: origin(position),
+        },
+        LightDesc::Spot { color, intensity, position, target, distance, decay, angle, penumbra } => Light {
+            kind: LightKind::Spot {
+                target: origin(target),
+                angle: angle.to_radians(),
+                penumbra: *penumbra,
+                distance: *distance,
+                decay: *decay,
+            },
+            color: white(color),
+            intensity: *intensity,
+            position: up(position),
+        },
+    }
+}

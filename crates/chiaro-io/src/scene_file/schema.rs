@@ -1,0 +1,542 @@
+//! The scene file's schema: serde structs that mirror the file one to one.
+//! Names are three.js's in snake_case; every key has three.js's default unless
+//! `docs/scene-format.md` says otherwise. Unknown keys are refused.
+
+use std::collections::BTreeMap;
+
+use serde::Deserialize;
+
+use super::values::{self, Color, V2, V3};
+
+#[derive(Deserialize, Debug, Default)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    #[serde(default)]
+    pub renderer: RendererDesc,
+    #[serde(default)]
+    pub camera: CameraDesc,
+    #[serde(default)]
+    pub materials: BTreeMap<String, MaterialDesc>,
+    #[serde(default)]
+    pub objects: Vec<ObjectDesc>,
+    #[serde(default)]
+    pub lights: Vec<LightDesc>,
+}
+
+fn yes() -> bool {
+    true
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub struct RendererDesc {
+    #[serde(default = "default_width", deserialize_with = "values::image_side")]
+    pub width: u32,
+    #[serde(default = "default_height", deserialize_with = "values::image_side")]
+    pub height: u32,
+    #[serde(default)]
+    pub background: Option<Color>,
+    /// three.js `antialias`: true = 4x MSAA unless `samples` says otherwise.
+    #[serde(default)]
+    pub antialias: bool,
+    #[serde(default, deserialize_with = "values::samples")]
+    pub samples: Option<u32>,
+    #[serde(default = "yes")]
+    pub perspective_correct: bool,
+}
+
+fn default_width() -> u32 {
+    960
+}
+fn default_height() -> u32 {
+    540
+}
+
+impl Default for RendererDesc {
+    fn default() -> Self {
+        RendererDesc {
+            width: default_width(),
+            height: default_height(),
+            background: None,
+            antialias: false,
+            samples: None,
+            perspective_correct: true,
+        }
+    }
+}
+
+#[derive(Deserialize, Debug, Default, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum CameraType {
+    #[default]
+    Perspective,
+    Orthographic,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub struct CameraDesc {
+    #[serde(default, rename = "type")]
+    pub kind: CameraType,
+    #[serde(default = "default_fov", deserialize_with = "values::fov")]
+    pub fov: f32,
+    #[serde(default = "default_near", deserialize_with = "values::finite")]
+    pub near: f32,
+    #[serde(default = "default_far", deserialize_with = "values::finite")]
+    pub far: f32,
+    #[serde(default = "default_left", deserialize_with = "values::finite")]
+    pub left: f32,
+    #[serde(default = "default_right", deserialize_with = "values::finite")]
+    pub right: f32,
+    #[serde(default = "default_right", deserialize_with = "values::finite")]
+    pub top: f32,
+    #[serde(default = "default_left", deserialize_with = "values::finite")]
+    pub bottom: f32,
+    #[serde(default)]
+    pub position: Option<V3>,
+    #[serde(default)]
+    pub look_at: Option<V3>,
+    #[serde(default)]
+    pub up: Option<V3>,
+}
+
+fn default_fov() -> f32 {
+    50.0
+}
+fn default_near() -> f32 {
+    0.1
+}
+fn default_far() -> f32 {
+    2000.0
+}
+fn default_left() -> f32 {
+    -1.0
+}
+fn default_right() -> f32 {
+    1.0
+}
+
+impl Default for CameraDesc {
+    fn default() -> Self {
+        CameraDesc {
+            kind: CameraType::Perspective,
+            fov: default_fov(),
+            near: default_near(),
+            far: default_far(),
+            left: -1.0,
+            right: 1.0,
+            top: 1.0,
+            bottom: -1.0,
+            position: None,
+            look_at: None,
+            up: None,
+        }
+    }
+}
+
+#[derive(Deserialize, Debug, Default, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum MaterialType {
+    Basic,
+    Lambert,
+    #[default]
+    Phong,
+}
+
+#[derive(Deserialize, Debug, Default, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum SideDesc {
+    #[default]
+    Front,
+    Back,
+    Double,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialDesc {
+    #[serde(default, rename = "type")]
+    pub kind: MaterialType,
+    #[serde(default)]
+    pub color: Option<Color>,
+    #[serde(default)]
+    pub map: Option<TextureDesc>,
+    #[serde(default)]
+    pub specular: Option<Color>,
+    #[serde(default = "default_shininess", deserialize_with = "values::non_negative")]
+    pub shininess: f32,
+    #[serde(default)]
+    pub emissive: Option<Color>,
+    #[serde(default)]
+    pub emissive_map: Option<TextureDesc>,
+    #[serde(default)]
+    pub side: SideDesc,
+}
+
+fn default_shininess() -> f32 {
+    30.0
+}
+
+/// A texture: a path, or a table with the path and its sampler and transform.
+#[derive(Debug, Clone)]
+pub enum TextureDesc {
+    Path(String),
+    Table(TextureTable),
+}
+
+impl<'de> Deserialize<'de> for TextureDesc {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        string_or_table(d, "a texture path or a table { path = ..., ... }", TextureDesc::Path, TextureDesc::Table)
+    }
+}
+
+/// A string or a table, without serde's untagged enums, so that a mistake inside
+/// the table keeps its own message ("unknown field `wrapp`") and position.
+fn string_or_table<'de, D, T, F>(
+    d: D,
+    expecting: &'static str,
+    from_str: impl FnOnce(String) -> F,
+    from_table: impl FnOnce(T) -> F,
+) -> Result<F, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Deserialize<'de>,
+{
+    use serde::de::{self, MapAccess, Visitor};
+    struct V<S, M, T> {
+        expecting: &'static str,
+        from_str: S,
+        from_table: M,
+        marker: std::marker::PhantomData<T>,
+    }
+    impl<'de, S, M, T, F> Visitor<'de> for V<S, M, T>
+    where
+        S: FnOnce(String) -> F,
+        M: FnOnce(T) -> F,
+        T: Deserialize<'de>,
+    {
+        type Value = F;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str(self.expecting)
+        }
+        fn visit_str<E: de::Error>(self, s: &str) -> Result<F, E> {
+            Ok((self.from_str)(s.to_string()))
+        }
+        fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<F, A::Error> {
+            T::deserialize(de::value::MapAccessDeserializer::new(map)).map(self.from_table)
+        }
+    }
+    d.deserialize_any(V { expecting, from_str, from_table, marker: std::marker::PhantomData })
+}
+
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum ColorSpaceDesc {
+    Srgb,
+    Linear,
+}
+
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum WrapDesc {
+    Repeat,
+    Clamp,
+    Mirror,
+}
+
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum MagFilterDesc {
+    Nearest,
+    Linear,
+}
+
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum MinFilterDesc {
+    Nearest,
+    Linear,
+    NearestMipmapNearest,
+    LinearMipmapNearest,
+    NearestMipmapLinear,
+    LinearMipmapLinear,
+    /// Alias of `linear_mipmap_linear`.
+    Trilinear,
+}
+
+#[derive(Deserialize, Debug, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct TextureTable {
+    pub path: String,
+    #[serde(default)]
+    pub color_space: Option<ColorSpaceDesc>,
+    /// Both axes at once; `wrap_s` / `wrap_t` override it.
+    #[serde(default)]
+    pub wrap: Option<WrapDesc>,
+    #[serde(default)]
+    pub wrap_s: Option<WrapDesc>,
+    #[serde(default)]
+    pub wrap_t: Option<WrapDesc>,
+    #[serde(default)]
+    pub mag_filter: Option<MagFilterDesc>,
+    #[serde(default)]
+    pub min_filter: Option<MinFilterDesc>,
+    #[serde(default, deserialize_with = "opt_anisotropy")]
+    pub anisotropy: Option<u32>,
+    #[serde(default)]
+    pub repeat: Option<V2>,
+    #[serde(default)]
+    pub offset: Option<V2>,
+    /// Degrees.
+    #[serde(default, deserialize_with = "opt_finite")]
+    pub rotation: Option<f32>,
+    #[serde(default)]
+    pub center: Option<V2>,
+}
+
+fn opt_anisotropy<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<u32>, D::Error> {
+    values::anisotropy(d).map(Some)
+}
+fn opt_finite<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<f32>, D::Error> {
+    values::finite(d).map(Some)
+}
+
+/// An object's material: the name of one in `[materials]`, or an inline table.
+#[derive(Debug)]
+pub enum MaterialRef {
+    Name(String),
+    Inline(Box<MaterialDesc>),
+}
+
+impl<'de> Deserialize<'de> for MaterialRef {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        string_or_table(d, "a material name or an inline material table", MaterialRef::Name, |m: MaterialDesc| {
+            MaterialRef::Inline(Box::new(m))
+        })
+    }
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectDesc {
+    #[serde(default)]
+    pub name: Option<String>,
+    pub geometry: GeometryDesc,
+    #[serde(default)]
+    pub material: Option<MaterialRef>,
+    #[serde(default)]
+    pub position: Option<V3>,
+    /// Euler XYZ, degrees.
+    #[serde(default)]
+    pub rotation: Option<V3>,
+    #[serde(default)]
+    pub scale: Option<V3>,
+    #[serde(default)]
+    pub cast_shadow: bool,
+    #[serde(default)]
+    pub receive_shadow: bool,
+    #[serde(default = "yes")]
+    pub visible: bool,
+}
+
+/// three.js geometries with their parameters (angles in degrees).
+#[derive(Deserialize, Debug)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum GeometryDesc {
+    Plane {
+        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        width: f32,
+        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        height: f32,
+        #[serde(default = "one_u", deserialize_with = "values::segments")]
+        width_segments: u32,
+        #[serde(default = "one_u", deserialize_with = "values::segments")]
+        height_segments: u32,
+    },
+    Box {
+        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        width: f32,
+        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        height: f32,
+        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        depth: f32,
+        #[serde(default = "one_u", deserialize_with = "values::segments")]
+        width_segments: u32,
+        #[serde(default = "one_u", deserialize_with = "values::segments")]
+        height_segments: u32,
+        #[serde(default = "one_u", deserialize_with = "values::segments")]
+        depth_segments: u32,
+    },
+    Sphere {
+        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        radius: f32,
+        #[serde(default = "thirty_two", deserialize_with = "values::segments")]
+        width_segments: u32,
+        #[serde(default = "sixteen", deserialize_with = "values::segments")]
+        height_segments: u32,
+        #[serde(default, deserialize_with = "values::finite")]
+        phi_start: f32,
+        #[serde(default = "full_turn", deserialize_with = "values::finite")]
+        phi_length: f32,
+        #[serde(default, deserialize_with = "values::finite")]
+        theta_start: f32,
+        #[serde(default = "half_turn", deserialize_with = "values::finite")]
+        theta_length: f32,
+    },
+    Cylinder {
+        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        radius_top: f32,
+        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        radius_bottom: f32,
+        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        height: f32,
+        #[serde(default = "thirty_two", deserialize_with = "values::segments")]
+        radial_segments: u32,
+        #[serde(default = "one_u", deserialize_with = "values::segments")]
+        height_segments: u32,
+        #[serde(default)]
+        open_ended: bool,
+        #[serde(default, deserialize_with = "values::finite")]
+        theta_start: f32,
+        #[serde(default = "full_turn", deserialize_with = "values::finite")]
+        theta_length: f32,
+    },
+    Torus {
+        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        radius: f32,
+        #[serde(default = "tube", deserialize_with = "values::non_negative")]
+        tube: f32,
+        #[serde(default = "twelve", deserialize_with = "values::segments")]
+        radial_segments: u32,
+        #[serde(default = "forty_eight", deserialize_with = "values::segments")]
+        tubular_segments: u32,
+        #[serde(default = "full_turn", deserialize_with = "values::finite")]
+        arc: f32,
+    },
+    TorusKnot {
+        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        radius: f32,
+        #[serde(default = "tube", deserialize_with = "values::non_negative")]
+        tube: f32,
+        #[serde(default = "sixty_four", deserialize_with = "values::segments")]
+        tubular_segments: u32,
+        #[serde(default = "eight", deserialize_with = "values::segments")]
+        radial_segments: u32,
+        #[serde(default = "two", deserialize_with = "values::knot_winding")]
+        p: u32,
+        #[serde(default = "three", deserialize_with = "values::knot_winding")]
+        q: u32,
+    },
+}
+
+fn one() -> f32 {
+    1.0
+}
+fn tube() -> f32 {
+    0.4
+}
+fn full_turn() -> f32 {
+    360.0
+}
+fn half_turn() -> f32 {
+    180.0
+}
+fn one_u() -> u32 {
+    1
+}
+fn two() -> u32 {
+    2
+}
+fn three() -> u32 {
+    3
+}
+fn eight() -> u32 {
+    8
+}
+fn twelve() -> u32 {
+    12
+}
+fn sixteen() -> u32 {
+    16
+}
+fn thirty_two() -> u32 {
+    32
+}
+fn forty_eight() -> u32 {
+    48
+}
+fn sixty_four() -> u32 {
+    64
+}
+
+/// three.js lights; positions default to three.js's (`DEFAULT_UP` = (0,1,0)
+/// for directional, hemisphere and spot lights, the origin for point lights).
+#[derive(Deserialize, Debug)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum LightDesc {
+    Ambient {
+        #[serde(default)]
+        color: Option<Color>,
+        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        intensity: f32,
+    },
+    Hemisphere {
+        /// The sky colour.
+        #[serde(default)]
+        color: Option<Color>,
+        #[serde(default)]
+        ground_color: Option<Color>,
+        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        intensity: f32,
+        #[serde(default)]
+        position: Option<V3>,
+    },
+    Directional {
+        #[serde(default)]
+        color: Option<Color>,
+        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        intensity: f32,
+        #[serde(default)]
+        position: Option<V3>,
+        #[serde(default)]
+        target: Option<V3>,
+    },
+    Point {
+        #[serde(default)]
+        color: Option<Color>,
+        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        intensity: f32,
+        #[serde(default)]
+        position: Option<V3>,
+        #[serde(default, deserialize_with = "values::non_negative")]
+        distance: f32,
+        #[serde(default = "two_f", deserialize_with = "values::non_negative")]
+        decay: f32,
+    },
+    Spot {
+        #[serde(default)]
+        color: Option<Color>,
+        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        intensity: f32,
+        #[serde(default)]
+        position: Option<V3>,
+        #[serde(default)]
+        target: Option<V3>,
+        #[serde(default, deserialize_with = "values::non_negative")]
+        distance: f32,
+        #[serde(default = "two_f", deserialize_with = "values::non_negative")]
+        decay: f32,
+        /// Cone half-angle in degrees (three.js default π/3).
+        #[serde(default = "sixty", deserialize_with = "values::spot_angle")]
+        angle: f32,
+        #[serde(default, deserialize_with = "values::unit_interval")]
+        penumbra: f32,
+    },
+}
+
+fn two_f() -> f32 {
+    2.0
+}
+fn sixty() -> f32 {
+    60.0
+}

@@ -1,0 +1,164 @@
+//! Value types of the scene file that need their own parsing: colours, vectors,
+//! and numbers with ranges. Checks run while deserializing, so the TOML/JSON
+//! parser attaches the line and column of the offending value to the message.
+
+use std::fmt;
+
+use glam::{Vec2, Vec3};
+use serde::Deserialize;
+use serde::de::{self, Deserializer, SeqAccess, Visitor};
+
+/// A colour: `"#rrggbb"` (sRGB, as three.js `Color.setHex`), an integer
+/// `0xrrggbb` (sRGB), or `[r, g, b]` in linear RGB (three.js `setRGB`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Color(pub Vec3);
+
+impl<'de> Deserialize<'de> for Color {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = Color;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a colour: \"#rrggbb\", 0xrrggbb, or [r, g, b] in linear 0..1")
+            }
+            fn visit_str<E: de::Error>(self, s: &str) -> Result<Color, E> {
+                let hex = s.strip_prefix('#').or_else(|| s.strip_prefix("0x")).unwrap_or(s);
+                if hex.len() != 6 || !hex.chars().all(|c| c.is_ascii_hexdigit()) {
+                    return Err(E::custom(format!("colour \"{s}\" is not of the form \"#rrggbb\"")));
+                }
+                let v = u32::from_str_radix(hex, 16).map_err(E::custom)?;
+                Ok(Color(chiaro::color::hex_to_linear(v)))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Color, E> {
+                if !(0..=0xFF_FFFF).contains(&v) {
+                    return Err(E::custom(format!("colour {v:#x} is outside 0x000000..=0xffffff")));
+                }
+                Ok(Color(chiaro::color::hex_to_linear(v as u32)))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Color, E> {
+                self.visit_i64(v.min(i64::MAX as u64) as i64)
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<Color, A::Error> {
+                let [r, g, b] = finite_array::<A, 3>(seq, "colour")?;
+                if [r, g, b].iter().any(|&c| c < 0.0) {
+                    return Err(de::Error::custom("colour components must not be negative"));
+                }
+                Ok(Color(Vec3::new(r, g, b)))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+fn finite_array<'de, A: SeqAccess<'de>, const N: usize>(mut seq: A, what: &str) -> Result<[f32; N], A::Error> {
+    let mut out = [0f32; N];
+    for (i, slot) in out.iter_mut().enumerate() {
+        let v: f64 =
+            seq.next_element()?.ok_or_else(|| de::Error::custom(format!("{what} needs {N} numbers, got {i}")))?;
+        if !v.is_finite() {
+            return Err(de::Error::custom(format!("{what} component {v} is not finite")));
+        }
+        *slot = v as f32;
+    }
+    if seq.next_element::<de::IgnoredAny>()?.is_some() {
+        return Err(de::Error::custom(format!("{what} needs exactly {N} numbers")));
+    }
+    Ok(out)
+}
+
+/// `[x, y, z]` of finite numbers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct V3(pub Vec3);
+
+impl<'de> Deserialize<'de> for V3 {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = V3;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("an array of 3 numbers [x, y, z]")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<V3, A::Error> {
+                finite_array::<A, 3>(seq, "vector").map(|a| V3(Vec3::from_array(a)))
+            }
+        }
+        d.deserialize_seq(V)
+    }
+}
+
+/// `[x, y]` of finite numbers, or one number for both.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct V2(pub Vec2);
+
+impl<'de> Deserialize<'de> for V2 {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = V2;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("an array of 2 numbers [x, y] or one number")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<V2, A::Error> {
+                finite_array::<A, 2>(seq, "vector").map(|a| V2(Vec2::from_array(a)))
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<V2, E> {
+                if !v.is_finite() {
+                    return Err(E::custom(format!("{v} is not finite")));
+                }
+                Ok(V2(Vec2::splat(v as f32)))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<V2, E> {
+                self.visit_f64(v as f64)
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<V2, E> {
+                self.visit_f64(v as f64)
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// Defines a deserialize function for a number that must lie in a range; the
+/// message names the key, and the parser adds where it is.
+macro_rules! ranged_f32 {
+    ($name:ident, $key:literal, $lo:expr, $hi:expr, $rule:literal) => {
+        pub fn $name<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
+            let v = f64::deserialize(d)?;
+            if !v.is_finite() || v < $lo || v > $hi {
+                return Err(de::Error::custom(format!(concat!("`", $key, "` = {}: ", $rule), v)));
+            }
+            Ok(v as f32)
+        }
+    };
+}
+
+macro_rules! ranged_u32 {
+    ($name:ident, $key:literal, $lo:expr, $hi:expr, $rule:literal) => {
+        pub fn $name<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
+            let v = i64::deserialize(d)?;
+            if v < $lo || v > $hi {
+                return Err(de::Error::custom(format!(concat!("`", $key, "` = {}: ", $rule), v)));
+            }
+            Ok(v as u32)
+        }
+    };
+}
+
+ranged_u32!(image_side, "width/height", 1, 16384, "image sides must be 1..=16384 pixels");
+ranged_u32!(segments, "segments", 0, 1_000_000, "segment counts must be in 0..=1000000");
+ranged_u32!(knot_winding, "p/q", 0, 1000, "windings must be in 0..=1000");
+ranged_u32!(anisotropy, "anisotropy", 1, 16, "must be in 1..=16");
+ranged_f32!(fov, "fov", 1e-3, 179.0, "vertical field of view must be in (0, 180) degrees");
+ranged_f32!(non_negative, "value", 0.0, f64::MAX, "must not be negative");
+ranged_f32!(finite, "value", f64::MIN, f64::MAX, "must be a finite number");
+ranged_f32!(unit_interval, "penumbra", 0.0, 1.0, "must be in 0..=1");
+ranged_f32!(spot_angle, "angle", 0.0, 90.0, "spot cone half-angle must be in 0..=90 degrees");
+
+/// `samples`: 1, 4, 8 or 16.
+pub fn samples<'de, D: Deserializer<'de>>(d: D) -> Result<Option<u32>, D::Error> {
+    let v = u32::deserialize(d)?;
+    if ![1, 4, 8, 16].contains(&v) {
+        return Err(de::Error::custom(format!("`samples` = {v}: must be 1, 4, 8 or 16")));
+    }
+    Ok(Some(v))
+}
