@@ -76,13 +76,29 @@ impl MipLevel {
         let (s0, t0) = (s.floor(), t.floor());
         let (a, b) = (s - s0, t - t0);
         let (i0, j0) = (s0 as i64, t0 as i64);
-        let x0 = self.column(i0, wrap_s);
-        let x1 = self.column(i0.saturating_add(1), wrap_s);
-        let r0 = self.row(j0, wrap_t);
-        let r1 = self.row(j0.saturating_add(1), wrap_t);
+        let (x0, x1) = wrap_pair(i0, self.width, wrap_s);
+        let (y0, y1) = wrap_pair(j0, self.height, wrap_t);
+        let last_row = self.height as usize - 1;
+        let (r0, r1) = (last_row - y0, last_row - y1);
         let lower = self.at(x0, r0).lerp(self.at(x1, r0), a);
         let upper = self.at(x0, r1).lerp(self.at(x1, r1), a);
         lower.lerp(upper, b)
+    }
+}
+
+/// Wrapped indices of texels i and i+1, with one division at most (the
+/// bilinear kernel's hot path: `rem_euclid` per index is measurable).
+#[inline]
+fn wrap_pair(i: i64, size: u32, wrap: Wrap) -> (usize, usize) {
+    let n = size as i64;
+    match wrap {
+        Wrap::Repeat => {
+            let a = if size.is_power_of_two() { i & (n - 1) } else { i.rem_euclid(n) };
+            let b = if a + 1 == n { 0 } else { a + 1 };
+            (a as usize, b as usize)
+        }
+        Wrap::Clamp => (i.clamp(0, n - 1) as usize, i.saturating_add(1).clamp(0, n - 1) as usize),
+        Wrap::Mirror => (wrap_index(i, size, wrap), wrap_index(i.saturating_add(1), size, wrap)),
     }
 }
 
