@@ -1,0 +1,86 @@
+//! Output is bit-identical for any thread count (tiles in a fixed order).
+
+mod common;
+
+use chiaro::primitives::{BoxGeometry, PlaneGeometry, SphereGeometry, TorusGeometry, TorusKnotGeometry};
+use chiaro::{Frame, LightKind, MaterialKind, PassSet, RenderOptions, Scene, Side, Transform, render};
+use common::*;
+use glam::Vec3;
+
+fn busy_scene() -> Scene {
+    let camera = perspective_camera(50.0, Vec3::new(1.5, 2.5, 6.0), Vec3::new(0.0, 0.3, 0.0));
+    // 150 x 110: several 64 px tiles, partial tiles on the right and bottom.
+    let mut scene = empty_scene(150, 110, camera);
+    scene.renderer.samples = 4;
+    scene.renderer.background = Vec3::new(0.05, 0.06, 0.08);
+    let mut textured = |kind, a, b, side| {
+        let mut m = material(kind, Vec3::ONE, side);
+        m.map = Some(checker_map(8, 4, a, b));
+        m.shininess = 60.0;
+        m.specular = Vec3::splat(0.3);
+        add_material(&mut scene, m)
+    };
+    let phong = textured(MaterialKind::Phong, [230, 200, 90], [40, 60, 160], Side::Front);
+    let lambert = textured(MaterialKind::Lambert, [250, 250, 250], [90, 30, 30], Side::Double);
+    let basic = textured(MaterialKind::Basic, [20, 200, 20], [200, 20, 200], Side::Front);
+    let ground = PlaneGeometry { width: 10.0, height: 10.0, width_segments: 4, height_segments: 4 }.mesh();
+    let flat = Transform { rotation: Vec3::new(-std::f32::consts::FRAC_PI_2, 0.0, 0.0), ..Default::default() };
+    add_object(&mut scene, ground, lambert, flat);
+    add_object(&mut scene, SphereGeometry::default().mesh(), phong, at(Vec3::new(-1.2, 1.0, 0.0)));
+    let cube =
+        Transform { position: Vec3::new(1.3, 0.6, 0.5), rotation: Vec3::new(0.3, 0.7, 0.1), ..Default::default() };
+    add_object(&mut scene, BoxGeometry::default().mesh(), basic, cube);
+    let torus =
+        Transform { position: Vec3::new(0.2, 1.4, -1.5), rotation: Vec3::new(1.0, 0.2, 0.0), ..Default::default() };
+    add_object(&mut scene, TorusGeometry::default().mesh(), phong, torus);
+    let knot = Transform { position: Vec3::new(0.5, 0.8, 2.0), scale: Vec3::splat(0.4), ..Default::default() };
+    add_object(&mut scene, TorusKnotGeometry::default().mesh(), lambert, knot);
+    scene.lights.push(light(LightKind::Ambient, 0.2, Vec3::ZERO));
+    scene.lights.push(light(LightKind::Hemisphere { ground_color: Vec3::new(0.2, 0.1, 0.0) }, 0.5, Vec3::Y));
+    scene.lights.push(light(LightKind::Directional { target: Vec3::ZERO }, 1.5, Vec3::new(3.0, 5.0, 2.0)));
+    scene.lights.push(light(LightKind::Point { distance: 0.0, decay: 2.0 }, 6.0, Vec3::new(-2.0, 2.0, 2.0)));
+    scene.lights.push(light(
+        LightKind::Spot { target: Vec3::ZERO, angle: 0.5, penumbra: 0.3, distance: 20.0, decay: 2.0 },
+        30.0,
+        Vec3::new(0.0, 5.0, 1.0),
+    ));
+    scene
+}
+
+fn frame(scene: &Scene, threads: usize) -> Frame {
+    let passes = PassSet { depth: true, uv: true, normal: true, object_id: true, albedo: true };
+    render(scene, &RenderOptions { threads, passes }).unwrap()
+}
+
+fn bits3(v: &[Vec3]) -> Vec<[u32; 3]> {
+    v.iter().map(|c| [c.x.to_bits(), c.y.to_bits(), c.z.to_bits()]).collect()
+}
+
+#[test]
+fn same_image_for_any_thread_count() {
+    let scene = busy_scene();
+    let reference = frame(&scene, 1);
+    let bytes = reference.to_srgb8();
+    // The scene is not trivial: many distinct colours and every object visible.
+    let mut distinct: Vec<&[u8]> = bytes.chunks(3).collect();
+    distinct.sort();
+    distinct.dedup();
+    assert!(distinct.len() > 500, "only {} distinct colours", distinct.len());
+    let ids = reference.object_id.as_ref().unwrap();
+    for o in 0..scene.objects.len() as u32 {
+        assert!(ids.iter().filter(|&&i| i == o).count() > 50, "object {o} barely visible");
+    }
+    for threads in [2, 3, 1] {
+        let f = frame(&scene, threads);
+        assert!(f.to_srgb8() == bytes, "sRGB output differs with {threads} threads");
+        assert!(bits3(&f.color) == bits3(&reference.color), "linear colour differs with {threads} threads");
+        assert!(bits3(f.normal.as_ref().unwrap()) == bits3(reference.normal.as_ref().unwrap()));
+        assert!(bits3(f.albedo.as_ref().unwrap()) == bits3(reference.albedo.as_ref().unwrap()));
+        let depth_bits = |f: &Frame| f.depth.as_ref().unwrap().iter().map(|d| d.to_bits()).collect::<Vec<_>>();
+        assert!(depth_bits(&f) == depth_bits(&reference));
+        let uv_bits =
+            |f: &Frame| f.uv.as_ref().unwrap().iter().map(|v| [v.x.to_bits(), v.y.to_bits()]).collect::<Vec<_>>();
+        assert!(uv_bits(&f) == uv_bits(&reference));
+        assert!(f.object_id == reference.object_id);
+    }
+}
