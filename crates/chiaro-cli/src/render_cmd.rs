@@ -145,10 +145,10 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     // Every output is checked before rendering, so a bad request writes nothing.
     check_extension(&output, "output")?;
     let aovs = args.aovs.iter().map(|s| parse_aov(s)).collect::<Result<Vec<_>>>()?;
-    if let Some(m) = &args.metadata {
-        if m.extension().and_then(|e| e.to_str()) != Some("json") {
-            bail!("--metadata '{}': must end in .json", m.display());
-        }
+    if let Some(m) = &args.metadata
+        && m.extension().and_then(|e| e.to_str()) != Some("json")
+    {
+        bail!("--metadata '{}': must end in .json", m.display());
     }
     let mut scene = chiaro_io::load_scene(&args.scene)?;
     apply_overrides(&mut scene, args)?;

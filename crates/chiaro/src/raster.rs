@@ -78,6 +78,10 @@ pub fn raster_tile(
     let (tw, th) = (vis.width, vis.height);
     for &index in list {
         let t = &triangles[index as usize];
+        if offsets.len() == 1 {
+            raster_spans(vis, x0, y0, t, index);
+            continue;
+        }
         let [za, zb, zc] = t.depth_plane;
         for_each_covered_sample(t, (x0, y0, tw, th), offsets, |px, py, s| {
             let (ox, oy) = offsets[s];
@@ -91,6 +95,62 @@ pub fn raster_tile(
             }
         });
     }
+}
+
+/// The one-sample kernel: per row, the covered span is solved exactly from the
+/// three integer edge functions (E + k·step ≥ 0 for pixels k), so the inner loop
+/// is only the depth test. Same coverage as [`for_each_covered_sample`] with the
+/// centre sample (checked by a test), several times faster.
+fn raster_spans(vis: &mut VisBuffer, x0: u32, y0: u32, t: &RasterTriangle, index: u32) {
+    let (tw, th) = (vis.width as i32, vis.height as i32);
+    let min_x = t.min_x.max(x0 as i32);
+    let max_x = t.max_x.min(x0 as i32 + tw - 1);
+    let min_y = t.min_y.max(y0 as i32);
+    let max_y = t.max_y.min(y0 as i32 + th - 1);
+    if min_x > max_x || min_y > max_y {
+        return;
+    }
+    let edges = [t.edge(0), t.edge(1), t.edge(2)];
+    let half = SUBPIXEL_ONE / 2;
+    let [za, zb, zc] = t.depth_plane;
+    let count = (max_x - min_x) as i64;
+    for py in min_y..=max_y {
+        let cy = py as i64 * SUBPIXEL_ONE + half;
+        let cx = min_x as i64 * SUBPIXEL_ONE + half;
+        let (mut lo, mut hi) = (0i64, count);
+        for &(a, b, c, bias) in &edges {
+            let e = a * cx + b * cy + c + bias;
+            let step = a * SUBPIXEL_ONE;
+            if step > 0 {
+                lo = lo.max(div_ceil(-e, step));
+            } else if step < 0 {
+                hi = hi.min(e.div_euclid(-step));
+            } else if e < 0 {
+                hi = -1;
+            }
+        }
+        if lo > hi {
+            continue;
+        }
+        let row = ((py - y0 as i32) * tw + (min_x - x0 as i32)) as usize;
+        let zy = zb * (py as f64 + 0.5) + zc;
+        let depth = &mut vis.depth[row + lo as usize..=row + hi as usize];
+        let ids = &mut vis.id[row + lo as usize..=row + hi as usize];
+        let first = (min_x as i64 + lo) as f64 + 0.5;
+        for (k, (d, id)) in depth.iter_mut().zip(ids.iter_mut()).enumerate() {
+            let z = (za * (first + k as f64) + zy).clamp(0.0, 1.0) as f32;
+            if z < *d {
+                *d = z;
+                *id = index;
+            }
+        }
+    }
+}
+
+/// ⌈n / d⌉ for d > 0.
+#[inline]
+fn div_ceil(n: i64, d: i64) -> i64 {
+    -((-n).div_euclid(d))
 }
 
 /// Calls `covered(x, y, sample)` for every sample of the region (x0, y0, w, h)
@@ -139,6 +199,57 @@ pub fn for_each_covered_sample(
             e[0] += step[0];
             e[1] += step[1];
             e[2] += step[2];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::ClipVertex;
+    use crate::setup::{Viewport, setup_triangle};
+    use glam::{Vec3, Vec4};
+
+    /// A tiny deterministic generator (xorshift), so the test needs no crate.
+    fn next(state: &mut u64) -> f32 {
+        *state ^= *state << 13;
+        *state ^= *state >> 7;
+        *state ^= *state << 17;
+        (*state >> 40) as f32 / (1u64 << 24) as f32
+    }
+
+    #[test]
+    fn span_kernel_matches_the_per_sample_coverage_test() {
+        let viewport = Viewport { width: 64, height: 64 };
+        let mut state = 0x9E37_79B9_7F4A_7C15;
+        for _ in 0..400 {
+            let v: [ClipVertex; 3] = std::array::from_fn(|i| ClipVertex {
+                clip: Vec4::new(
+                    next(&mut state) * 2.6 - 1.3,
+                    next(&mut state) * 2.6 - 1.3,
+                    next(&mut state) - 0.5,
+                    1.0,
+                ),
+                bary: [Vec3::X, Vec3::Y, Vec3::Z][i],
+            });
+            let Some((t, _)) = setup_triangle(v, None, 0, [0, 1, 2], viewport, |_| true) else { continue };
+            let mut fast = VisBuffer::new(64, 64, 1);
+            raster_tile(&mut fast, 0, 0, std::slice::from_ref(&t), &[0], sample_offsets(1));
+            let mut reference = vec![false; 64 * 64];
+            for_each_covered_sample(&t, (0, 0, 64, 64), sample_offsets(1), |x, y, _| {
+                reference[(y * 64 + x) as usize] = true;
+            });
+            for (i, &covered) in reference.iter().enumerate() {
+                assert_eq!(fast.id[i] == 0, covered, "pixel {i} of {t:?}");
+            }
+            // Depth is the plane at the pixel centre.
+            for (i, &d) in fast.depth.iter().enumerate() {
+                if reference[i] {
+                    let (x, y) = ((i % 64) as f64 + 0.5, (i / 64) as f64 + 0.5);
+                    let [a, b, c] = t.depth_plane;
+                    assert_eq!(d, (a * x + b * y + c).clamp(0.0, 1.0) as f32);
+                }
+            }
         }
     }
 }
