@@ -29,11 +29,64 @@ pub(crate) fn srgb8_decode_table() -> [f32; 256] {
     table
 }
 
-/// Encode a linear value to an 8-bit sRGB byte: clamp, encode, round (unorm8 conversion).
+/// Encode a linear value to an 8-bit sRGB byte: clamp, encode, round (unorm8
+/// conversion), exactly as [`linear_to_srgb8_reference`] but by a binary search
+/// over the 255 linear thresholds where the byte steps up (no `powf` per pixel).
 #[inline]
 pub fn linear_to_srgb8(c: f32) -> u8 {
     let c = if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };
+    let (buckets, thresholds) = srgb8_tables();
+    // c * 4096 is exact, so bucket i starts at i/4096 <= c; step up past thresholds.
+    let mut b = buckets[((c * 4096.0) as usize).min(4096)] as usize;
+    while b < 255 && c >= thresholds[b] {
+        b += 1;
+    }
+    b as u8
+}
+
+/// The defining computation of [`linear_to_srgb8`].
+pub fn linear_to_srgb8_reference(c: f32) -> u8 {
+    let c = if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };
     (linear_to_srgb(c) * 255.0 + 0.5) as u8
+}
+
+/// thresholds[b - 1] = the smallest linear value in [0, 1] that encodes to byte b
+/// or more. Found by bisection on the f32 bit pattern (monotonic for c >= 0).
+fn srgb8_thresholds() -> &'static [f32; 255] {
+    &srgb8_tables().1
+}
+
+/// The byte at each of 4097 bucket starts i/4096, and the thresholds.
+fn srgb8_tables() -> &'static ([u8; 4097], [f32; 255]) {
+    static TABLES: std::sync::OnceLock<([u8; 4097], [f32; 255])> = std::sync::OnceLock::new();
+    TABLES.get_or_init(|| {
+        let thresholds = srgb8_threshold_search();
+        let mut buckets = [0u8; 4097];
+        for (i, b) in buckets.iter_mut().enumerate() {
+            *b = thresholds.partition_point(|&t| t <= i as f32 / 4096.0) as u8;
+        }
+        (buckets, thresholds)
+    })
+}
+
+fn srgb8_threshold_search() -> [f32; 255] {
+    {
+        let mut table = [0f32; 255];
+        for (i, slot) in table.iter_mut().enumerate() {
+            let byte = i as u8 + 1;
+            let (mut lo, mut hi) = (0u32, 1f32.to_bits());
+            while lo < hi {
+                let mid = lo + (hi - lo) / 2;
+                if linear_to_srgb8_reference(f32::from_bits(mid)) >= byte {
+                    hi = mid;
+                } else {
+                    lo = mid + 1;
+                }
+            }
+            *slot = f32::from_bits(lo);
+        }
+        table
+    }
 }
 
 /// One 8-bit sRGB channel value to linear.
@@ -102,6 +155,25 @@ mod tests {
     fn encode_decode_round_trips_every_byte() {
         for b in 0..=255u8 {
             assert_eq!(linear_to_srgb8(srgb_hex_to_linear(b)), b);
+        }
+    }
+
+    #[test]
+    fn table_encode_equals_the_formula() {
+        // Every 64th f32 in [0, 1] plus each threshold's neighbours.
+        let mut bits = 0u32;
+        while bits <= 1f32.to_bits() {
+            let c = f32::from_bits(bits);
+            assert_eq!(linear_to_srgb8(c), linear_to_srgb8_reference(c), "{c}");
+            bits += 64;
+        }
+        for &t in srgb8_thresholds() {
+            for c in [f32::from_bits(t.to_bits() - 1), t, f32::from_bits(t.to_bits() + 1)] {
+                assert_eq!(linear_to_srgb8(c), linear_to_srgb8_reference(c), "{c}");
+            }
+        }
+        for c in [-1.0, 0.0, 1.0, 2.0, f32::INFINITY, f32::NAN] {
+            assert_eq!(linear_to_srgb8(c), linear_to_srgb8_reference(c));
         }
     }
 }

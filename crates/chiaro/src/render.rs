@@ -57,7 +57,11 @@ pub struct Frame {
 impl Frame {
     /// The colour image as 8-bit sRGB RGB, three.js's output encoding.
     pub fn to_srgb8(&self) -> Vec<u8> {
-        self.color.iter().flat_map(|c| [c.x, c.y, c.z].map(crate::color::linear_to_srgb8)).collect()
+        let mut out = Vec::with_capacity(self.color.len() * 3);
+        for c in &self.color {
+            out.extend_from_slice(&[c.x, c.y, c.z].map(crate::color::linear_to_srgb8));
+        }
+        out
     }
 }
 

@@ -33,6 +33,8 @@ fn write_png(
     check_len(path, width, height, channels, data.len())?;
     write_atomic(path, |w| {
         let mut encoder = png::Encoder::new(w, width, height);
+        // Fast deflate: a 1080p frame's encode otherwise rivals its render time.
+        encoder.set_compression(png::Compression::Fast);
         encoder.set_color(color);
         encoder.set_depth(BitDepth::Eight);
         let mut writer = encoder.write_header().map_err(to_io)?;

@@ -144,13 +144,14 @@ pub fn shade_tile(ctx: &ShadeContext, vis: &VisBuffer, x0: u32, y0: u32, passes:
     out.object_id.reserve(reserve(passes.object_id));
     out.albedo.reserve(reserve(passes.albedo));
     let inv_samples = 1.0 / vis.samples as f32;
+    // Distinct triangles in a pixel with their sample counts, in sample order
+    // (hoisted: re-initialising 16 entries per pixel was a measurable memset).
+    let mut distinct: [(u32, u32); 16] = [(NO_TRIANGLE, 0); 16];
     for y in 0..vis.height {
         for x in 0..vis.width {
             let ids = vis.pixel_ids(x, y);
             let px = (x0 + x) as f64 + 0.5;
             let py = (y0 + y) as f64 + 0.5;
-            // Distinct triangles in this pixel with their sample counts, in sample order.
-            let mut distinct: [(u32, u32); 16] = [(NO_TRIANGLE, 0); 16];
             let mut count = 0;
             for &id in ids {
                 match distinct[..count].iter_mut().find(|(d, _)| *d == id) {
