@@ -52,6 +52,7 @@ pub fn linear_to_srgb8_reference(c: f32) -> u8 {
 
 /// thresholds[b - 1] = the smallest linear value in [0, 1] that encodes to byte b
 /// or more. Found by bisection on the f32 bit pattern (monotonic for c >= 0).
+#[cfg(test)]
 fn srgb8_thresholds() -> &'static [f32; 255] {
     &srgb8_tables().1
 }
