@@ -15,6 +15,8 @@ use crate::shade::{PassSet, ShadeContext, shade_tile};
 /// Largest image side and pixel count accepted (about 8k x 8k): bounds memory.
 pub const MAX_IMAGE_SIDE: u32 = 16384;
 pub const MAX_IMAGE_PIXELS: u64 = 1 << 26;
+/// More worker threads than this is a mistake, not a speed-up.
+pub const MAX_THREADS: usize = 1024;
 
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
@@ -107,6 +109,9 @@ pub fn validate(scene: &Scene) -> Result<(), RenderError> {
 /// Renders one frame of `scene`.
 pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Frame, RenderError> {
     validate(scene)?;
+    if options.threads > MAX_THREADS {
+        return Err(RenderError::Threads(options.threads, format!("at most {MAX_THREADS} threads")));
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(options.threads)
         .build()
