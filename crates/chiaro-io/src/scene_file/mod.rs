@@ -78,15 +78,24 @@ pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
 pub fn parse_scene(text: &str, format: SceneFormat, base_dir: &Path, file: &str) -> Result<Scene, SceneError> {
     let desc: SceneFile = match format {
         SceneFormat::Toml => toml::from_str(text).map_err(|e| {
-            let line = e.span().map(|s| line_of_offset(text, s.start));
-            SceneError { file: file.to_string(), line, message: e.message().trim().to_string() }
+            let message = e.message().trim().to_string();
+            let Some(span) = e.span() else {
+                return SceneError { file: file.to_string(), line: None, message };
+            };
+            let (offset, message) = locate_value_error(text, span.start, message, SceneFormat::Toml);
+            SceneError { file: file.to_string(), line: Some(line_of_offset(text, offset)), message }
         })?,
         SceneFormat::Json => serde_json::from_str(text).map_err(|e| {
             let mut message = e.to_string();
             if let Some(i) = message.rfind(" at line ") {
                 message.truncate(i);
             }
-            SceneError { file: file.to_string(), line: Some(e.line()).filter(|&l| l > 0), message }
+            if e.line() == 0 {
+                return SceneError { file: file.to_string(), line: None, message };
+            }
+            let offset = offset_of_line_column(text, e.line(), e.column());
+            let (offset, message) = locate_value_error(text, offset, message, SceneFormat::Json);
+            SceneError { file: file.to_string(), line: Some(line_of_offset(text, offset)), message }
         })?,
     };
     Resolver { text, file, base_dir, textures: HashMap::new() }.scene(desc)
@@ -95,6 +104,101 @@ pub fn parse_scene(text: &str, format: SceneFormat, base_dir: &Path, file: &str)
 /// 1-based line of a byte offset.
 fn line_of_offset(text: &str, offset: usize) -> usize {
     text[..offset.min(text.len())].bytes().filter(|&b| b == b'\n').count() + 1
+}
+
+/// Byte offset of a 1-based line and column (serde_json's position of an error:
+/// the column is just after what it last read).
+fn offset_of_line_column(text: &str, line: usize, column: usize) -> usize {
+    let start: usize = text.split_inclusive('\n').take(line.saturating_sub(1)).map(str::len).sum();
+    let rest = &text[start.min(text.len())..];
+    let line_len = rest.find('\n').unwrap_or(rest.len());
+    let mut offset = start + column.min(line_len);
+    while !text.is_char_boundary(offset) {
+        offset -= 1;
+    }
+    offset
+}
+
+/// Makes a parse error name its key and point at it. The parsers place a bad
+/// value's error at the value (TOML: its start; JSON: just after it) without
+/// naming the key, so the key is read from the source before the value. An
+/// unknown field inside a tagged table (geometry, light) is reported at the
+/// table (TOML: its start; JSON: its end), so it is moved to the field itself.
+fn locate_value_error(text: &str, offset: usize, message: String, format: SceneFormat) -> (usize, String) {
+    // `schema::keyed` names the field of a tagged table: "`radius`: ...".
+    let keyed = message.strip_prefix('`').and_then(|m| m.split_once("`: ")).map(|(k, _)| k);
+    let unknown = message.strip_prefix("unknown field `").and_then(|m| m.split('`').next());
+    if let Some(field) = unknown.or(keyed) {
+        let found = match format {
+            SceneFormat::Toml => key_offsets(text, field).into_iter().find(|&o| o >= offset),
+            SceneFormat::Json => key_offsets(text, field).into_iter().rev().find(|&o| o < offset),
+        };
+        return (found.unwrap_or(offset), message);
+    }
+    if message.starts_with("missing field") {
+        return (offset, message);
+    }
+    let (offset, key) = match format {
+        SceneFormat::Toml => (offset, toml_key_before(&text[..offset.min(text.len())])),
+        // serde_json reports just after the value, maybe past the next line break:
+        // the key's line is the one to show.
+        SceneFormat::Json => match json_key_before(&text[..offset.min(text.len())]) {
+            Some((at, key)) => (at, Some(key)),
+            None => (offset, None),
+        },
+    };
+    match key {
+        Some(key) if !message.contains(&format!("`{key}`")) => (offset, format!("`{key}`: {message}")),
+        _ => (offset, message),
+    }
+}
+
+fn is_key_char(c: char) -> bool {
+    c.is_ascii_alphanumeric() || c == '_' || c == '-'
+}
+
+/// The key of `key = ` ending `before` (the text up to a TOML value).
+fn toml_key_before(before: &str) -> Option<&str> {
+    let before = before.trim_end().strip_suffix('=')?.trim_end();
+    if let Some(quoted) = before.strip_suffix('"').or_else(|| before.strip_suffix('\'')) {
+        let start = quoted.rfind(['"', '\''])?;
+        return Some(&quoted[start + 1..]);
+    }
+    let start = before.rfind(|c: char| !is_key_char(c)).map_or(0, |i| i + 1);
+    Some(&before[start..]).filter(|k| !k.is_empty())
+}
+
+/// The offset and key of the last `"key": ` in `before` (the text up to just after a JSON value).
+fn json_key_before(before: &str) -> Option<(usize, &str)> {
+    before.rmatch_indices(':').find_map(|(i, _)| {
+        let key = before[..i].trim_end().strip_suffix('"')?;
+        let start = key.rfind('"')?;
+        let key = &key[start + 1..];
+        (!key.is_empty() && key.chars().all(is_key_char)).then_some((start, key))
+    })
+}
+
+/// Offsets where `key` appears as a key: `key =`, `"key":`, `[key]`, `[key.x]`, `a.key =`.
+fn key_offsets(text: &str, key: &str) -> Vec<usize> {
+    text.match_indices(key)
+        .filter(|&(i, _)| {
+            let before = text[..i].chars().next_back();
+            let before_ok = before.is_none_or(|c| !is_key_char(c));
+            let after = text[i + key.len()..].trim_start_matches(['"', '\'']).trim_start();
+            let after_ok = after.starts_with(['=', ':', ']', '.']);
+            before_ok && after_ok
+        })
+        .map(|(i, _)| i)
+        .collect()
+}
+
+/// 1-based line of the key at the end of `path`, each key searched after the one before.
+fn line_of_key_path(text: &str, path: &[&str]) -> Option<usize> {
+    let mut from = 0;
+    for key in path {
+        from = key_offsets(text, key).into_iter().find(|&o| o >= from)?;
+    }
+    Some(line_of_offset(text, from))
 }
 
 /// Turns the parsed description into the scene model: names to indices,
@@ -116,6 +220,13 @@ impl Resolver<'_> {
 
     fn error(&self, message: String) -> SceneError {
         SceneError { file: self.file.to_string(), line: None, message }
+    }
+
+    /// An error located at the first of `paths` (key paths such as `["camera", "near"]`)
+    /// found in the source.
+    fn error_at_key(&self, paths: &[&[&str]], message: String) -> SceneError {
+        let line = paths.iter().find_map(|p| line_of_key_path(self.text, p));
+        SceneError { file: self.file.to_string(), line, message }
     }
 
     fn scene(mut self, desc: SceneFile) -> Result<Scene, SceneError> {
@@ -174,12 +285,15 @@ impl Resolver<'_> {
     fn renderer(&self, r: &RendererDesc) -> Result<RendererSettings, SceneError> {
         let pixels = r.width as u64 * r.height as u64;
         if pixels > chiaro::render::MAX_IMAGE_PIXELS {
-            return Err(self.error(format!(
-                "renderer: width x height = {}x{} is {pixels} pixels; the limit is {}",
-                r.width,
-                r.height,
-                chiaro::render::MAX_IMAGE_PIXELS
-            )));
+            return Err(self.error_at_key(
+                &[&["renderer", "width"], &["renderer", "height"], &["renderer"]],
+                format!(
+                    "renderer: width x height = {}x{} is {pixels} pixels; the limit is {}",
+                    r.width,
+                    r.height,
+                    chiaro::render::MAX_IMAGE_PIXELS
+                ),
+            ));
         }
         Ok(RendererSettings {
             width: r.width,
@@ -194,32 +308,50 @@ impl Resolver<'_> {
         let projection = match c.kind {
             CameraType::Perspective => {
                 if c.near <= 0.0 {
-                    return Err(self.error(format!("camera.near = {}: must be greater than 0", c.near)));
+                    return Err(self.error_at_key(
+                        &[&["camera", "near"], &["camera"]],
+                        format!("camera.near = {}: must be greater than 0", c.near),
+                    ));
                 }
                 Projection::Perspective { fov_y: c.fov.to_radians() }
             }
             CameraType::Orthographic => {
                 if c.left >= c.right || c.bottom >= c.top {
-                    return Err(self.error(format!(
-                        "camera: need left < right and bottom < top (got left {}, right {}, bottom {}, top {})",
-                        c.left, c.right, c.bottom, c.top
-                    )));
+                    return Err(self.error_at_key(
+                        &[
+                            &["camera", "left"],
+                            &["camera", "right"],
+                            &["camera", "bottom"],
+                            &["camera", "top"],
+                            &["camera"],
+                        ],
+                        format!(
+                            "camera: need left < right and bottom < top (got left {}, right {}, bottom {}, top {})",
+                            c.left, c.right, c.bottom, c.top
+                        ),
+                    ));
                 }
                 Projection::Orthographic { left: c.left, right: c.right, top: c.top, bottom: c.bottom }
             }
         };
         if c.near >= c.far {
-            return Err(self.error(format!("camera: near ({}) must be less than far ({})", c.near, c.far)));
+            return Err(self.error_at_key(
+                &[&["camera", "near"], &["camera", "far"], &["camera"]],
+                format!("camera: near ({}) must be less than far ({})", c.near, c.far),
+            ));
         }
         let position = c.position.map_or(Vec3::ZERO, |v| v.0);
         // three.js cameras look down -Z until told otherwise.
         let look_at = c.look_at.map_or(position - Vec3::Z, |v| v.0);
         if look_at == position {
-            return Err(self.error("camera: look_at equals position, so there is no view direction".into()));
+            return Err(self.error_at_key(
+                &[&["camera", "look_at"], &["camera", "position"], &["camera"]],
+                "camera: look_at equals position, so there is no view direction".into(),
+            ));
         }
         let up = c.up.map_or(Vec3::Y, |v| v.0);
         if up.length_squared() == 0.0 {
-            return Err(self.error("camera.up must not be the zero vector".into()));
+            return Err(self.error_at_key(&[&["camera", "up"]], "camera.up must not be the zero vector".into()));
         }
         Ok(Camera { projection, near: c.near, far: c.far, position, look_at, up })
     }

@@ -344,87 +344,87 @@ pub struct ObjectDesc {
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum GeometryDesc {
     Plane {
-        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        #[serde(default = "one", deserialize_with = "keyed::width")]
         width: f32,
-        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        #[serde(default = "one", deserialize_with = "keyed::height")]
         height: f32,
-        #[serde(default = "one_u", deserialize_with = "values::segments")]
+        #[serde(default = "one_u", deserialize_with = "keyed::width_segments")]
         width_segments: u32,
-        #[serde(default = "one_u", deserialize_with = "values::segments")]
+        #[serde(default = "one_u", deserialize_with = "keyed::height_segments")]
         height_segments: u32,
     },
     Box {
-        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        #[serde(default = "one", deserialize_with = "keyed::width")]
         width: f32,
-        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        #[serde(default = "one", deserialize_with = "keyed::height")]
         height: f32,
-        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        #[serde(default = "one", deserialize_with = "keyed::depth")]
         depth: f32,
-        #[serde(default = "one_u", deserialize_with = "values::segments")]
+        #[serde(default = "one_u", deserialize_with = "keyed::width_segments")]
         width_segments: u32,
-        #[serde(default = "one_u", deserialize_with = "values::segments")]
+        #[serde(default = "one_u", deserialize_with = "keyed::height_segments")]
         height_segments: u32,
-        #[serde(default = "one_u", deserialize_with = "values::segments")]
+        #[serde(default = "one_u", deserialize_with = "keyed::depth_segments")]
         depth_segments: u32,
     },
     Sphere {
-        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        #[serde(default = "one", deserialize_with = "keyed::radius")]
         radius: f32,
-        #[serde(default = "thirty_two", deserialize_with = "values::segments")]
+        #[serde(default = "thirty_two", deserialize_with = "keyed::width_segments")]
         width_segments: u32,
-        #[serde(default = "sixteen", deserialize_with = "values::segments")]
+        #[serde(default = "sixteen", deserialize_with = "keyed::height_segments")]
         height_segments: u32,
-        #[serde(default, deserialize_with = "values::finite")]
+        #[serde(default, deserialize_with = "keyed::phi_start")]
         phi_start: f32,
-        #[serde(default = "full_turn", deserialize_with = "values::finite")]
+        #[serde(default = "full_turn", deserialize_with = "keyed::phi_length")]
         phi_length: f32,
-        #[serde(default, deserialize_with = "values::finite")]
+        #[serde(default, deserialize_with = "keyed::theta_start")]
         theta_start: f32,
-        #[serde(default = "half_turn", deserialize_with = "values::finite")]
+        #[serde(default = "half_turn", deserialize_with = "keyed::theta_length")]
         theta_length: f32,
     },
     Cylinder {
-        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        #[serde(default = "one", deserialize_with = "keyed::radius_top")]
         radius_top: f32,
-        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        #[serde(default = "one", deserialize_with = "keyed::radius_bottom")]
         radius_bottom: f32,
-        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        #[serde(default = "one", deserialize_with = "keyed::height")]
         height: f32,
-        #[serde(default = "thirty_two", deserialize_with = "values::segments")]
+        #[serde(default = "thirty_two", deserialize_with = "keyed::radial_segments")]
         radial_segments: u32,
-        #[serde(default = "one_u", deserialize_with = "values::segments")]
+        #[serde(default = "one_u", deserialize_with = "keyed::height_segments")]
         height_segments: u32,
-        #[serde(default)]
+        #[serde(default, deserialize_with = "keyed::open_ended")]
         open_ended: bool,
-        #[serde(default, deserialize_with = "values::finite")]
+        #[serde(default, deserialize_with = "keyed::theta_start")]
         theta_start: f32,
-        #[serde(default = "full_turn", deserialize_with = "values::finite")]
+        #[serde(default = "full_turn", deserialize_with = "keyed::theta_length")]
         theta_length: f32,
     },
     Torus {
-        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        #[serde(default = "one", deserialize_with = "keyed::radius")]
         radius: f32,
-        #[serde(default = "tube", deserialize_with = "values::non_negative")]
+        #[serde(default = "tube", deserialize_with = "keyed::tube")]
         tube: f32,
-        #[serde(default = "twelve", deserialize_with = "values::segments")]
+        #[serde(default = "twelve", deserialize_with = "keyed::radial_segments")]
         radial_segments: u32,
-        #[serde(default = "forty_eight", deserialize_with = "values::segments")]
+        #[serde(default = "forty_eight", deserialize_with = "keyed::tubular_segments")]
         tubular_segments: u32,
-        #[serde(default = "full_turn", deserialize_with = "values::finite")]
+        #[serde(default = "full_turn", deserialize_with = "keyed::arc")]
         arc: f32,
     },
     TorusKnot {
-        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        #[serde(default = "one", deserialize_with = "keyed::radius")]
         radius: f32,
-        #[serde(default = "tube", deserialize_with = "values::non_negative")]
+        #[serde(default = "tube", deserialize_with = "keyed::tube")]
         tube: f32,
-        #[serde(default = "sixty_four", deserialize_with = "values::segments")]
+        #[serde(default = "sixty_four", deserialize_with = "keyed::tubular_segments")]
         tubular_segments: u32,
-        #[serde(default = "eight", deserialize_with = "values::segments")]
+        #[serde(default = "eight", deserialize_with = "keyed::radial_segments")]
         radial_segments: u32,
-        #[serde(default = "two", deserialize_with = "values::knot_winding")]
+        #[serde(default = "two", deserialize_with = "keyed::p")]
         p: u32,
-        #[serde(default = "three", deserialize_with = "values::knot_winding")]
+        #[serde(default = "three", deserialize_with = "keyed::q")]
         q: u32,
     },
 }
@@ -475,61 +475,61 @@ fn sixty_four() -> u32 {
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum LightDesc {
     Ambient {
-        #[serde(default)]
+        #[serde(default, deserialize_with = "keyed::color")]
         color: Option<Color>,
-        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        #[serde(default = "one", deserialize_with = "keyed::intensity")]
         intensity: f32,
     },
     Hemisphere {
         /// The sky colour.
-        #[serde(default)]
+        #[serde(default, deserialize_with = "keyed::color")]
         color: Option<Color>,
-        #[serde(default)]
+        #[serde(default, deserialize_with = "keyed::ground_color")]
         ground_color: Option<Color>,
-        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        #[serde(default = "one", deserialize_with = "keyed::intensity")]
         intensity: f32,
-        #[serde(default)]
+        #[serde(default, deserialize_with = "keyed::position")]
         position: Option<V3>,
     },
     Directional {
-        #[serde(default)]
+        #[serde(default, deserialize_with = "keyed::color")]
         color: Option<Color>,
-        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        #[serde(default = "one", deserialize_with = "keyed::intensity")]
         intensity: f32,
-        #[serde(default)]
+        #[serde(default, deserialize_with = "keyed::position")]
         position: Option<V3>,
-        #[serde(default)]
+        #[serde(default, deserialize_with = "keyed::target")]
         target: Option<V3>,
     },
     Point {
-        #[serde(default)]
+        #[serde(default, deserialize_with = "keyed::color")]
         color: Option<Color>,
-        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        #[serde(default = "one", deserialize_with = "keyed::intensity")]
         intensity: f32,
-        #[serde(default)]
+        #[serde(default, deserialize_with = "keyed::position")]
         position: Option<V3>,
-        #[serde(default, deserialize_with = "values::non_negative")]
+        #[serde(default, deserialize_with = "keyed::distance")]
         distance: f32,
-        #[serde(default = "two_f", deserialize_with = "values::non_negative")]
+        #[serde(default = "two_f", deserialize_with = "keyed::decay")]
         decay: f32,
     },
     Spot {
-        #[serde(default)]
+        #[serde(default, deserialize_with = "keyed::color")]
         color: Option<Color>,
-        #[serde(default = "one", deserialize_with = "values::non_negative")]
+        #[serde(default = "one", deserialize_with = "keyed::intensity")]
         intensity: f32,
-        #[serde(default)]
+        #[serde(default, deserialize_with = "keyed::position")]
         position: Option<V3>,
-        #[serde(default)]
+        #[serde(default, deserialize_with = "keyed::target")]
         target: Option<V3>,
-        #[serde(default, deserialize_with = "values::non_negative")]
+        #[serde(default, deserialize_with = "keyed::distance")]
         distance: f32,
-        #[serde(default = "two_f", deserialize_with = "values::non_negative")]
+        #[serde(default = "two_f", deserialize_with = "keyed::decay")]
         decay: f32,
         /// Cone half-angle in degrees (three.js default π/3).
-        #[serde(default = "sixty", deserialize_with = "values::spot_angle")]
+        #[serde(default = "sixty", deserialize_with = "keyed::angle")]
         angle: f32,
-        #[serde(default, deserialize_with = "values::unit_interval")]
+        #[serde(default, deserialize_with = "keyed::penumbra")]
         penumbra: f32,
     },
 }
@@ -539,4 +539,54 @@ fn two_f() -> f32 {
 }
 fn sixty() -> f32 {
     60.0
+}
+
+/// Field deserializers for the tagged tables (geometry, lights) that name their
+/// key in errors: serde reads a tagged table from a buffer, so the parser can
+/// only point at the whole table, and the message must say which field it is.
+mod keyed {
+    use serde::Deserialize;
+    use serde::de::{Deserializer, Error};
+
+    use super::values::{self, Color, V3};
+
+    macro_rules! keyed {
+        ($($name:ident: $key:literal => $inner:expr => $t:ty;)*) => {$(
+            pub fn $name<'de, D: Deserializer<'de>>(d: D) -> Result<$t, D::Error> {
+                $inner(d).map_err(|e| D::Error::custom(format!(concat!("`", $key, "`: {}"), e)))
+            }
+        )*};
+    }
+
+    keyed! {
+    angle: "angle" => values::spot_angle => f32;
+    arc: "arc" => values::finite => f32;
+    color: "color" => <Option<Color> as Deserialize>::deserialize => Option<Color>;
+    decay: "decay" => values::non_negative => f32;
+    depth: "depth" => values::non_negative => f32;
+    depth_segments: "depth_segments" => values::segments => u32;
+    distance: "distance" => values::non_negative => f32;
+    ground_color: "ground_color" => <Option<Color> as Deserialize>::deserialize => Option<Color>;
+    height: "height" => values::non_negative => f32;
+    height_segments: "height_segments" => values::segments => u32;
+    intensity: "intensity" => values::non_negative => f32;
+    open_ended: "open_ended" => <bool as Deserialize>::deserialize => bool;
+    p: "p" => values::knot_winding => u32;
+    penumbra: "penumbra" => values::unit_interval => f32;
+    phi_length: "phi_length" => values::finite => f32;
+    phi_start: "phi_start" => values::finite => f32;
+    position: "position" => <Option<V3> as Deserialize>::deserialize => Option<V3>;
+    q: "q" => values::knot_winding => u32;
+    radial_segments: "radial_segments" => values::segments => u32;
+    radius_bottom: "radius_bottom" => values::non_negative => f32;
+    radius: "radius" => values::non_negative => f32;
+    radius_top: "radius_top" => values::non_negative => f32;
+    target: "target" => <Option<V3> as Deserialize>::deserialize => Option<V3>;
+    theta_length: "theta_length" => values::finite => f32;
+    theta_start: "theta_start" => values::finite => f32;
+    tube: "tube" => values::non_negative => f32;
+    tubular_segments: "tubular_segments" => values::segments => u32;
+    width: "width" => values::non_negative => f32;
+    width_segments: "width_segments" => values::segments => u32;
+    }
 }

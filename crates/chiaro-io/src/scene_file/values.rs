@@ -119,13 +119,13 @@ impl<'de> Deserialize<'de> for V2 {
 }
 
 /// Defines a deserialize function for a number that must lie in a range; the
-/// message names the key, and the parser adds where it is.
+/// parser adds where it is and the key (`locate_value_error` in `mod.rs`).
 macro_rules! ranged_f32 {
-    ($name:ident, $key:literal, $lo:expr, $hi:expr, $rule:literal) => {
+    ($name:ident, $lo:expr, $hi:expr, $rule:literal) => {
         pub fn $name<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
             let v = f64::deserialize(d)?;
             if !v.is_finite() || v < $lo || v > $hi {
-                return Err(de::Error::custom(format!(concat!("`", $key, "` = {}: ", $rule), v)));
+                return Err(de::Error::custom(format!(concat!($rule, " (got {})"), v)));
             }
             Ok(v as f32)
         }
@@ -133,32 +133,32 @@ macro_rules! ranged_f32 {
 }
 
 macro_rules! ranged_u32 {
-    ($name:ident, $key:literal, $lo:expr, $hi:expr, $rule:literal) => {
+    ($name:ident, $lo:expr, $hi:expr, $rule:literal) => {
         pub fn $name<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
             let v = i64::deserialize(d)?;
             if v < $lo || v > $hi {
-                return Err(de::Error::custom(format!(concat!("`", $key, "` = {}: ", $rule), v)));
+                return Err(de::Error::custom(format!(concat!($rule, " (got {})"), v)));
             }
             Ok(v as u32)
         }
     };
 }
 
-ranged_u32!(image_side, "width/height", 1, 16384, "image sides must be 1..=16384 pixels");
-ranged_u32!(segments, "segments", 0, 1_000_000, "segment counts must be in 0..=1000000");
-ranged_u32!(knot_winding, "p/q", 0, 1000, "windings must be in 0..=1000");
-ranged_u32!(anisotropy, "anisotropy", 1, 16, "must be in 1..=16");
-ranged_f32!(fov, "fov", 1e-3, 179.0, "vertical field of view must be in (0, 180) degrees");
-ranged_f32!(non_negative, "value", 0.0, f64::MAX, "must not be negative");
-ranged_f32!(finite, "value", f64::MIN, f64::MAX, "must be a finite number");
-ranged_f32!(unit_interval, "penumbra", 0.0, 1.0, "must be in 0..=1");
-ranged_f32!(spot_angle, "angle", 0.0, 90.0, "spot cone half-angle must be in 0..=90 degrees");
+ranged_u32!(image_side, 1, 16384, "image sides must be 1..=16384 pixels");
+ranged_u32!(segments, 0, 1_000_000, "segment counts must be in 0..=1000000");
+ranged_u32!(knot_winding, 0, 1000, "windings must be in 0..=1000");
+ranged_u32!(anisotropy, 1, 16, "must be in 1..=16");
+ranged_f32!(fov, 1e-3, 179.0, "vertical field of view must be in (0, 180) degrees");
+ranged_f32!(non_negative, 0.0, f64::MAX, "must not be negative");
+ranged_f32!(finite, f64::MIN, f64::MAX, "must be a finite number");
+ranged_f32!(unit_interval, 0.0, 1.0, "must be in 0..=1");
+ranged_f32!(spot_angle, 0.0, 90.0, "spot cone half-angle must be in 0..=90 degrees");
 
 /// `samples`: 1, 4, 8 or 16.
 pub fn samples<'de, D: Deserializer<'de>>(d: D) -> Result<Option<u32>, D::Error> {
     let v = u32::deserialize(d)?;
     if ![1, 4, 8, 16].contains(&v) {
-        return Err(de::Error::custom(format!("`samples` = {v}: must be 1, 4, 8 or 16")));
+        return Err(de::Error::custom(format!("must be 1, 4, 8 or 16 (got {v})")));
     }
     Ok(Some(v))
 }
