@@ -145,10 +145,10 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     // Every output is checked before rendering, so a bad request writes nothing.
     check_extension(&output, "output")?;
     let aovs = args.aovs.iter().map(|s| parse_aov(s)).collect::<Result<Vec<_>>>()?;
-    if let Some(m) = &args.metadata {
-        if m.extension().and_then(|e| e.to_str()) != Some("json") {
-            bail!("--metadata '{}': must end in .json", m.display());
-        }
+    if let Some(m) = &args.metadata
+        && m.extension().and_then(|e| e.to_str()) != Some("json")
+    {
+        bail!("--metadata '{}': must end in .json", m.display());
     }
     let mut scene = chiaro_io::load_scene(&args.scene)?;
     apply_overrides(&mut scene, args)?;
@@ -157,16 +157,30 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     let frame = chiaro::render(&scene, &options).with_context(|| format!("rendering {}", args.scene.display()))?;
     let elapsed = start.elapsed();
 
-    write_color(&output, &frame)?;
-    for a in &aovs {
-        write_pass(&a.path, &frame_pass(&frame, a.kind))?;
+    // Each file is written atomically; if a later one fails, the ones already
+    // written are removed, so a failed run leaves no partial set of outputs.
+    let mut written: Vec<&Path> = Vec::new();
+    let result = (|| -> Result<()> {
+        write_color(&output, &frame)?;
+        written.push(&output);
+        for a in &aovs {
+            write_pass(&a.path, &frame_pass(&frame, a.kind))?;
+            written.push(&a.path);
+        }
+        if let Some(m) = &args.metadata {
+            let json = metadata(&scene, &frame, elapsed.as_secs_f64() * 1e3, &aovs, &output);
+            let text = serde_json::to_string_pretty(&json)?;
+            chiaro_io::image::write_atomic(m, |w| w.write_all(text.as_bytes()))
+                .with_context(|| format!("writing {}", m.display()))?;
+        }
+        Ok(())
+    })();
+    if result.is_err() {
+        for p in written {
+            let _ = std::fs::remove_file(p);
+        }
     }
-    if let Some(m) = &args.metadata {
-        let json = metadata(&scene, &frame, elapsed.as_secs_f64() * 1e3, &aovs, &output);
-        let text = serde_json::to_string_pretty(&json)?;
-        chiaro_io::image::write_atomic(m, |w| w.write_all(text.as_bytes()))
-            .with_context(|| format!("writing {}", m.display()))?;
-    }
+    result?;
     eprintln!(
         "{}: {}x{} in {:.1} ms ({} triangles) -> {}",
         args.scene.display(),

@@ -124,7 +124,7 @@ macro_rules! ranged_f32 {
     ($name:ident, $lo:expr, $hi:expr, $rule:literal) => {
         pub fn $name<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
             let v = f64::deserialize(d)?;
-            if !v.is_finite() || v < $lo || v > $hi {
+            if !v.is_finite() || !($lo..=$hi).contains(&v) {
                 return Err(de::Error::custom(format!(concat!($rule, " (got {})"), v)));
             }
             Ok(v as f32)
@@ -136,7 +136,7 @@ macro_rules! ranged_u32 {
     ($name:ident, $lo:expr, $hi:expr, $rule:literal) => {
         pub fn $name<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
             let v = i64::deserialize(d)?;
-            if v < $lo || v > $hi {
+            if !($lo..=$hi).contains(&v) {
                 return Err(de::Error::custom(format!(concat!($rule, " (got {})"), v)));
             }
             Ok(v as u32)
