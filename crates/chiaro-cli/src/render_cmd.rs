@@ -157,16 +157,30 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     let frame = chiaro::render(&scene, &options).with_context(|| format!("rendering {}", args.scene.display()))?;
     let elapsed = start.elapsed();
 
-    write_color(&output, &frame)?;
-    for a in &aovs {
-        write_pass(&a.path, &frame_pass(&frame, a.kind))?;
+    // Each file is written atomically; if a later one fails, the ones already
+    // written are removed, so a failed run leaves no partial set of outputs.
+    let mut written: Vec<&Path> = Vec::new();
+    let result = (|| -> Result<()> {
+        write_color(&output, &frame)?;
+        written.push(&output);
+        for a in &aovs {
+            write_pass(&a.path, &frame_pass(&frame, a.kind))?;
+            written.push(&a.path);
+        }
+        if let Some(m) = &args.metadata {
+            let json = metadata(&scene, &frame, elapsed.as_secs_f64() * 1e3, &aovs, &output);
+            let text = serde_json::to_string_pretty(&json)?;
+            chiaro_io::image::write_atomic(m, |w| w.write_all(text.as_bytes()))
+                .with_context(|| format!("writing {}", m.display()))?;
+        }
+        Ok(())
+    })();
+    if result.is_err() {
+        for p in written {
+            let _ = std::fs::remove_file(p);
+        }
     }
-    if let Some(m) = &args.metadata {
-        let json = metadata(&scene, &frame, elapsed.as_secs_f64() * 1e3, &aovs, &output);
-        let text = serde_json::to_string_pretty(&json)?;
-        chiaro_io::image::write_atomic(m, |w| w.write_all(text.as_bytes()))
-            .with_context(|| format!("writing {}", m.display()))?;
-    }
+    result?;
     eprintln!(
         "{}: {}x{} in {:.1} ms ({} triangles) -> {}",
         args.scene.display(),
