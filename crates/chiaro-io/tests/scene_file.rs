@@ -591,3 +591,42 @@ fn refuses_bad_texture_table_values() {
     refuse_toml("[materials.a]\nmap = { path = \"tex.png\", repeat = [1, 2, 3] }\n", "repeat", &["repeat"]);
     refuse_toml("[materials.a]\nmap = { wrap = \"repeat\" }\n", "map", &["path"]);
 }
+
+#[test]
+fn scene_wide_triangle_budget_is_enforced_before_building() {
+    // Each plane is 8 million triangles (under the per-object limit); the third
+    // takes the scene past 16 million and is refused at its own line, at once.
+    let plane = "[[objects]]\ngeometry = { type = \"plane\", width_segments = 2000, height_segments = 2000 }\n";
+    let mut text = String::new();
+    for i in 0..3 {
+        text.push_str(&plane.replace("[[objects]]", &format!("[[objects]]\nname = \"p{i}\"")));
+    }
+    let third = text.match_indices("geometry").nth(2).unwrap().0;
+    let marker_line = text[..third].lines().count() + 1;
+    let dir = test_dir("budget");
+    let start = std::time::Instant::now();
+    let err = toml_in(&dir, &text).unwrap_err();
+    assert_eq!(err.line, Some(marker_line), "{err}");
+    assert!(err.message.contains("objects[2]") && err.message.contains("limit"), "{err}");
+    // The first two planes are the same geometry, built once; the third is refused
+    // from its parameters, before it is built.
+    assert!(start.elapsed().as_secs() < 30);
+    fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn identical_geometry_is_built_once() {
+    let text = "[[objects]]\ngeometry = { type = \"sphere\" }\n[[objects]]\ngeometry = { type = \"sphere\" }\n\
+                [[objects]]\ngeometry = { type = \"sphere\", radius = 2 }\n";
+    let dir = test_dir("shared-mesh");
+    let scene = toml_in(&dir, text).unwrap();
+    assert!(std::sync::Arc::ptr_eq(&scene.objects[0].mesh, &scene.objects[1].mesh));
+    assert!(!std::sync::Arc::ptr_eq(&scene.objects[0].mesh, &scene.objects[2].mesh));
+    fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn numbers_beyond_f32_are_refused() {
+    refuse_toml("[[lights]]\ntype = \"point\"\nintensity = 1e39\n", "intensity", &["intensity"]);
+    refuse_toml("[camera]\nposition = [1e39, 0, 0]\n", "position", &["position"]);
+}

@@ -21,13 +21,14 @@ pub struct Camera {
 }
 
 impl Default for Camera {
+    /// three.js `PerspectiveCamera()`: fov 50, near 0.1, far 2000, at the origin looking down −Z.
     fn default() -> Self {
         Camera {
-            projection: Projection::Perspective { fov_y: 45f32.to_radians() },
+            projection: Projection::Perspective { fov_y: 50f32.to_radians() },
             near: 0.1,
-            far: 100.0,
-            position: Vec3::new(0.0, 2.0, 6.0),
-            look_at: Vec3::ZERO,
+            far: 2000.0,
+            position: Vec3::ZERO,
+            look_at: -Vec3::Z,
             up: Vec3::Y,
         }
     }

@@ -60,13 +60,17 @@ pub fn transform_scene(objects: &[Object], view_proj: Mat4) -> (VertexBuffer, Ve
         vb.world.extend(part.world);
         vb.normal.extend(part.normal);
         vb.uv.extend(part.uv);
-        triangles.extend(
-            object
-                .mesh
-                .indices
-                .chunks_exact(3)
-                .map(|t| DrawTriangle { object: index as u32, vertices: [base + t[0], base + t[1], base + t[2]] }),
-        );
+        // A mirroring transform (negative determinant) reverses the winding on
+        // screen; swapping two indices restores it, as three.js's frontFaceCW does.
+        let mirrored = Mat3::from_mat4(object.transform.matrix()).determinant() < 0.0;
+        triangles.extend(object.mesh.indices.chunks_exact(3).map(|t| DrawTriangle {
+            object: index as u32,
+            vertices: if mirrored {
+                [base + t[0], base + t[2], base + t[1]]
+            } else {
+                [base + t[0], base + t[1], base + t[2]]
+            },
+        }));
     }
     (vb, triangles)
 }
@@ -135,6 +139,11 @@ pub fn clip_triangle(v: [Vec4; 3], out: &mut [ClipVertex; MAX_CLIPPED + 3]) -> u
             let b = out[(i + 1) % count];
             let da = plane.dot(a.clip);
             let db = plane.dot(b.clip);
+            // A convex polygon gains at most one vertex per plane; the bound only
+            // guards against float noise breaking that near the guard-band corners.
+            if n + 2 > scratch.len() {
+                return 0;
+            }
             if da >= 0.0 {
                 scratch[n] = a;
                 n += 1;

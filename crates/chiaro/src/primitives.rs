@@ -171,8 +171,12 @@ impl PlaneGeometry {
         check_size(Self::NAME, "height", self.height, false)?;
         check_segments(Self::NAME, "width_segments", self.width_segments, 1)?;
         check_segments(Self::NAME, "height_segments", self.height_segments, 1)?;
-        let triangles = 2 * self.width_segments as u128 * self.height_segments as u128;
-        check_budget(Self::NAME, "width_segments * height_segments", triangles)
+        check_budget(Self::NAME, "width_segments * height_segments", self.triangle_bound())
+    }
+
+    /// An upper bound on the triangle count, known before building.
+    pub fn triangle_bound(&self) -> u128 {
+        2 * self.width_segments as u128 * self.height_segments as u128
     }
 
     pub fn mesh(&self) -> Mesh {
@@ -254,8 +258,13 @@ impl BoxGeometry {
         check_segments(Self::NAME, "width_segments", self.width_segments, 1)?;
         check_segments(Self::NAME, "height_segments", self.height_segments, 1)?;
         check_segments(Self::NAME, "depth_segments", self.depth_segments, 1)?;
+        check_budget(Self::NAME, "width_segments, height_segments, depth_segments", self.triangle_bound())
+    }
+
+    /// An upper bound on the triangle count, known before building.
+    pub fn triangle_bound(&self) -> u128 {
         let (w, h, d) = (self.width_segments as u128, self.height_segments as u128, self.depth_segments as u128);
-        check_budget(Self::NAME, "width_segments, height_segments, depth_segments", 4 * (d * h + w * d + w * h))
+        4 * (d * h + w * d + w * h)
     }
 
     fn faces(&self) -> [BoxFace; 6] {
@@ -362,8 +371,13 @@ impl SphereGeometry {
         check_angle(Self::NAME, "phi_length", self.phi_length)?;
         check_angle(Self::NAME, "theta_start", self.theta_start)?;
         check_angle(Self::NAME, "theta_length", self.theta_length)?;
+        check_budget(Self::NAME, "width_segments * height_segments", self.triangle_bound())
+    }
+
+    /// An upper bound on the triangle count, known before building.
+    pub fn triangle_bound(&self) -> u128 {
         let (ws, hs) = self.segments();
-        check_budget(Self::NAME, "width_segments * height_segments", 2 * ws as u128 * hs as u128)
+        2 * ws as u128 * hs as u128
     }
 
     pub fn mesh(&self) -> Mesh {
@@ -466,8 +480,13 @@ impl CylinderGeometry {
         check_angle(Self::NAME, "theta_length", self.theta_length)?;
         check_segments(Self::NAME, "radial_segments", self.radial_segments, 1)?;
         check_segments(Self::NAME, "height_segments", self.height_segments, 1)?;
+        check_budget(Self::NAME, "radial_segments * height_segments", self.triangle_bound())
+    }
+
+    /// An upper bound on the triangle count, known before building.
+    pub fn triangle_bound(&self) -> u128 {
         let (rs, hs) = (self.radial_segments as u128, self.height_segments as u128);
-        check_budget(Self::NAME, "radial_segments * height_segments", 2 * rs * hs + 2 * rs)
+        2 * rs * hs + 2 * rs
     }
 
     pub fn mesh(&self) -> Mesh {
@@ -578,11 +597,12 @@ impl TorusGeometry {
         // would join each ring vertex to itself.
         check_segments(Self::NAME, "radial_segments", self.radial_segments, 2)?;
         check_segments(Self::NAME, "tubular_segments", self.tubular_segments, 1)?;
-        check_budget(
-            Self::NAME,
-            "radial_segments * tubular_segments",
-            2 * self.radial_segments as u128 * self.tubular_segments as u128,
-        )
+        check_budget(Self::NAME, "radial_segments * tubular_segments", self.triangle_bound())
+    }
+
+    /// An upper bound on the triangle count, known before building.
+    pub fn triangle_bound(&self) -> u128 {
+        2 * self.radial_segments as u128 * self.tubular_segments as u128
     }
 
     pub fn mesh(&self) -> Mesh {
@@ -658,11 +678,12 @@ impl TorusKnotGeometry {
         if self.p == 0 {
             return Err(error(Self::NAME, "p", "must be at least 1 (three.js divides by p)".to_string()));
         }
-        check_budget(
-            Self::NAME,
-            "tubular_segments * radial_segments",
-            2 * self.tubular_segments as u128 * self.radial_segments as u128,
-        )
+        check_budget(Self::NAME, "tubular_segments * radial_segments", self.triangle_bound())
+    }
+
+    /// An upper bound on the triangle count, known before building.
+    pub fn triangle_bound(&self) -> u128 {
+        2 * self.tubular_segments as u128 * self.radial_segments as u128
     }
 
     pub fn mesh(&self) -> Mesh {
@@ -740,6 +761,18 @@ impl Primitive {
     }
 
     /// three.js's class name, e.g. `"BoxGeometry"`.
+    /// An upper bound on the triangle count, known before building.
+    pub fn triangle_bound(&self) -> u128 {
+        match self {
+            Primitive::Plane(g) => g.triangle_bound(),
+            Primitive::Box(g) => g.triangle_bound(),
+            Primitive::Sphere(g) => g.triangle_bound(),
+            Primitive::Cylinder(g) => g.triangle_bound(),
+            Primitive::Torus(g) => g.triangle_bound(),
+            Primitive::TorusKnot(g) => g.triangle_bound(),
+        }
+    }
+
     pub fn type_name(&self) -> &'static str {
         match self {
             Primitive::Plane(_) => PlaneGeometry::NAME,

@@ -65,8 +65,9 @@ impl VisBuffer {
 }
 
 /// Rasterizes the listed triangles into the tile whose top-left pixel is (x0, y0).
-/// Triangles are visited in submission order and the depth test is strict, so
-/// equal depths keep the earlier triangle: the result never depends on threads.
+/// Triangles are visited in submission order and the depth test is less-or-equal
+/// (three.js's `LessEqualDepth`), so of coplanar surfaces the later one shows;
+/// either way the result never depends on threads.
 pub fn raster_tile(
     vis: &mut VisBuffer,
     x0: u32,
@@ -89,7 +90,7 @@ pub fn raster_tile(
             let sy = py as f64 + 0.5 + oy as f64 / 16.0;
             let z = (za * sx + zb * sy + zc).clamp(0.0, 1.0) as f32;
             let slot = (((py - y0) * tw + (px - x0)) * offsets.len() as u32) as usize + s;
-            if z < vis.depth[slot] {
+            if z <= vis.depth[slot] {
                 vis.depth[slot] = z;
                 vis.id[slot] = index;
             }
@@ -139,7 +140,7 @@ fn raster_spans(vis: &mut VisBuffer, x0: u32, y0: u32, t: &RasterTriangle, index
         let first = (min_x as i64 + lo) as f64 + 0.5;
         for (k, (d, id)) in depth.iter_mut().zip(ids.iter_mut()).enumerate() {
             let z = (za * (first + k as f64) + zy).clamp(0.0, 1.0) as f32;
-            if z < *d {
+            if z <= *d {
                 *d = z;
                 *id = index;
             }

@@ -24,6 +24,8 @@ pub enum RenderError {
     InvalidSettings(String),
     #[error("object {object} ('{name}') refers to material {material}, but the scene has {count}")]
     MissingMaterial { object: usize, name: String, material: usize, count: usize },
+    #[error("object {object} ('{name}'): {problem}")]
+    InvalidMesh { object: usize, name: String, problem: String },
     #[error("cannot start {0} render threads: {1}")]
     Threads(usize, String),
 }
@@ -93,7 +95,25 @@ pub fn validate(scene: &Scene) -> Result<(), RenderError> {
             c.near, c.far
         )));
     }
+    let mut vertices = 0u64;
     for (i, o) in scene.objects.iter().enumerate() {
+        let invalid = |problem: String| RenderError::InvalidMesh { object: i, name: o.name.clone(), problem };
+        let m = &o.mesh;
+        if m.normals.len() != m.positions.len() || m.uvs.len() != m.positions.len() {
+            return Err(invalid(format!(
+                "mesh has {} positions but {} normals and {} uvs (one each per vertex)",
+                m.positions.len(),
+                m.normals.len(),
+                m.uvs.len()
+            )));
+        }
+        if m.indices.len() % 3 != 0 {
+            return Err(invalid(format!("mesh has {} indices, not a multiple of 3", m.indices.len())));
+        }
+        if let Some(&bad) = m.indices.iter().find(|&&k| k as usize >= m.positions.len()) {
+            return Err(invalid(format!("index {bad} is past the mesh's {} vertices", m.positions.len())));
+        }
+        vertices += m.positions.len() as u64;
         if o.material >= scene.materials.len() {
             return Err(RenderError::MissingMaterial {
                 object: i,
@@ -102,6 +122,9 @@ pub fn validate(scene: &Scene) -> Result<(), RenderError> {
                 count: scene.materials.len(),
             });
         }
+    }
+    if vertices > u32::MAX as u64 {
+        return Err(RenderError::InvalidSettings(format!("the scene has {vertices} vertices; the limit is 2^32")));
     }
     Ok(())
 }

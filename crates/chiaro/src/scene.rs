@@ -28,7 +28,8 @@ impl Default for RendererSettings {
         RendererSettings {
             width: 960,
             height: 540,
-            background: Vec3::splat(crate::color::srgb_hex_to_linear(0x20)),
+            // three.js clears to black.
+            background: Vec3::ZERO,
             samples: 1,
             perspective_correct: true,
         }

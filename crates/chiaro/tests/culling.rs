@@ -62,3 +62,28 @@ fn plane_seen_from_the_front() {
     // Same coverage whichever side is drawn.
     assert_eq!(covered(&view(Side::Front, 3.0, 1.0)), covered(&view(Side::Back, -3.0, -1.0)));
 }
+
+#[test]
+fn mirroring_scale_keeps_faces_outward() {
+    // A box is symmetric, so mirroring it in x must render the same: a negative
+    // determinant reverses screen winding and has to be compensated.
+    let render_box = |scale: Vec3| {
+        let camera = perspective_camera(45.0, Vec3::new(2.0, 1.5, 3.0), Vec3::ZERO);
+        let mut scene = empty_scene(96, 72, camera);
+        scene.lights.push(light(LightKind::Directional { target: Vec3::ZERO }, 1.0, Vec3::new(1.0, 2.0, 3.0)));
+        let m = add_material(&mut scene, material(MaterialKind::Lambert, Vec3::ONE, Side::Front));
+        let mesh = chiaro::primitives::BoxGeometry::default().mesh();
+        add_object(&mut scene, mesh, m, Transform { scale, ..Default::default() });
+        let passes = PassSet { normal: true, object_id: true, ..Default::default() };
+        render(&scene, &RenderOptions { threads: 1, passes }).unwrap()
+    };
+    let plain = render_box(Vec3::ONE);
+    for scale in [Vec3::new(-1.0, 1.0, 1.0), Vec3::new(1.0, -1.0, -1.0), Vec3::new(-1.0, -1.0, -1.0)] {
+        let mirrored = render_box(scale);
+        assert!(covered(&plain) > 300, "only {} pixels", covered(&plain));
+        assert_eq!(covered(&mirrored), covered(&plain), "scale {scale}");
+        let worst =
+            plain.color.iter().zip(&mirrored.color).map(|(a, b)| (*a - *b).abs().max_element()).fold(0f32, f32::max);
+        assert!(worst < 1e-3, "scale {scale}: colour differs by {worst}");
+    }
+}

@@ -91,3 +91,50 @@ fn slanted_edges_take_sample_fractions() {
         assert!((area(f) - 1200.0).abs() < tol, "area {} vs 1200", area(f));
     }
 }
+
+#[test]
+fn partly_covered_pixels_never_extrapolate_attributes() {
+    // Centroid sampling: at 16x, a rotated plane's edge pixels are shaded at the
+    // mean of their covered samples, so the uv pass stays inside the plane's [0,1]
+    // uvs and depth stays finite (shading at the pixel centre extrapolates).
+    for samples in [4, 8, 16] {
+        let mut scene: Scene = empty_scene(N, N, pixel_camera());
+        scene.renderer.samples = samples;
+        let mat = add_material(&mut scene, material(MaterialKind::Basic, Vec3::ONE, Side::Front));
+        let t = Transform {
+            position: Vec3::new(32.0, 32.0, 0.0),
+            rotation: Vec3::new(0.0, 0.0, 0.3),
+            ..Default::default()
+        };
+        add_object(&mut scene, plane_mesh(30.0, 40.0), mat, t);
+        let passes = chiaro::PassSet { uv: true, depth: true, ..Default::default() };
+        let frame = render(&scene, &RenderOptions { threads: 1, passes }).unwrap();
+        let mut edge_pixels = 0;
+        for (uv, depth) in frame.uv.unwrap().iter().zip(frame.depth.unwrap()) {
+            if uv.is_nan() {
+                assert!(depth.is_infinite());
+                continue;
+            }
+            assert!(depth.is_finite());
+            let inside = (0.0..=1.0).contains(&uv.x) && (0.0..=1.0).contains(&uv.y);
+            assert!(inside, "{samples}x: uv {uv} outside the plane's uvs");
+            if uv.x < 0.02 || uv.x > 0.98 || uv.y < 0.02 || uv.y > 0.98 {
+                edge_pixels += 1;
+            }
+        }
+        assert!(edge_pixels > 50, "{samples}x: only {edge_pixels} edge pixels checked");
+    }
+}
+
+#[test]
+fn coplanar_surfaces_show_the_later_one() {
+    // three.js's default depth test is LessEqual, so a later coplanar object wins.
+    let mut scene: Scene = empty_scene(N, N, pixel_camera());
+    let red = add_material(&mut scene, material(MaterialKind::Basic, Vec3::X, Side::Front));
+    let green = add_material(&mut scene, material(MaterialKind::Basic, Vec3::Y, Side::Front));
+    let t = Transform { position: Vec3::new(32.0, 32.0, 0.0), ..Default::default() };
+    add_object(&mut scene, plane_mesh(20.0, 20.0), red, t);
+    add_object(&mut scene, plane_mesh(20.0, 20.0), green, t);
+    let frame = render(&scene, &RenderOptions { threads: 1, ..Default::default() }).unwrap();
+    assert_eq!(frame.color[(32 * N + 32) as usize], Vec3::Y);
+}

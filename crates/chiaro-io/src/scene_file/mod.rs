@@ -101,6 +101,15 @@ pub fn parse_scene(text: &str, format: SceneFormat, base_dir: &Path, file: &str)
     Resolver { text, file, base_dir, textures: HashMap::new() }.scene(desc)
 }
 
+/// Most triangles a scene file may instantiate (all objects together): bounds
+/// the pipeline's memory to a few GiB.
+pub const MAX_SCENE_TRIANGLES: u64 = chiaro::primitives::MAX_TRIANGLES;
+
+/// Triangles a primitive will have at most, known without building it.
+fn primitive_triangles(p: &Primitive) -> u64 {
+    p.triangle_bound().min(u64::MAX as u128) as u64
+}
+
 /// 1-based line of a byte offset.
 fn line_of_offset(text: &str, offset: usize) -> usize {
     text[..offset.min(text.len())].bytes().filter(|&b| b == b'\n').count() + 1
@@ -218,10 +227,6 @@ impl Resolver<'_> {
         SceneError { file: self.file.to_string(), line, message }
     }
 
-    fn error(&self, message: String) -> SceneError {
-        SceneError { file: self.file.to_string(), line: None, message }
-    }
-
     /// An error located at the first of `paths` (key paths such as `["camera", "near"]`)
     /// found in the source.
     fn error_at_key(&self, paths: &[&[&str]], message: String) -> SceneError {
@@ -240,6 +245,8 @@ impl Resolver<'_> {
         }
         let mut default_material = None;
         let mut objects = Vec::new();
+        let mut meshes: Vec<(Primitive, Arc<chiaro::Mesh>)> = Vec::new();
+        let mut triangles = 0u64;
         for (i, o) in desc.objects.iter().enumerate() {
             let name = o.name.clone().unwrap_or_else(|| format!("object{i}"));
             let material = match &o.material {
@@ -263,10 +270,31 @@ impl Resolver<'_> {
                 }),
             };
             let primitive = primitive(&o.geometry);
-            primitive.validate().map_err(|e| self.error(format!("objects[{i}] ('{name}').geometry: {e}")))?;
+            // Each object has one `geometry` key, so the i-th one is this object's.
+            let at_geometry = |message: String| SceneError {
+                file: self.file.to_string(),
+                line: key_offsets(self.text, "geometry").get(i).map(|&o| line_of_offset(self.text, o)),
+                message,
+            };
+            primitive.validate().map_err(|e| at_geometry(format!("objects[{i}] ('{name}').geometry: {e}")))?;
+            triangles += primitive_triangles(&primitive);
+            if triangles > MAX_SCENE_TRIANGLES {
+                return Err(at_geometry(format!(
+                    "objects[{i}] ('{name}'): the scene now has {triangles} triangles; the limit is {MAX_SCENE_TRIANGLES}"
+                )));
+            }
+            // Objects with the same geometry share one mesh.
+            let mesh = match meshes.iter().find(|(p, _)| *p == primitive) {
+                Some((_, mesh)) => Arc::clone(mesh),
+                None => {
+                    let mesh = Arc::new(primitive.mesh());
+                    meshes.push((primitive, Arc::clone(&mesh)));
+                    mesh
+                }
+            };
             objects.push(Object {
                 name,
-                mesh: Arc::new(primitive.mesh()),
+                mesh,
                 material,
                 transform: Transform {
                     position: o.position.map_or(Vec3::ZERO, |v| v.0),

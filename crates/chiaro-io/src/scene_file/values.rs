@@ -55,7 +55,7 @@ fn finite_array<'de, A: SeqAccess<'de>, const N: usize>(mut seq: A, what: &str) 
     for (i, slot) in out.iter_mut().enumerate() {
         let v: f64 =
             seq.next_element()?.ok_or_else(|| de::Error::custom(format!("{what} needs {N} numbers, got {i}")))?;
-        if !v.is_finite() {
+        if !(v as f32).is_finite() {
             return Err(de::Error::custom(format!("{what} component {v} is not finite")));
         }
         *slot = v as f32;
@@ -102,7 +102,7 @@ impl<'de> Deserialize<'de> for V2 {
                 finite_array::<A, 2>(seq, "vector").map(|a| V2(Vec2::from_array(a)))
             }
             fn visit_f64<E: de::Error>(self, v: f64) -> Result<V2, E> {
-                if !v.is_finite() {
+                if !(v as f32).is_finite() {
                     return Err(E::custom(format!("{v} is not finite")));
                 }
                 Ok(V2(Vec2::splat(v as f32)))
@@ -124,7 +124,7 @@ macro_rules! ranged_f32 {
     ($name:ident, $lo:expr, $hi:expr, $rule:literal) => {
         pub fn $name<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
             let v = f64::deserialize(d)?;
-            if !v.is_finite() || !($lo..=$hi).contains(&v) {
+            if !(v as f32).is_finite() || !($lo..=$hi).contains(&v) {
                 return Err(de::Error::custom(format!(concat!($rule, " (got {})"), v)));
             }
             Ok(v as f32)

@@ -144,20 +144,26 @@ pub fn shade_tile(ctx: &ShadeContext, vis: &VisBuffer, x0: u32, y0: u32, passes:
     out.object_id.reserve(reserve(passes.object_id));
     out.albedo.reserve(reserve(passes.albedo));
     let inv_samples = 1.0 / vis.samples as f32;
-    // Distinct triangles in a pixel with their sample counts, in sample order
-    // (hoisted: re-initialising 16 entries per pixel was a measurable memset).
-    let mut distinct: [(u32, u32); 16] = [(NO_TRIANGLE, 0); 16];
+    // Distinct triangles in a pixel with their sample counts and the sum of their
+    // sample offsets, in sample order (hoisted: a per-pixel reset was a memset).
+    let mut distinct: [(u32, u32, (i32, i32)); 16] = [(NO_TRIANGLE, 0, (0, 0)); 16];
+    let offsets = crate::raster::sample_offsets(vis.samples);
     for y in 0..vis.height {
         for x in 0..vis.width {
             let ids = vis.pixel_ids(x, y);
             let px = (x0 + x) as f64 + 0.5;
             let py = (y0 + y) as f64 + 0.5;
             let mut count = 0;
-            for &id in ids {
-                match distinct[..count].iter_mut().find(|(d, _)| *d == id) {
-                    Some(entry) => entry.1 += 1,
+            for (sample, &id) in ids.iter().enumerate() {
+                let (ox, oy) = offsets[sample];
+                match distinct[..count].iter_mut().find(|(d, _, _)| *d == id) {
+                    Some(entry) => {
+                        entry.1 += 1;
+                        entry.2.0 += ox as i32;
+                        entry.2.1 += oy as i32;
+                    }
                     None => {
-                        distinct[count] = (id, 1);
+                        distinct[count] = (id, 1, (ox as i32, oy as i32));
                         count += 1;
                     }
                 }
@@ -166,12 +172,21 @@ pub fn shade_tile(ctx: &ShadeContext, vis: &VisBuffer, x0: u32, y0: u32, passes:
             let mut albedo = Vec3::ZERO;
             // The triangle covering most samples (the first such in sample order).
             let mut dominant: Option<(u32, u32, Fragment)> = None;
-            for &(id, covered) in &distinct[..count] {
+            for &(id, covered, (sum_x, sum_y)) in &distinct[..count] {
                 let weight = covered as f32 * inv_samples;
                 if id == NO_TRIANGLE {
                     color += ctx.background * weight;
                     continue;
                 }
+                // Centroid sampling: a partly covered triangle is shaded at the mean
+                // of its covered samples, which lie inside it, so attributes are
+                // never extrapolated past its edges (or its horizon).
+                let (px, py) = if covered == vis.samples {
+                    (px, py)
+                } else {
+                    let n = covered as f64 * 16.0;
+                    (px + sum_x as f64 / n, py + sum_y as f64 / n)
+                };
                 let f = ctx.shade(id, px, py);
                 color += f.color * weight;
                 albedo += f.albedo * weight;

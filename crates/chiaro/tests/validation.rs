@@ -1,0 +1,36 @@
+//! The library refuses inconsistent input with an error instead of a panic or
+//! silently misaligned attributes.
+
+mod common;
+
+use chiaro::{MaterialKind, Mesh, RenderError, RenderOptions, Side, Transform, render};
+use common::*;
+use glam::{Vec2, Vec3};
+
+fn scene_with(mesh: Mesh) -> chiaro::Scene {
+    let mut scene = empty_scene(32, 32, perspective_camera(45.0, Vec3::new(0.0, 0.0, 3.0), Vec3::ZERO));
+    let m = add_material(&mut scene, material(MaterialKind::Basic, Vec3::ONE, Side::Double));
+    add_object(&mut scene, plane_mesh(1.0, 1.0), m, Transform::default());
+    add_object(&mut scene, mesh, m, Transform::default());
+    scene
+}
+
+fn refused(mesh: Mesh, words: &str) {
+    match render(&scene_with(mesh), &RenderOptions::default()) {
+        Err(e @ RenderError::InvalidMesh { object: 1, .. }) => assert!(e.to_string().contains(words), "{e}"),
+        Err(e) => panic!("wrong error: {e}"),
+        Ok(_) => panic!("accepted a bad mesh"),
+    }
+}
+
+#[test]
+fn inconsistent_meshes_are_errors() {
+    let good = plane_mesh(1.0, 1.0);
+    refused(Mesh { uvs: vec![], ..good.clone() }, "uvs");
+    refused(Mesh { normals: vec![Vec3::Z], ..good.clone() }, "normals");
+    refused(Mesh { indices: vec![0, 1], ..good.clone() }, "multiple of 3");
+    refused(Mesh { indices: vec![0, 1, 4], ..good.clone() }, "index 4");
+    let mut fine = good.clone();
+    fine.uvs[0] = Vec2::ZERO;
+    assert!(render(&scene_with(fine), &RenderOptions::default()).is_ok());
+}
