@@ -62,12 +62,12 @@ pub fn overdraw_scene(layers: usize, width: u32, height: u32) -> Scene {
         },
         materials: vec![material],
         objects,
-        lights: vec![chiaro::Light {
-            kind: chiaro::LightKind::Directional { target: Vec3::ZERO },
-            color: Vec3::ONE,
-            intensity: 1.0,
-            position: Vec3::new(1.0, 1.0, 3.0),
-        }],
+        lights: vec![chiaro::Light::new(
+            chiaro::LightKind::Directional { target: Vec3::ZERO },
+            Vec3::ONE,
+            1.0,
+            Vec3::new(1.0, 1.0, 3.0),
+        )],
         ..Scene::default()
     };
     scene.renderer.width = width;

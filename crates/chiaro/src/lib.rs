@@ -15,6 +15,7 @@ pub mod render;
 pub mod scene;
 pub mod setup;
 pub mod shade;
+pub mod shadow;
 pub mod texture;
 
 pub use camera::{Camera, Projection};
@@ -22,3 +23,4 @@ pub use mesh::Mesh;
 pub use render::{Frame, RenderError, RenderOptions, render};
 pub use scene::{Light, LightKind, Material, MaterialKind, Object, RendererSettings, Scene, Side, Transform};
 pub use shade::PassSet;
+pub use shadow::{LightShadow, ShadowFrustum, ShadowMapSettings, ShadowType};

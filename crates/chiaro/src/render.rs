@@ -51,6 +51,13 @@ pub struct Frame {
     pub normal: Option<Vec<Vec3>>,
     pub object_id: Option<Vec<u32>>,
     pub albedo: Option<Vec<Vec3>>,
+    /// The `shadow` pass: `shadow_channels` values per pixel (one per
+    /// shadow-casting light, scene order), 1 lit, 0 shadowed.
+    pub shadow: Option<Vec<f32>>,
+    pub shadow_channels: usize,
+    /// The `light_depth` pass per shadow-casting light: (width, height, depth
+    /// 0..1); empty entries where shadows are off.
+    pub light_depth: Vec<Option<(u32, u32, Vec<f32>)>>,
     pub stats: RenderStats,
 }
 
@@ -169,6 +176,9 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions) -> Frame {
     // bin
     let bins = bin_triangles(&raster_tris, width, height);
 
+    // shadow pass: each casting light's depth maps
+    let shadows = crate::shadow::ShadowSet::prepare(scene);
+
     // raster + shade per tile
     let lights = LightSetup::new(&scene.lights);
     let ctx = ShadeContext {
@@ -181,6 +191,7 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions) -> Frame {
         camera_forward: camera.forward(),
         orthographic: camera.is_orthographic(),
         background: settings.background,
+        shadows: &shadows,
     };
     let offsets = sample_offsets(settings.samples);
     let tiles: Vec<_> = (0..bins.tile_count())
@@ -209,6 +220,13 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions) -> Frame {
         normal: passes.normal.then(|| vec![Vec3::ZERO; n]),
         object_id: passes.object_id.then(|| vec![0; n]),
         albedo: passes.albedo.then(|| vec![Vec3::ZERO; n]),
+        shadow: passes.shadow.then(|| vec![1.0; n * shadows.channels.len()]),
+        shadow_channels: shadows.channels.len(),
+        light_depth: if passes.light_depth {
+            (0..shadows.channels.len()).map(|c| shadows.depth_image(c)).collect()
+        } else {
+            Vec::new()
+        },
         stats: RenderStats {
             input_triangles: draw.len(),
             raster_triangles: raster_tris.len(),
@@ -230,6 +248,8 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions) -> Frame {
             copy_row(&mut frame.normal, &out.normal, dst, src, tw);
             copy_row(&mut frame.object_id, &out.object_id, dst, src, tw);
             copy_row(&mut frame.albedo, &out.albedo, dst, src, tw);
+            let c = frame.shadow_channels;
+            copy_row(&mut frame.shadow, &out.shadow, dst * c, src * c, tw * c);
         }
     }
     frame

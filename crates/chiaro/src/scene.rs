@@ -21,6 +21,8 @@ pub struct RendererSettings {
     pub samples: u32,
     /// Interpolate attributes perspective-correctly (`false` = the affine artifact).
     pub perspective_correct: bool,
+    /// three.js `renderer.shadowMap`: `enabled` (default off) and `type` (default PCF).
+    pub shadow_map: crate::shadow::ShadowMapSettings,
 }
 
 impl Default for RendererSettings {
@@ -31,6 +33,7 @@ impl Default for RendererSettings {
             background: Vec3::splat(crate::color::srgb_hex_to_linear(0x20)),
             samples: 1,
             perspective_correct: true,
+            shadow_map: Default::default(),
         }
     }
 }
@@ -157,6 +160,16 @@ pub struct Light {
     pub color: Vec3,
     pub intensity: f32,
     pub position: Vec3,
+    /// three.js `light.castShadow` (directional, point and spot lights only).
+    pub cast_shadow: bool,
+    pub shadow: crate::shadow::LightShadow,
+}
+
+impl Light {
+    /// A light that casts no shadow, with three.js's shadow defaults.
+    pub fn new(kind: LightKind, color: Vec3, intensity: f32, position: Vec3) -> Light {
+        Light { kind, color, intensity, position, cast_shadow: false, shadow: Default::default() }
+    }
 }
 
 #[derive(Clone, Debug, Default)]

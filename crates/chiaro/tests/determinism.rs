@@ -48,7 +48,7 @@ fn busy_scene() -> Scene {
 }
 
 fn frame(scene: &Scene, threads: usize) -> Frame {
-    let passes = PassSet { depth: true, uv: true, normal: true, object_id: true, albedo: true };
+    let passes = PassSet { depth: true, uv: true, normal: true, object_id: true, albedo: true, ..Default::default() };
     render(scene, &RenderOptions { threads, passes }).unwrap()
 }
 

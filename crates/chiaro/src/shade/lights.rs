@@ -231,12 +231,12 @@ mod tests {
 
     #[test]
     fn hemisphere_is_sky_straight_up_and_ground_straight_down() {
-        let setup = LightSetup::new(&[Light {
-            kind: LightKind::Hemisphere { ground_color: Vec3::new(0.0, 0.0, 1.0) },
-            color: Vec3::new(1.0, 0.0, 0.0),
-            intensity: 2.0,
-            position: Vec3::new(0.0, 5.0, 0.0),
-        }]);
+        let setup = LightSetup::new(&[Light::new(
+            LightKind::Hemisphere { ground_color: Vec3::new(0.0, 0.0, 1.0) },
+            Vec3::new(1.0, 0.0, 0.0),
+            2.0,
+            Vec3::new(0.0, 5.0, 0.0),
+        )]);
         assert_eq!(setup.indirect_irradiance(Vec3::Y), Vec3::new(2.0, 0.0, 0.0));
         assert_eq!(setup.indirect_irradiance(-Vec3::Y), Vec3::new(0.0, 0.0, 2.0));
         assert_eq!(setup.indirect_irradiance(Vec3::X), Vec3::new(1.0, 0.0, 1.0));

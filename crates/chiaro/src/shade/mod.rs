@@ -26,6 +26,7 @@ pub struct ShadeContext<'a> {
     pub camera_forward: glam::Vec3,
     pub orthographic: bool,
     pub background: Vec3,
+    pub shadows: &'a crate::shadow::ShadowSet,
 }
 
 /// The shaded result of one triangle at one pixel.
@@ -54,6 +55,9 @@ impl ShadeContext<'_> {
         let mut normal = interpolate::lerp3(&b.w, [vb.normal[i0], vb.normal[i1], vb.normal[i2]]).normalize_or_zero();
         let object = &self.objects[tri.object as usize];
         let material = &self.materials[object.material];
+        // Shadow lookups need the triangle's own plane (its geometric normal).
+        let receives = object.receive_shadow && !self.shadows.channels.is_empty();
+        let geometric_normal = if receives { geometric_normal(vb, [i0, i1, i2]) } else { Vec3::ZERO };
         // three.js: BackSide negates the normal; DoubleSide flips it on back faces.
         let flip = match material.side {
             Side::Front => false,
@@ -83,13 +87,16 @@ impl ShadeContext<'_> {
                 let mut direct_diffuse = Vec3::ZERO;
                 let mut direct_specular = Vec3::ZERO;
                 let shininess = material.shininess.max(1e-4);
-                for (_, light) in &self.lights.direct {
+                for (k, (_, light)) in self.lights.direct.iter().enumerate() {
                     let Some(incident) = light.incident(position) else { continue };
                     let dot_nl = normal.dot(incident.to_light).clamp(0.0, 1.0);
                     if dot_nl <= 0.0 {
                         continue;
                     }
-                    let irradiance = incident.color * dot_nl;
+                    // The shadow scales this light's diffuse and specular only.
+                    let visibility =
+                        if receives { self.shadows.visibility(k, position, geometric_normal, x, y) } else { 1.0 };
+                    let irradiance = incident.color * (dot_nl * visibility);
                     direct_diffuse += irradiance * brdf_lambert(diffuse);
                     if phong {
                         direct_specular += irradiance
@@ -110,6 +117,29 @@ impl ShadeContext<'_> {
     }
 }
 
+impl ShadeContext<'_> {
+    /// The `shadow` pass at a pixel: per shadow-casting light, the visibility
+    /// of triangle `index` (1 where it does not receive shadows).
+    pub fn shadow_values(&self, index: u32, x: f64, y: f64, out: &mut Vec<f32>) {
+        let tri = &self.triangles[index as usize];
+        let [i0, i1, i2] = tri.vertices.map(|v| v as usize);
+        let receives = self.objects[tri.object as usize].receive_shadow;
+        let b = barycentrics(&tri.planes, x, y);
+        let vb = self.vertices;
+        let position = interpolate::lerp3(&b.w, [vb.world[i0], vb.world[i1], vb.world[i2]]);
+        let n = geometric_normal(vb, [i0, i1, i2]);
+        for &k in &self.shadows.channels {
+            out.push(if receives { self.shadows.visibility(k, position, n, x, y) } else { 1.0 });
+        }
+    }
+}
+
+/// Unit normal of a triangle's plane in world space (either orientation).
+#[inline]
+fn geometric_normal(vb: &VertexBuffer, [i0, i1, i2]: [usize; 3]) -> Vec3 {
+    (vb.world[i1] - vb.world[i0]).cross(vb.world[i2] - vb.world[i0]).normalize_or_zero()
+}
+
 /// Which render passes a tile fills besides colour.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct PassSet {
@@ -118,6 +148,10 @@ pub struct PassSet {
     pub normal: bool,
     pub object_id: bool,
     pub albedo: bool,
+    /// Per shadow-casting light: 1 lit, 0 shadowed.
+    pub shadow: bool,
+    /// The shadow maps themselves (`Frame::light_depth`).
+    pub light_depth: bool,
 }
 
 /// A tile's resolved pixels (row-major); pass vectors are empty unless requested.
@@ -129,6 +163,8 @@ pub struct TileOutput {
     pub normal: Vec<Vec3>,
     pub object_id: Vec<u32>,
     pub albedo: Vec<Vec3>,
+    /// `channels` values per pixel, interleaved.
+    pub shadow: Vec<f32>,
 }
 
 /// Shades and resolves a rasterized tile. Each distinct triangle in a pixel is
@@ -194,6 +230,12 @@ pub fn shade_tile(ctx: &ShadeContext, vis: &VisBuffer, x0: u32, y0: u32, passes:
             }
             if passes.object_id {
                 out.object_id.push(dominant.map_or(u32::MAX, |(_, id, _)| ctx.triangles[id as usize].object));
+            }
+            if passes.shadow {
+                match dominant {
+                    Some((_, id, _)) => ctx.shadow_values(id, px, py, &mut out.shadow),
+                    None => out.shadow.extend(ctx.shadows.channels.iter().map(|_| 1.0)),
+                }
             }
         }
     }

@@ -62,7 +62,7 @@ pub fn at(position: Vec3) -> Transform {
 }
 
 pub fn light(kind: LightKind, intensity: f32, position: Vec3) -> Light {
-    Light { kind, color: Vec3::ONE, intensity, position }
+    Light::new(kind, Vec3::ONE, intensity, position)
 }
 
 /// A deterministic pseudo-random generator (xorshift64*), for jittered inputs.

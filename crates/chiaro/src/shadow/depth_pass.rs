@@ -1,0 +1,160 @@
+//! The shadow pass: casters rendered depth-only into a light view. It reuses the
+//! main pipeline's clipping, fixed-point setup and binning, then rasterizes each
+//! 64² map tile in parallel with a lean kernel that only keeps the nearest depth.
+
+use glam::{Mat4, Vec3, Vec4};
+use rayon::prelude::*;
+
+use crate::bin::{TILE_SIZE, bin_triangles};
+use crate::geometry::{ClipVertex, MAX_CLIPPED, clip_triangle};
+use crate::scene::Object;
+use crate::setup::{RasterTriangle, SUBPIXEL_ONE, Viewport, setup_triangle};
+use crate::shadow::camera::{ShadowView, ViewLens};
+use crate::shadow::map::ShadowMap;
+
+/// World-space triangles of every visible shadow-casting object, in scene order.
+#[derive(Default)]
+pub struct Casters {
+    pub world: Vec<Vec3>,
+    pub triangles: Vec<[u32; 3]>,
+}
+
+impl Casters {
+    pub fn gather(objects: &[Object]) -> Casters {
+        let mut casters = Casters::default();
+        for object in objects.iter().filter(|o| o.visible && o.cast_shadow) {
+            let model = object.transform.matrix();
+            let base = casters.world.len() as u32;
+            casters.world.extend(object.mesh.positions.iter().map(|&p| model.transform_point3(p)));
+            casters.triangles.extend(object.mesh.indices.chunks_exact(3).map(|t| [base + t[0], base + t[1], base + t[2]]));
+        }
+        casters
+    }
+}
+
+/// Interpolation planes are not needed for depth; setup copies these.
+const NO_PLANES: [[f64; 3]; 3] = [[0.0; 3]; 3];
+
+/// Renders the casters' nearest depth into a map of `view.size`² texels.
+/// Both faces of every caster are drawn whatever its material's side: the
+/// surface nearest the light casts, so open meshes and one-sided planes cast
+/// too, and contacts do not leak light (three.js's back-face rule does).
+pub fn render_depth(casters: &Casters, view: &ShadowView) -> ShadowMap {
+    let size = view.size;
+    let viewport = Viewport { width: size, height: size };
+    let view_proj: Mat4 = view.view_proj();
+    let clip: Vec<Vec4> = casters.world.par_iter().map(|&p| view_proj * p.extend(1.0)).collect();
+
+    const CHUNK: usize = 4096;
+    let parts: Vec<Vec<RasterTriangle>> = casters
+        .triangles
+        .par_chunks(CHUNK)
+        .map(|chunk| {
+            let mut out = Vec::with_capacity(chunk.len());
+            let mut poly = [ClipVertex { clip: Vec4::ZERO, bary: Vec3::ZERO }; MAX_CLIPPED + 3];
+            for t in chunk {
+                let n = clip_triangle(t.map(|v| clip[v as usize]), &mut poly);
+                for k in 1..n.saturating_sub(1) {
+                    let sub = [poly[0], poly[k], poly[k + 1]];
+                    if let Some((r, _)) = setup_triangle(sub, Some(&NO_PLANES), 0, [0; 3], viewport, |_| true) {
+                        out.push(r);
+                    }
+                }
+            }
+            out
+        })
+        .collect();
+    let triangles: Vec<RasterTriangle> = parts.into_iter().flatten().collect();
+    let bins = bin_triangles(&triangles, size, size);
+
+    let to_linear = linear_depth(view);
+    let tiles: Vec<Vec<f32>> = (0..bins.tile_count())
+        .into_par_iter()
+        .map(|tile| {
+            let (x0, y0) = ((tile as u32 % bins.tiles_x) * TILE_SIZE, (tile as u32 / bins.tiles_x) * TILE_SIZE);
+            let (tw, th) = (TILE_SIZE.min(size - x0), TILE_SIZE.min(size - y0));
+            let mut depth = vec![f32::INFINITY; (tw * th) as usize];
+            for &index in &bins.lists[tile] {
+                raster_depth(&mut depth, (x0, y0, tw, th), &triangles[index as usize]);
+            }
+            for d in &mut depth {
+                if d.is_finite() {
+                    *d = to_linear(*d);
+                }
+            }
+            depth
+        })
+        .collect();
+
+    let mut map = ShadowMap::empty(size);
+    for (tile, depth) in tiles.into_iter().enumerate() {
+        let (x0, y0) = ((tile as u32 % bins.tiles_x) * TILE_SIZE, (tile as u32 / bins.tiles_x) * TILE_SIZE);
+        let tw = TILE_SIZE.min(size - x0) as usize;
+        for (row, src) in depth.chunks_exact(tw).enumerate() {
+            let dst = (y0 as usize + row) * size as usize + x0 as usize;
+            map.depth[dst..dst + tw].copy_from_slice(src);
+        }
+    }
+    map
+}
+
+/// Window depth z in [0, 1] to linear depth along the view axis.
+fn linear_depth(view: &ShadowView) -> impl Fn(f32) -> f32 + use<> {
+    let (n, f) = (view.near as f64, view.far as f64);
+    let ortho = matches!(view.lens, ViewLens::Orthographic { .. });
+    move |z: f32| {
+        let z = z as f64;
+        if ortho {
+            (n + z * (f - n)) as f32
+        } else {
+            // Inverse of three.js `makePerspective`'s depth: ndc = (f+n)/(f-n) - 2fn/((f-n) d).
+            let ndc = 2.0 * z - 1.0;
+            (2.0 * f * n / ((f + n) - ndc * (f - n))) as f32
+        }
+    }
+}
+
+/// The depth-only span kernel: per row the covered span comes straight from the
+/// three integer edge functions (top-left rule, pixel centres), then only the
+/// nearest window depth is kept. No ids, no samples, no shading.
+fn raster_depth(depth: &mut [f32], (x0, y0, tw, th): (u32, u32, u32, u32), t: &RasterTriangle) {
+    let min_x = t.min_x.max(x0 as i32);
+    let max_x = t.max_x.min((x0 + tw) as i32 - 1);
+    let min_y = t.min_y.max(y0 as i32);
+    let max_y = t.max_y.min((y0 + th) as i32 - 1);
+    if min_x > max_x || min_y > max_y {
+        return;
+    }
+    let edges = [t.edge(0), t.edge(1), t.edge(2)];
+    let half = SUBPIXEL_ONE / 2;
+    let [za, zb, zc] = t.depth_plane;
+    let count = (max_x - min_x) as i64;
+    for py in min_y..=max_y {
+        let cy = py as i64 * SUBPIXEL_ONE + half;
+        let cx = min_x as i64 * SUBPIXEL_ONE + half;
+        let (mut lo, mut hi) = (0i64, count);
+        for &(a, b, c, bias) in &edges {
+            let e = a * cx + b * cy + c + bias;
+            let step = a * SUBPIXEL_ONE;
+            if step > 0 {
+                lo = lo.max(-((-e).div_euclid(step)));
+            } else if step < 0 {
+                hi = hi.min(e.div_euclid(-step));
+            } else if e < 0 {
+                hi = -1;
+            }
+        }
+        if lo > hi {
+            continue;
+        }
+        let row = ((py - y0 as i32) as u32 * tw) as usize + (min_x - x0 as i32) as usize;
+        let zy = zb * (py as f64 + 0.5) + zc;
+        let first = (min_x as i64 + lo) as f64 + 0.5;
+        for (k, d) in depth[row + lo as usize..=row + hi as usize].iter_mut().enumerate() {
+            let z = (za * (first + k as f64) + zy).clamp(0.0, 1.0) as f32;
+            if z < *d {
+                *d = z;
+            }
+        }
+    }
+}

@@ -1,0 +1,486 @@
+//! Shadow mapping against analytic answers: footprints of a floating box under
+//! directional, spot and point lights (all six cube faces), acne at grazing
+//! incidence, contact, the on/off switches, filters, light depth, determinism.
+
+mod common;
+
+use std::sync::Arc;
+
+use chiaro::primitives::BoxGeometry;
+use chiaro::{
+    Camera, Frame, LightKind, MaterialKind, Mesh, PassSet, Projection, RenderOptions, Scene, ShadowType, Side,
+    Transform,
+};
+use common::*;
+use glam::{DVec2, DVec3, Vec2, Vec3};
+
+const SIZE: u32 = 256;
+
+/// A square of side 2·half centred at `c`, facing `normal`, with in-plane axes u, v (u × v = normal).
+fn quad(c: Vec3, u: Vec3, v: Vec3, half: f32) -> Mesh {
+    let n = u.cross(v).normalize();
+    let (u, v) = (u * half, v * half);
+    Mesh {
+        positions: vec![c - u - v, c + u - v, c + u + v, c - u + v],
+        normals: vec![n; 4],
+        uvs: vec![Vec2::ZERO, Vec2::X, Vec2::ONE, Vec2::Y],
+        indices: vec![0, 1, 2, 0, 2, 3],
+    }
+}
+
+fn unit_box() -> Mesh {
+    BoxGeometry { width: 1.0, height: 1.0, depth: 1.0, ..Default::default() }.mesh()
+}
+
+fn ortho(position: Vec3, look_at: Vec3, up: Vec3, half: f32) -> Camera {
+    Camera {
+        projection: Projection::Orthographic { left: -half, right: half, top: half, bottom: -half },
+        near: 0.1,
+        far: 100.0,
+        position,
+        look_at,
+        up,
+    }
+}
+
+/// The receiving plane of a test: centre, unit normal, in-plane axes.
+#[derive(Clone, Copy)]
+struct Receiver {
+    c: Vec3,
+    u: Vec3,
+    v: Vec3,
+}
+
+impl Receiver {
+    fn normal(&self) -> Vec3 {
+        self.u.cross(self.v)
+    }
+    fn coords(&self, p: DVec3) -> DVec2 {
+        let d = p - self.c.as_dvec3();
+        DVec2::new(d.dot(self.u.as_dvec3()), d.dot(self.v.as_dvec3()))
+    }
+}
+
+/// A scene: a receiving plane (object 0) and unit boxes at `boxes` (casting), one light.
+fn scene(receiver: Receiver, boxes: &[Vec3], light: chiaro::Light, camera: Camera) -> Scene {
+    let mut s = empty_scene(SIZE, SIZE, camera);
+    s.renderer.shadow_map.enabled = true;
+    s.renderer.shadow_map.kind = ShadowType::Basic;
+    let m = add_material(&mut s, material(MaterialKind::Lambert, Vec3::ONE, Side::Front));
+    let plane = add_object(&mut s, quad(receiver.c, receiver.u, receiver.v, 6.0), m, Transform::default());
+    s.objects[plane].receive_shadow = true;
+    for &b in boxes {
+        let o = add_object(&mut s, unit_box(), m, at(b));
+        s.objects[o].cast_shadow = true;
+    }
+    let mut light = light;
+    light.cast_shadow = true;
+    s.lights.push(light);
+    s
+}
+
+fn render(s: &Scene, threads: usize) -> Frame {
+    let passes = PassSet { shadow: true, object_id: true, light_depth: true, ..Default::default() };
+    chiaro::render(s, &RenderOptions { threads, passes }).unwrap()
+}
+
+fn box_corners(centre: Vec3) -> Vec<DVec3> {
+    (0..8)
+        .map(|i| {
+            let s = |bit: i32| if i & bit == 0 { -0.5 } else { 0.5 };
+            centre.as_dvec3() + DVec3::new(s(1), s(2), s(4))
+        })
+        .collect()
+}
+
+/// Andrew's monotone chain, counter-clockwise.
+fn hull(mut p: Vec<DVec2>) -> Vec<DVec2> {
+    p.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    let cross = |o: DVec2, a: DVec2, b: DVec2| (a - o).perp_dot(b - o);
+    let mut h: Vec<DVec2> = Vec::new();
+    for pass in 0..2 {
+        let start = h.len();
+        let iter: Box<dyn Iterator<Item = &DVec2>> = if pass == 0 { Box::new(p.iter()) } else { Box::new(p.iter().rev()) };
+        for &q in iter {
+            while h.len() >= start + 2 && cross(h[h.len() - 2], h[h.len() - 1], q) <= 0.0 {
+                h.pop();
+            }
+            h.push(q);
+        }
+        h.pop();
+    }
+    h
+}
+
+/// Signed distance from a point to a convex CCW polygon's boundary (negative inside).
+fn hull_distance(h: &[DVec2], q: DVec2) -> f64 {
+    let mut inside = true;
+    let mut best = f64::INFINITY;
+    for i in 0..h.len() {
+        let (a, b) = (h[i], h[(i + 1) % h.len()]);
+        if (b - a).perp_dot(q - a) < 0.0 {
+            inside = false;
+        }
+        let t = ((q - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
+        best = best.min((a + (b - a) * t - q).length());
+    }
+    if inside { -best } else { best }
+}
+
+/// The world point on the receiver seen at pixel (x, y) by the orthographic camera.
+fn pixel_point(camera: &Camera, r: &Receiver, x: u32, y: u32) -> DVec3 {
+    let Projection::Orthographic { left, right, top, bottom } = camera.projection else { unreachable!() };
+    let (cr, cu, cf) = camera_frame(camera);
+    let sx = left as f64 + (x as f64 + 0.5) / SIZE as f64 * (right - left) as f64;
+    let sy = top as f64 - (y as f64 + 0.5) / SIZE as f64 * (top - bottom) as f64;
+    let o = camera.position.as_dvec3() + cr * sx + cu * sy;
+    let t = ray_plane(o - cf * 1e3, cf, r.c.as_dvec3(), r.normal().as_dvec3()).unwrap();
+    o - cf * 1e3 + cf * t
+}
+
+/// IoU of (shadow < 0.5) against the analytic footprint, over plane pixels.
+fn footprint_iou(s: &Scene, r: &Receiver, footprint: &[DVec2]) -> f64 {
+    let frame = render(s, 2);
+    let shadow = frame.shadow.as_ref().unwrap();
+    let ids = frame.object_id.as_ref().unwrap();
+    let (mut inter, mut union) = (0usize, 0usize);
+    for y in 0..SIZE {
+        for x in 0..SIZE {
+            let i = (y * SIZE + x) as usize;
+            if ids[i] != 0 {
+                continue;
+            }
+            let q = r.coords(pixel_point(&s.camera, r, x, y));
+            let analytic = hull_distance(footprint, q) < 0.0;
+            let rendered = shadow[i] < 0.5;
+            inter += (analytic && rendered) as usize;
+            union += (analytic || rendered) as usize;
+        }
+    }
+    assert!(union > 500, "footprint too small: {union} pixels");
+    inter as f64 / union as f64
+}
+
+fn ground() -> Receiver {
+    Receiver { c: Vec3::ZERO, u: Vec3::X, v: Vec3::NEG_Z }
+}
+
+fn top_camera() -> Camera {
+    ortho(Vec3::new(0.0, 10.0, 0.0), Vec3::ZERO, Vec3::NEG_Z, 4.0)
+}
+
+#[test]
+fn directional_footprint_matches_the_parallel_projection() {
+    let r = ground();
+    let to_light = Vec3::new(0.35, 1.0, 0.2).normalize();
+    let b = Vec3::new(0.2, 1.5, -0.3);
+    let light = light(LightKind::Directional { target: Vec3::ZERO }, 1.0, to_light * 20.0);
+    let s = scene(r, &[b], light, top_camera());
+    let l = to_light.as_dvec3();
+    let fp = hull(box_corners(b).iter().map(|&c| r.coords(c - l * (c.y / l.y))).collect());
+    let iou = footprint_iou(&s, &r, &fp);
+    eprintln!("directional footprint IoU {iou:.4}");
+    assert!(iou >= 0.98, "IoU {iou}");
+}
+
+#[test]
+fn spot_footprint_matches_the_central_projection() {
+    let r = ground();
+    let pos = Vec3::new(1.0, 6.0, 0.5);
+    let b = Vec3::new(0.3, 1.5, 0.0);
+    let light = light(
+        LightKind::Spot { target: Vec3::ZERO, angle: 40f32.to_radians(), penumbra: 0.0, distance: 0.0, decay: 0.0 },
+        1.0,
+        pos,
+    );
+    let s = scene(r, &[b], light, top_camera());
+    let p = pos.as_dvec3();
+    let fp = hull(box_corners(b).iter().map(|&c| r.coords(p + (c - p) * (p.y / (p.y - c.y)))).collect());
+    let iou = footprint_iou(&s, &r, &fp);
+    eprintln!("spot footprint IoU {iou:.4}");
+    assert!(iou >= 0.98, "IoU {iou}");
+}
+
+#[test]
+fn point_footprint_matches_in_each_cube_face() {
+    let pos = Vec3::new(0.1, 0.2, -0.1);
+    for d in [Vec3::X, Vec3::NEG_X, Vec3::Y, Vec3::NEG_Y, Vec3::Z, Vec3::NEG_Z] {
+        // In-plane axes perpendicular to d, with u × v = -d (facing the light).
+        let u = if d.x.abs() > 0.5 { Vec3::Z } else { Vec3::X };
+        let v = (-d).cross(u);
+        let r = Receiver { c: pos + d * 4.0, u, v };
+        let b = pos + d * 2.0 + u * 0.4 + v * 0.3;
+        let light = light(LightKind::Point { distance: 0.0, decay: 0.0 }, 1.0, pos);
+        let camera = ortho(pos - d * 2.0, pos + d * 4.0, v, 4.0);
+        let s = scene(r, &[b], light, camera);
+        let p = pos.as_dvec3();
+        let fp = hull(
+            box_corners(b)
+                .iter()
+                .map(|&c| {
+                    let t = ray_plane(p, c - p, r.c.as_dvec3(), r.normal().as_dvec3()).unwrap();
+                    r.coords(p + (c - p) * t)
+                })
+                .collect(),
+        );
+        let iou = footprint_iou(&s, &r, &fp);
+        eprintln!("point footprint, face {d}: IoU {iou:.4}");
+        assert!(iou >= 0.98, "face {d}: IoU {iou}");
+    }
+}
+
+/// Fraction of plane pixels with shadow >= 0.99, for a plane that casts and receives.
+fn lit_fraction(s: &Scene) -> f64 {
+    let frame = render(s, 2);
+    let shadow = frame.shadow.as_ref().unwrap();
+    let ids = frame.object_id.as_ref().unwrap();
+    let plane: Vec<usize> = (0..ids.len()).filter(|&i| ids[i] == 0).collect();
+    assert!(plane.len() > 1000);
+    plane.iter().filter(|&&i| shadow[i] >= 0.99).count() as f64 / plane.len() as f64
+}
+
+#[test]
+fn no_acne_on_a_self_shadowing_plane_at_grazing_incidence() {
+    for kind in ShadowType::ALL {
+        for deg in [0.0f32, 45.0, 70.0, 85.0] {
+            let t = deg.to_radians();
+            let to_light = Vec3::new(t.sin(), t.cos(), 0.3 * t.sin()).normalize();
+            let light = light(LightKind::Directional { target: Vec3::ZERO }, 1.0, to_light * 10.0);
+            let mut s = scene(ground(), &[], light, top_camera());
+            s.objects[0].cast_shadow = true;
+            s.renderer.shadow_map.kind = kind;
+            let f = lit_fraction(&s);
+            eprintln!("{} at {deg}°: {:.5} lit", kind.name(), f);
+            assert!(f >= 0.999, "{} at {deg}°: only {f} lit", kind.name());
+        }
+    }
+    // And for spot and point lights at a grazing angle.
+    let spot = light(
+        LightKind::Spot { target: Vec3::ZERO, angle: 80f32.to_radians(), penumbra: 0.0, distance: 0.0, decay: 0.0 },
+        1.0,
+        Vec3::new(6.0, 0.8, 0.0),
+    );
+    let point = light(LightKind::Point { distance: 0.0, decay: 0.0 }, 1.0, Vec3::new(0.5, 0.6, 0.2));
+    for l in [spot, point] {
+        let mut s = scene(ground(), &[], l, top_camera());
+        s.objects[0].cast_shadow = true;
+        s.renderer.shadow_map.kind = ShadowType::Pcf;
+        let f = lit_fraction(&s);
+        assert!(f >= 0.999, "{:?}: only {f} lit", l.kind);
+    }
+}
+
+#[test]
+fn a_box_resting_on_the_plane_has_no_lit_gap_at_its_base() {
+    let r = ground();
+    let to_light = Vec3::new(1.0, 1.0, 0.4).normalize();
+    let b = Vec3::new(0.0, 0.5, 0.0);
+    let light = light(LightKind::Directional { target: Vec3::ZERO }, 1.0, to_light * 20.0);
+    for kind in [ShadowType::Basic, ShadowType::Pcf] {
+        let mut s = scene(r, &[b], light, top_camera());
+        s.objects[0].cast_shadow = true;
+        s.renderer.shadow_map.kind = kind;
+        let frame = render(&s, 2);
+        let (shadow, ids) = (frame.shadow.as_ref().unwrap(), frame.object_id.as_ref().unwrap());
+        let l = to_light.as_dvec3();
+        let fp = hull(box_corners(b).iter().map(|&c| r.coords(c - l * (c.y / l.y))).collect());
+        let texel = 10.0 / 512.0;
+        let pixel = 8.0 / SIZE as f64 * std::f64::consts::SQRT_2;
+        let mut checked = 0;
+        for y in 0..SIZE {
+            for x in 0..SIZE {
+                let i = (y * SIZE + x) as usize;
+                let q = r.coords(pixel_point(&s.camera, &r, x, y));
+                // Plane pixels inside the footprint, beyond one texel (and the filter) from its edge.
+                let margin = texel * if kind == ShadowType::Basic { 1.0 } else { 3.0 } + pixel;
+                if ids[i] == 0 && hull_distance(&fp, q) < -margin {
+                    checked += 1;
+                    assert!(shadow[i] < 0.5, "{}: lit at {q} (shadow {})", kind.name(), shadow[i]);
+                }
+            }
+        }
+        assert!(checked > 300, "{checked}");
+    }
+}
+
+/// Mean shadow of the plane pixels in the analytic footprint of the directional test scene.
+fn footprint_shadow(s: &Scene) -> (f64, Vec<f32>) {
+    let frame = render(s, 2);
+    let color = frame.color.iter().map(|c| c.x).collect();
+    let shadow = frame.shadow.unwrap_or_else(|| vec![1.0; (SIZE * SIZE) as usize]);
+    let c = frame.shadow_channels.max(1);
+    let ids = frame.object_id.unwrap();
+    let mut dark = Vec::new();
+    // Pixels near the footprint's centre (see `flags` below).
+    for y in 0..SIZE {
+        for x in 0..SIZE {
+            let i = (y * SIZE + x) as usize;
+            let q = ground().coords(pixel_point(&s.camera, &ground(), x, y));
+            if ids[i] == 0 && (q - DVec2::new(-0.5, 0.5)).length() < 0.2 {
+                dark.push(shadow[i * c] as f64);
+            }
+        }
+    }
+    (dark.iter().sum::<f64>() / dark.len() as f64, color)
+}
+
+#[test]
+fn each_switch_turns_the_shadow_off() {
+    let to_light = Vec3::new(0.0, 1.0, 0.0);
+    let light = light(LightKind::Directional { target: Vec3::ZERO }, 1.0, to_light * 20.0);
+    // A box over (-0.5, 0, -0.5): its footprint is below it, visible around a smaller box? Use a thin
+    // caster above eye level instead: the camera sees the plane through nothing but the caster itself,
+    // so the caster is made invisible to the camera by being a one-sided quad facing up-away.
+    let mut base = scene(ground(), &[], light, top_camera());
+    // The caster: a downward-facing quad at y = 2 (culled for the camera above, drawn in the shadow pass).
+    let m = base.objects[0].material;
+    let q = add_object(&mut base, quad(Vec3::new(-0.5, 2.0, -0.5), Vec3::X, Vec3::Z, 0.5), m, Transform::default());
+    base.objects[q].cast_shadow = true;
+    let (on, lit_color_on) = footprint_shadow(&base);
+    assert!(on < 0.01, "shadow expected, got {on}");
+    let mut reference = base.clone();
+    reference.objects.pop();
+    let (_, unshadowed) = footprint_shadow(&reference);
+    assert_ne!(lit_color_on, unshadowed);
+
+    let mut off = base.clone();
+    off.renderer.shadow_map.enabled = false;
+    let (v, c) = footprint_shadow(&off);
+    assert_eq!((v, &c), (1.0, &unshadowed), "renderer switch");
+
+    let mut off = base.clone();
+    off.lights[0].cast_shadow = false;
+    let (v, c) = footprint_shadow(&off);
+    assert_eq!((v, &c), (1.0, &unshadowed), "light switch");
+
+    let mut off = base.clone();
+    off.objects[q].cast_shadow = false;
+    let (v, c) = footprint_shadow(&off);
+    assert_eq!((v, &c), (1.0, &unshadowed), "non-casting object is lit through");
+
+    let mut off = base.clone();
+    off.objects[0].receive_shadow = false;
+    let (v, c) = footprint_shadow(&off);
+    assert_eq!((v, &c), (1.0, &unshadowed), "non-receiving object shows no shadow");
+}
+
+/// Row-averaged shadow profile across a straight shadow edge (the edge runs along
+/// image columns): plane pixels only, x from left to right.
+fn edge_profile(kind: ShadowType, caster_height: f32) -> Vec<f64> {
+    let r = ground();
+    // A large caster quad facing down with its edge along world z at x = 0.
+    let light = light(LightKind::Directional { target: Vec3::ZERO }, 1.0, Vec3::new(0.0, 20.0, 0.0));
+    let mut s = scene(r, &[], light, ortho(Vec3::new(0.0, 10.0, 0.0), Vec3::ZERO, Vec3::NEG_Z, 1.0));
+    let m = s.objects[0].material;
+    let q = add_object(&mut s, quad(Vec3::new(-3.0, caster_height, 0.0), Vec3::X, Vec3::Z, 3.0), m, Transform::default());
+    s.objects[q].cast_shadow = true;
+    s.renderer.shadow_map.kind = kind;
+    s.lights[0].shadow.size = 0.1;
+    let frame = render(&s, 2);
+    let shadow = frame.shadow.unwrap();
+    (0..SIZE)
+        .map(|x| (0..SIZE).map(|y| shadow[(y * SIZE + x) as usize] as f64).sum::<f64>() / SIZE as f64)
+        .collect()
+}
+
+/// Width (in pixels) of the rising part of a profile: from 0.1 to 0.9.
+fn penumbra_width(p: &[f64]) -> usize {
+    let a = p.iter().position(|&v| v > 0.1).unwrap();
+    let b = p.iter().position(|&v| v > 0.9).unwrap();
+    b - a
+}
+
+#[test]
+fn filters_give_hard_or_monotonic_soft_edges() {
+    // Basic: only 0 and 1.
+    let frame = {
+        let light = light(LightKind::Directional { target: Vec3::ZERO }, 1.0, Vec3::new(3.0, 10.0, 1.0));
+        render(&scene(ground(), &[Vec3::new(0.0, 1.5, 0.0)], light, top_camera()), 2)
+    };
+    assert!(frame.shadow.unwrap().iter().all(|&v| v == 0.0 || v == 1.0));
+    for kind in [ShadowType::Pcf, ShadowType::PcfSoft, ShadowType::Vsm, ShadowType::Pcss] {
+        let p = edge_profile(kind, 0.5);
+        assert!(p[0] < 0.02 && p[p.len() - 1] > 0.98, "{}: {} .. {}", kind.name(), p[0], p[p.len() - 1]);
+        for w in p.windows(2) {
+            assert!(w[1] >= w[0] - 1e-3, "{}: profile not monotonic: {:?}", kind.name(), w);
+        }
+        let soft = p.iter().filter(|&&v| v > 0.02 && v < 0.98).count();
+        eprintln!("{}: {} penumbra pixels", kind.name(), soft);
+        assert!(soft >= 2, "{}: no penumbra", kind.name());
+    }
+}
+
+#[test]
+fn pcss_penumbra_widens_with_distance_from_the_caster() {
+    let near = penumbra_width(&edge_profile(ShadowType::Pcss, 0.3));
+    let far = penumbra_width(&edge_profile(ShadowType::Pcss, 2.0));
+    eprintln!("pcss penumbra: {near} px at 0.3, {far} px at 2.0");
+    assert!(far > near * 2, "{near} vs {far}");
+    // PCF does not: same width at both heights.
+    let a = penumbra_width(&edge_profile(ShadowType::Pcf, 0.3));
+    let b = penumbra_width(&edge_profile(ShadowType::Pcf, 2.0));
+    assert!(a.abs_diff(b) <= 1, "{a} vs {b}");
+}
+
+#[test]
+fn light_depth_of_a_directional_light_over_a_plane_is_analytic() {
+    let to_light = Vec3::new(0.3, 1.0, -0.2).normalize();
+    let pos = to_light * 12.0;
+    let light = light(LightKind::Directional { target: Vec3::ZERO }, 1.0, pos);
+    let mut s = scene(ground(), &[], light, top_camera());
+    s.objects[0].cast_shadow = true;
+    let frame = render(&s, 2);
+    let (w, h, depth) = frame.light_depth[0].clone().unwrap();
+    assert_eq!((w, h), (512, 512));
+    // Light camera frame, as three.js lookAt: forward = -to_light.
+    let cam = ortho(pos, Vec3::ZERO, Vec3::Y, 5.0);
+    let (cr, cu, cf) = camera_frame(&cam);
+    let (near, far) = (0.5, 500.0);
+    let mut worst = 0.0f64;
+    for y in 0..h {
+        for x in 0..w {
+            let sx = -5.0 + (x as f64 + 0.5) / 512.0 * 10.0;
+            let sy = 5.0 - (y as f64 + 0.5) / 512.0 * 10.0;
+            let o = pos.as_dvec3() + cr * sx + cu * sy;
+            let t = ray_plane(o, cf, DVec3::ZERO, DVec3::Y).unwrap();
+            let q = o + cf * t;
+            let expected = if q.x.abs() <= 6.0 && q.z.abs() <= 6.0 { (t - near) / (far - near) } else { 1.0 };
+            let got = depth[(y * w + x) as usize] as f64;
+            // Texels straddling the plane's edge may go either way.
+            if (q.x.abs() - 6.0).abs() < 0.05 || (q.z.abs() - 6.0).abs() < 0.05 {
+                continue;
+            }
+            worst = worst.max((got - expected).abs());
+        }
+    }
+    eprintln!("light depth: worst error {worst:e} (normalised), {:e} world", worst * (far - near));
+    assert!(worst * (far - near) < 1e-3, "{worst}");
+}
+
+#[test]
+fn every_filter_is_deterministic_across_thread_counts() {
+    for kind in ShadowType::ALL {
+        let mut s = scene(ground(), &[Vec3::new(0.2, 1.0, 0.1), Vec3::new(-1.5, 0.5, 1.0)], light(
+            LightKind::Directional { target: Vec3::ZERO },
+            1.0,
+            Vec3::new(3.0, 8.0, 2.0),
+        ), top_camera());
+        s.objects[0].cast_shadow = true;
+        let mut spot = light(
+            LightKind::Spot { target: Vec3::ZERO, angle: 0.7, penumbra: 0.2, distance: 0.0, decay: 0.0 },
+            1.0,
+            Vec3::new(-2.0, 6.0, 1.0),
+        );
+        spot.cast_shadow = true;
+        let mut point = light(LightKind::Point { distance: 0.0, decay: 0.0 }, 1.0, Vec3::new(1.0, 3.0, -1.0));
+        point.cast_shadow = true;
+        s.lights.extend([spot, point]);
+        s.renderer.shadow_map.kind = kind;
+        let a = render(&s, 1);
+        let b = render(&s, 2);
+        assert_eq!(a.shadow_channels, 3);
+        assert!(a.color == b.color && a.shadow == b.shadow, "{}", kind.name());
+        assert!(a.shadow.as_ref().unwrap().iter().any(|&v| v < 0.5), "{}: no shadow at all", kind.name());
+        let _ = Arc::new(0);
+    }
+}
