@@ -100,7 +100,8 @@ fn hull(mut p: Vec<DVec2>) -> Vec<DVec2> {
     let mut h: Vec<DVec2> = Vec::new();
     for pass in 0..2 {
         let start = h.len();
-        let iter: Box<dyn Iterator<Item = &DVec2>> = if pass == 0 { Box::new(p.iter()) } else { Box::new(p.iter().rev()) };
+        let iter: Box<dyn Iterator<Item = &DVec2>> =
+            if pass == 0 { Box::new(p.iter()) } else { Box::new(p.iter().rev()) };
         for &q in iter {
             while h.len() >= start + 2 && cross(h[h.len() - 2], h[h.len() - 1], q) <= 0.0 {
                 h.pop();
@@ -307,8 +308,9 @@ fn a_box_resting_on_the_plane_has_no_lit_gap_at_its_base() {
 fn footprint_shadow(s: &Scene) -> (f64, Vec<f32>) {
     let frame = render(s, 2);
     let color = frame.color.iter().map(|c| c.x).collect();
-    let shadow = frame.shadow.unwrap_or_else(|| vec![1.0; (SIZE * SIZE) as usize]);
-    let c = frame.shadow_channels.max(1);
+    let c = frame.shadow_channels;
+    let shadow = if c == 0 { vec![1.0; (SIZE * SIZE) as usize] } else { frame.shadow.unwrap() };
+    let c = c.max(1);
     let ids = frame.object_id.unwrap();
     let mut dark = Vec::new();
     // Pixels near the footprint's centre (see `flags` below).
@@ -372,15 +374,14 @@ fn edge_profile(kind: ShadowType, caster_height: f32) -> Vec<f64> {
     let light = light(LightKind::Directional { target: Vec3::ZERO }, 1.0, Vec3::new(0.0, 20.0, 0.0));
     let mut s = scene(r, &[], light, ortho(Vec3::new(0.0, 10.0, 0.0), Vec3::ZERO, Vec3::NEG_Z, 1.0));
     let m = s.objects[0].material;
-    let q = add_object(&mut s, quad(Vec3::new(-3.0, caster_height, 0.0), Vec3::X, Vec3::Z, 3.0), m, Transform::default());
+    let q =
+        add_object(&mut s, quad(Vec3::new(-3.0, caster_height, 0.0), Vec3::X, Vec3::Z, 3.0), m, Transform::default());
     s.objects[q].cast_shadow = true;
     s.renderer.shadow_map.kind = kind;
     s.lights[0].shadow.size = 0.1;
     let frame = render(&s, 2);
     let shadow = frame.shadow.unwrap();
-    (0..SIZE)
-        .map(|x| (0..SIZE).map(|y| shadow[(y * SIZE + x) as usize] as f64).sum::<f64>() / SIZE as f64)
-        .collect()
+    (0..SIZE).map(|x| (0..SIZE).map(|y| shadow[(y * SIZE + x) as usize] as f64).sum::<f64>() / SIZE as f64).collect()
 }
 
 /// Width (in pixels) of the rising part of a profile: from 0.1 to 0.9.
@@ -460,11 +461,12 @@ fn light_depth_of_a_directional_light_over_a_plane_is_analytic() {
 #[test]
 fn every_filter_is_deterministic_across_thread_counts() {
     for kind in ShadowType::ALL {
-        let mut s = scene(ground(), &[Vec3::new(0.2, 1.0, 0.1), Vec3::new(-1.5, 0.5, 1.0)], light(
-            LightKind::Directional { target: Vec3::ZERO },
-            1.0,
-            Vec3::new(3.0, 8.0, 2.0),
-        ), top_camera());
+        let mut s = scene(
+            ground(),
+            &[Vec3::new(0.2, 1.0, 0.1), Vec3::new(-1.5, 0.5, 1.0)],
+            light(LightKind::Directional { target: Vec3::ZERO }, 1.0, Vec3::new(3.0, 8.0, 2.0)),
+            top_camera(),
+        );
         s.objects[0].cast_shadow = true;
         let mut spot = light(
             LightKind::Spot { target: Vec3::ZERO, angle: 0.7, penumbra: 0.2, distance: 0.0, decay: 0.0 },

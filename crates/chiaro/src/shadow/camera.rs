@@ -13,9 +13,16 @@ pub const CUBE_BORDER: u32 = 2;
 /// The lens of one shadow view (square maps: aspect 1).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ViewLens {
-    Orthographic { left: f32, right: f32, top: f32, bottom: f32 },
+    Orthographic {
+        left: f32,
+        right: f32,
+        top: f32,
+        bottom: f32,
+    },
     /// tan of half the field of view, border included.
-    Perspective { tan_half: f32 },
+    Perspective {
+        tan_half: f32,
+    },
 }
 
 /// One rendered depth image of a light: a directional or spot map, or one cube face.

@@ -20,13 +20,17 @@ pub struct Casters {
 }
 
 impl Casters {
-    pub fn gather(objects: &[Object]) -> Casters {
+    /// `with_receivers` adds receivers too: VSM needs them in the map (as three.js
+    /// does), or a receiver's neighbourhood averages in empty, far texels.
+    pub fn gather(objects: &[Object], with_receivers: bool) -> Casters {
         let mut casters = Casters::default();
-        for object in objects.iter().filter(|o| o.visible && o.cast_shadow) {
+        for object in objects.iter().filter(|o| o.visible && (o.cast_shadow || (with_receivers && o.receive_shadow))) {
             let model = object.transform.matrix();
             let base = casters.world.len() as u32;
             casters.world.extend(object.mesh.positions.iter().map(|&p| model.transform_point3(p)));
-            casters.triangles.extend(object.mesh.indices.chunks_exact(3).map(|t| [base + t[0], base + t[1], base + t[2]]));
+            casters
+                .triangles
+                .extend(object.mesh.indices.chunks_exact(3).map(|t| [base + t[0], base + t[1], base + t[2]]));
         }
         casters
     }
@@ -137,7 +141,7 @@ fn raster_depth(depth: &mut [f32], (x0, y0, tw, th): (u32, u32, u32, u32), t: &R
             let e = a * cx + b * cy + c + bias;
             let step = a * SUBPIXEL_ONE;
             if step > 0 {
-                lo = lo.max(-((-e).div_euclid(step)));
+                lo = lo.max(-(e.div_euclid(step)));
             } else if step < 0 {
                 hi = hi.min(e.div_euclid(-step));
             } else if e < 0 {

@@ -32,7 +32,10 @@ fn view_bounds(camera: &Camera, aspect: f32) -> (Vec3, Vec3) {
     let points: Vec<Vec3> = match camera.projection {
         Projection::Perspective { fov_y } => {
             let t = (fov_y * 0.5).tan();
-            [n, f].iter().flat_map(|&d| corners((Vec3::new(-t * aspect * d, -t * d, -d), Vec3::new(t * aspect * d, t * d, -d)))).collect()
+            [n, f]
+                .iter()
+                .flat_map(|&d| corners((Vec3::new(-t * aspect * d, -t * d, -d), Vec3::new(t * aspect * d, t * d, -d))))
+                .collect()
         }
         Projection::Orthographic { left, right, top, bottom } => {
             corners((Vec3::new(left, bottom, -f), Vec3::new(right, top, -n))).to_vec()

@@ -81,7 +81,8 @@ impl LightMaps {
             for y in 0..core {
                 for x in 0..core {
                     let d = map.depth[((y + b) * view.size + x + b) as usize];
-                    let z = if d.is_finite() { ((d - view.near) / (view.far - view.near)).clamp(0.0, 1.0) } else { 1.0 };
+                    let z =
+                        if d.is_finite() { ((d - view.near) / (view.far - view.near)).clamp(0.0, 1.0) } else { 1.0 };
                     out[(y * w + f as u32 * core + x) as usize] = z;
                 }
             }
@@ -126,7 +127,7 @@ impl ShadowSet {
         if !scene.renderer.shadow_map.enabled || set.channels.is_empty() {
             return set;
         }
-        let casters = Casters::gather(&scene.objects);
+        let casters = Casters::gather(&scene.objects, set.kind == ShadowType::Vsm);
         let direct: Vec<&Light> = scene.lights.iter().filter(|l| can_cast(&l.kind)).collect();
         for &k in &set.channels {
             set.direct[k] = Some(light_maps(scene, direct[k], &casters, set.kind));

@@ -53,7 +53,11 @@ impl Moments {
         let (fx, fy) = (u - x0, v - y0);
         let (x0, y0) = (x0 as i32, y0 as i32);
         let mix = |a: [f32; 2], b: [f32; 2], t: f32| [a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t];
-        let m = mix(mix(self.at(x0, y0), self.at(x0 + 1, y0), fx), mix(self.at(x0, y0 + 1), self.at(x0 + 1, y0 + 1), fx), fy);
+        let m = mix(
+            mix(self.at(x0, y0), self.at(x0 + 1, y0), fx),
+            mix(self.at(x0, y0 + 1), self.at(x0 + 1, y0 + 1), fx),
+            fy,
+        );
         let z = (probe.depth - probe.tolerance - self.near) / self.range;
         let (mean, square) = (m[0], m[1]);
         if z <= mean {
@@ -80,7 +84,11 @@ fn blur(src: &[[f32; 2]], size: usize, offsets: &[f32], horizontal: bool) -> Vec
                 let i0 = base.floor();
                 let f = base - i0;
                 let (a, b) = ((i0 as i32).clamp(0, m) as usize, (i0 as i32 + 1).clamp(0, m) as usize);
-                let (pa, pb) = if horizontal { (src[y * size + a], src[y * size + b]) } else { (src[a * size + x], src[b * size + x]) };
+                let (pa, pb) = if horizontal {
+                    (src[y * size + a], src[y * size + b])
+                } else {
+                    (src[a * size + x], src[b * size + x])
+                };
                 acc[0] += pa[0] + (pb[0] - pa[0]) * f;
                 acc[1] += pa[1] + (pb[1] - pa[1]) * f;
             }
