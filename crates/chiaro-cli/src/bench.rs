@@ -109,6 +109,22 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         scene.renderer.height = args.height;
         cases.push((path.file_name().unwrap_or_default().to_string_lossy().into_owned(), scene));
     }
+    // Shadows: one 2048² directional map, then all three light types casting.
+    let shadows = crate::demo::SCENES.iter().find(|(n, _)| *n == "shadows.toml").map(|(_, t)| *t).unwrap_or("");
+    let mut all =
+        chiaro_io::parse_scene(shadows, chiaro_io::SceneFormat::Toml, std::path::Path::new("."), "shadows.toml")?;
+    all.renderer.width = args.width;
+    all.renderer.height = args.height;
+    all.renderer.shadow_map.kind = chiaro::ShadowType::Pcf;
+    let mut sun = all.clone();
+    for l in &mut sun.lights {
+        l.cast_shadow = matches!(l.kind, chiaro::LightKind::Directional { .. });
+    }
+    let mut none = all.clone();
+    none.renderer.shadow_map.enabled = false;
+    cases.push(("shadows.toml, shadows off".into(), none));
+    cases.push(("shadows.toml, 2048² directional map (pcf)".into(), sun));
+    cases.push(("shadows.toml, directional + spot + point cube (pcf)".into(), all));
     cases.push(("overdraw x1 (1 full-screen quad)".into(), overdraw_scene(1, args.width, args.height)));
     cases.push(("overdraw x8 (8 quads, back to front)".into(), overdraw_scene(8, args.width, args.height)));
 

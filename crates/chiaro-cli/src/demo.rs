@@ -13,9 +13,10 @@ use chiaro_io::image::{PassKind, write_pass, write_png_rgb8, write_png_rgba8};
 use crate::render_cmd::frame_pass;
 
 /// Embedded example scenes: (file name, text).
-pub const SCENES: [(&str, &str); 2] = [
+pub const SCENES: [(&str, &str); 3] = [
     ("checker-floor.toml", include_str!("../../../examples/checker-floor.toml")),
     ("primitives.toml", include_str!("../../../examples/primitives.toml")),
+    ("shadows.toml", include_str!("../../../examples/shadows.toml")),
 ];
 
 /// A procedural texture: (file name, width, height, RGBA8 pixels, row 0 at the top).
@@ -110,6 +111,25 @@ pub fn run(out: &Path, threads: usize) -> Result<()> {
     let scene = chiaro_io::load_scene(&out.join("primitives.toml"))?;
     let frame = chiaro::render(&scene, &RenderOptions { threads, passes: PassSet::default() })?;
     write_png_rgb8(&out.join("primitives.png"), frame.width, frame.height, &frame.to_srgb8())?;
+
+    // Shadows: the image, each light's depth map and the shadow mask, and the five filters.
+    let mut scene = chiaro_io::load_scene(&out.join("shadows.toml"))?;
+    let views = PassSet { shadow: true, light_depth: true, ..PassSet::default() };
+    let frame = chiaro::render(&scene, &RenderOptions { threads, passes: views })?;
+    write_png_rgb8(&out.join("shadows.png"), frame.width, frame.height, &frame.to_srgb8())?;
+    write_pass(&out.join("shadows-mask.png"), &frame_pass(&frame, PassKind::Shadow))?;
+    for k in 0..frame.light_depth.len() {
+        write_pass(
+            &out.join(format!("shadows-light-depth-{k}.png")),
+            &crate::render_cmd::light_depth_pass(&frame, k)?,
+        )?;
+    }
+    for kind in chiaro::ShadowType::ALL {
+        scene.renderer.shadow_map.kind = kind;
+        let frame = chiaro::render(&scene, &RenderOptions { threads, passes: PassSet::default() })?;
+        let path = out.join(format!("shadows-{}.png", kind.name()));
+        write_png_rgb8(&path, frame.width, frame.height, &frame.to_srgb8())?;
+    }
 
     eprintln!("demo images written to {}", out.display());
     Ok(())

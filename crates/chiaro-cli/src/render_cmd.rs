@@ -27,8 +27,15 @@ pub struct RenderArgs {
     /// Interpolate attributes affinely in screen space (the lecture's artifact).
     #[arg(long)]
     pub affine: bool,
+    /// Render without shadows, whatever the scene says.
+    #[arg(long)]
+    pub no_shadows: bool,
+    /// Shadow filter: basic, pcf, pcf-soft, vsm or pcss (overrides the scene).
+    #[arg(long, value_name = "TYPE")]
+    pub shadow_type: Option<String>,
     /// Write a render pass: NAME=PATH with NAME one of color, depth, uv, normal,
-    /// object_id, albedo and PATH ending in .npy, .exr or .png. Repeatable.
+    /// object_id, albedo, shadow, light_depth.K (K-th shadow-casting light) and
+    /// PATH ending in .npy, .exr or .png. Repeatable.
     #[arg(long = "aov", value_name = "NAME=PATH")]
     pub aovs: Vec<String>,
     /// Write a JSON file describing the render (size, timing, objects, passes).
@@ -50,24 +57,36 @@ fn check_extension(path: &Path, what: &str) -> Result<()> {
 pub struct AovRequest {
     pub kind: PassKind,
     pub path: PathBuf,
+    /// `light_depth.K`: K.
+    pub light: usize,
 }
 
 pub fn parse_aov(spec: &str) -> Result<AovRequest> {
     let Some((name, path)) = spec.split_once('=') else {
         bail!("--aov '{spec}': expected NAME=PATH, e.g. depth=depth.npy");
     };
+    let mut light = 0;
     let kind = match name {
+        "shadow" => PassKind::Shadow,
+        _ if name.starts_with("light_depth.") => {
+            light = name["light_depth.".len()..].parse().map_err(|_| {
+                anyhow::anyhow!("--aov '{spec}': light_depth.K needs K, the index of a shadow-casting light")
+            })?;
+            PassKind::LightDepth
+        }
         "color" => PassKind::Color,
         "depth" => PassKind::Depth,
         "uv" => PassKind::Uv,
         "normal" => PassKind::Normal,
         "object_id" => PassKind::ObjectId,
         "albedo" => PassKind::Albedo,
-        _ => bail!("--aov '{spec}': unknown pass '{name}'; known: color, depth, uv, normal, object_id, albedo"),
+        _ => bail!(
+            "--aov '{spec}': unknown pass '{name}'; known: color, depth, uv, normal, object_id, albedo, shadow, light_depth.K"
+        ),
     };
     let path = PathBuf::from(path);
     check_extension(&path, "--aov path")?;
-    Ok(AovRequest { kind, path })
+    Ok(AovRequest { kind, path, light })
 }
 
 /// Applies the command line's overrides to a loaded scene.
@@ -87,6 +106,15 @@ pub fn apply_overrides(scene: &mut Scene, args: &RenderArgs) -> Result<()> {
     if args.affine {
         scene.renderer.perspective_correct = false;
     }
+    if let Some(t) = &args.shadow_type {
+        let Some(kind) = chiaro::ShadowType::from_name(t) else {
+            bail!("--shadow-type {t}: must be basic, pcf, pcf-soft, vsm or pcss");
+        };
+        scene.renderer.shadow_map.kind = kind;
+    }
+    if args.no_shadows {
+        scene.renderer.shadow_map.enabled = false;
+    }
     Ok(())
 }
 
@@ -99,6 +127,8 @@ pub fn pass_set(aovs: &[AovRequest]) -> PassSet {
             PassKind::Normal => passes.normal = true,
             PassKind::ObjectId => passes.object_id = true,
             PassKind::Albedo => passes.albedo = true,
+            PassKind::Shadow => passes.shadow = true,
+            PassKind::LightDepth => passes.light_depth = true,
             _ => {}
         }
     }
@@ -121,9 +151,37 @@ pub fn frame_pass(frame: &Frame, kind: PassKind) -> Pass {
         PassKind::Normal => PassData::F32 { channels: 3, data: flatten3(frame.normal.as_deref().unwrap_or_default()) },
         PassKind::Albedo => PassData::F32 { channels: 3, data: flatten3(frame.albedo.as_deref().unwrap_or_default()) },
         PassKind::ObjectId => PassData::U32 { data: frame.object_id.clone().unwrap_or_default() },
-        PassKind::Shadow | PassKind::LightDepth => unreachable!("not requested by parse_aov"),
+        PassKind::Shadow => {
+            PassData::F32 { channels: frame.shadow_channels, data: frame.shadow.clone().unwrap_or_default() }
+        }
+        PassKind::LightDepth => unreachable!("light_depth_pass"),
     };
     Pass { kind, width: frame.width, height: frame.height, data }
+}
+
+/// The `light_depth.K` pass, or why there is none.
+pub fn light_depth_pass(frame: &Frame, k: usize) -> Result<Pass> {
+    match frame.light_depth.get(k) {
+        Some(Some((w, h, data))) => Ok(Pass {
+            kind: PassKind::LightDepth,
+            width: *w,
+            height: *h,
+            data: PassData::F32 { channels: 1, data: data.clone() },
+        }),
+        Some(None) => bail!("light_depth.{k}: shadows are off (renderer.shadow_map.enabled = false or --no-shadows)"),
+        None => bail!("light_depth.{k}: the scene has {} shadow-casting light(s)", frame.light_depth.len()),
+    }
+}
+
+/// Any pass a request names.
+pub fn request_pass(frame: &Frame, a: &AovRequest) -> Result<Pass> {
+    match a.kind {
+        PassKind::LightDepth => light_depth_pass(frame, a.light),
+        PassKind::Shadow if frame.shadow_channels == 0 => {
+            bail!("--aov shadow: the scene has no light with cast_shadow = true")
+        }
+        kind => Ok(frame_pass(frame, kind)),
+    }
 }
 
 /// Writes the colour image: PNG as 8-bit sRGB, EXR/NPY as linear float.
@@ -157,9 +215,11 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     let frame = chiaro::render(&scene, &options).with_context(|| format!("rendering {}", args.scene.display()))?;
     let elapsed = start.elapsed();
 
+    // Every pass is built before anything is written, so a bad request writes nothing.
+    let passes = aovs.iter().map(|a| request_pass(&frame, a)).collect::<Result<Vec<_>>>()?;
     write_color(&output, &frame)?;
-    for a in &aovs {
-        write_pass(&a.path, &frame_pass(&frame, a.kind))?;
+    for (a, pass) in aovs.iter().zip(&passes) {
+        write_pass(&a.path, pass)?;
     }
     if let Some(m) = &args.metadata {
         let json = metadata(&scene, &frame, elapsed.as_secs_f64() * 1e3, &aovs, &output);
@@ -191,6 +251,11 @@ fn metadata(scene: &Scene, frame: &Frame, ms: f64, aovs: &[AovRequest], output: 
         "output": output.display().to_string(),
         "objects": scene.objects.iter().enumerate().map(|(i, o)| serde_json::json!({"id": i, "name": o.name})).collect::<Vec<_>>(),
         "passes": aovs.iter().map(|a| serde_json::json!({"name": a.kind.name(), "path": a.path.display().to_string()})).collect::<Vec<_>>(),
+        "shadows": {
+            "enabled": scene.renderer.shadow_map.enabled,
+            "type": scene.renderer.shadow_map.kind.name(),
+            "casting_lights": frame.shadow_channels,
+        },
         "camera": {
             "position": scene.camera.position.to_array(),
             "look_at": scene.camera.look_at.to_array(),

@@ -167,7 +167,7 @@ impl Resolver<'_> {
                 visible: o.visible,
             });
         }
-        let lights = desc.lights.iter().map(light).collect();
+        let lights = desc.lights.iter().enumerate().map(|(i, l)| self.light_checked(i, l)).collect::<Result<_, _>>()?;
         Ok(Scene { renderer, camera, materials, objects, lights })
     }
 
@@ -187,6 +187,16 @@ impl Resolver<'_> {
             background: r.background.map_or(Vec3::ZERO, |c| c.0),
             samples: r.samples.unwrap_or(if r.antialias { 4 } else { 1 }),
             perspective_correct: r.perspective_correct,
+            shadow_map: chiaro::ShadowMapSettings {
+                enabled: r.shadow_map.enabled,
+                kind: match r.shadow_map.kind {
+                    ShadowTypeDesc::Basic => chiaro::ShadowType::Basic,
+                    ShadowTypeDesc::Pcf => chiaro::ShadowType::Pcf,
+                    ShadowTypeDesc::PcfSoft => chiaro::ShadowType::PcfSoft,
+                    ShadowTypeDesc::Vsm => chiaro::ShadowType::Vsm,
+                    ShadowTypeDesc::Pcss => chiaro::ShadowType::Pcss,
+                },
+            },
         })
     }
 
@@ -324,6 +334,51 @@ impl Resolver<'_> {
     }
 }
 
+impl Resolver<'_> {
+    /// A light, with its shadow camera checked.
+    fn light_checked(&self, i: usize, l: &LightDesc) -> Result<Light, SceneError> {
+        let light = light(l);
+        let c = light.shadow.camera;
+        if light.cast_shadow {
+            if c.left >= c.right || c.bottom >= c.top || c.near >= c.far {
+                return Err(self.error(format!(
+                    "lights[{i}].shadow.camera: need left < right, bottom < top and near < far \
+                     (got left {}, right {}, bottom {}, top {}, near {}, far {})",
+                    c.left, c.right, c.bottom, c.top, c.near, c.far
+                )));
+            }
+            if !matches!(light.kind, LightKind::Directional { .. }) && c.near <= 0.0 {
+                return Err(self.error(format!("lights[{i}].shadow.camera.near = {}: must be > 0", c.near)));
+            }
+        }
+        Ok(light)
+    }
+}
+
+/// A light's `shadow` table over three.js's defaults.
+fn light_shadow(s: &ShadowDesc) -> chiaro::LightShadow {
+    let d = chiaro::LightShadow::default();
+    let c = &s.camera;
+    chiaro::LightShadow {
+        map_size: s.map_size.unwrap_or(d.map_size),
+        bias: s.bias.unwrap_or(d.bias),
+        normal_bias: s.normal_bias.unwrap_or(d.normal_bias),
+        slope_bias: s.slope_bias.unwrap_or(d.slope_bias),
+        radius: s.radius.unwrap_or(d.radius),
+        blur_samples: s.blur_samples.unwrap_or(d.blur_samples),
+        camera: chiaro::ShadowFrustum {
+            left: c.left.unwrap_or(d.camera.left),
+            right: c.right.unwrap_or(d.camera.right),
+            top: c.top.unwrap_or(d.camera.top),
+            bottom: c.bottom.unwrap_or(d.camera.bottom),
+            near: c.near.unwrap_or(d.camera.near),
+            far: c.far.unwrap_or(d.camera.far),
+        },
+        auto_fit: s.auto_fit,
+        size: s.size.unwrap_or(d.size),
+    }
+}
+
 fn deg(d: f32) -> f32 {
     d.to_radians()
 }
@@ -386,28 +441,45 @@ fn light(l: &LightDesc) -> Light {
     let up = |p: &Option<values::V3>| p.map_or(Vec3::Y, |v| v.0);
     let origin = |p: &Option<values::V3>| p.map_or(Vec3::ZERO, |v| v.0);
     match l {
-        LightDesc::Ambient { color, intensity } => {
-            Light { kind: LightKind::Ambient, color: white(color), intensity: *intensity, position: Vec3::ZERO }
+        LightDesc::Ambient { color, intensity, .. } => {
+            Light::new(LightKind::Ambient, white(color), *intensity, Vec3::ZERO)
         }
-        LightDesc::Hemisphere { color, ground_color, intensity, position } => Light {
-            kind: LightKind::Hemisphere { ground_color: ground_color.map_or(Vec3::ONE, |c| c.0) },
-            color: white(color),
-            intensity: *intensity,
-            position: up(position),
-        },
-        LightDesc::Directional { color, intensity, position, target } => Light {
+        LightDesc::Hemisphere { color, ground_color, intensity, position, .. } => Light::new(
+            LightKind::Hemisphere { ground_color: ground_color.map_or(Vec3::ONE, |c| c.0) },
+            white(color),
+            *intensity,
+            up(position),
+        ),
+        LightDesc::Directional { color, intensity, position, target, cast_shadow, shadow } => Light {
+            cast_shadow: *cast_shadow,
+            shadow: light_shadow(shadow),
             kind: LightKind::Directional { target: origin(target) },
             color: white(color),
             intensity: *intensity,
             position: up(position),
         },
-        LightDesc::Point { color, intensity, position, distance, decay } => Light {
+        LightDesc::Point { color, intensity, position, distance, decay, cast_shadow, shadow } => Light {
+            cast_shadow: *cast_shadow,
+            shadow: light_shadow(shadow),
             kind: LightKind::Point { distance: *distance, decay: *decay },
             color: white(color),
             intensity: *intensity,
             position: origin(position),
         },
-        LightDesc::Spot { color, intensity, position, target, distance, decay, angle, penumbra } => Light {
+        LightDesc::Spot {
+            color,
+            intensity,
+            position,
+            target,
+            distance,
+            decay,
+            angle,
+            penumbra,
+            cast_shadow,
+            shadow,
+        } => Light {
+            cast_shadow: *cast_shadow,
+            shadow: light_shadow(shadow),
             kind: LightKind::Spot {
                 target: origin(target),
                 angle: angle.to_radians(),

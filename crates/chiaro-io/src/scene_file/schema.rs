@@ -43,6 +43,91 @@ pub struct RendererDesc {
     pub samples: Option<u32>,
     #[serde(default = "yes")]
     pub perspective_correct: bool,
+    #[serde(default)]
+    pub shadow_map: ShadowMapDesc,
+}
+
+/// `renderer.shadow_map = { enabled, type }` (three.js `renderer.shadowMap`).
+#[derive(Deserialize, Debug, Default, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+pub struct ShadowMapDesc {
+    #[serde(default)]
+    pub enabled: bool,
+    #[serde(default, rename = "type")]
+    pub kind: ShadowTypeDesc,
+}
+
+#[derive(Deserialize, Debug, Default, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum ShadowTypeDesc {
+    Basic,
+    #[default]
+    Pcf,
+    #[serde(alias = "pcf_soft")]
+    PcfSoft,
+    Vsm,
+    Pcss,
+}
+
+/// A light's `shadow = { ... }` (three.js `LightShadow`); defaults in `chiaro::LightShadow`.
+#[derive(Deserialize, Debug, Default, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+pub struct ShadowDesc {
+    #[serde(default, deserialize_with = "opt_map_size")]
+    pub map_size: Option<u32>,
+    #[serde(default, deserialize_with = "opt_finite")]
+    pub bias: Option<f32>,
+    #[serde(default, deserialize_with = "opt_finite")]
+    pub normal_bias: Option<f32>,
+    #[serde(default, deserialize_with = "opt_non_negative")]
+    pub slope_bias: Option<f32>,
+    #[serde(default, deserialize_with = "opt_non_negative")]
+    pub radius: Option<f32>,
+    #[serde(default, deserialize_with = "opt_blur_samples")]
+    pub blur_samples: Option<u32>,
+    #[serde(default)]
+    pub camera: ShadowCameraDesc,
+    #[serde(default)]
+    pub auto_fit: bool,
+    #[serde(default, deserialize_with = "opt_non_negative")]
+    pub size: Option<f32>,
+}
+
+#[derive(Deserialize, Debug, Default, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+pub struct ShadowCameraDesc {
+    #[serde(default, deserialize_with = "opt_finite")]
+    pub left: Option<f32>,
+    #[serde(default, deserialize_with = "opt_finite")]
+    pub right: Option<f32>,
+    #[serde(default, deserialize_with = "opt_finite")]
+    pub top: Option<f32>,
+    #[serde(default, deserialize_with = "opt_finite")]
+    pub bottom: Option<f32>,
+    #[serde(default, deserialize_with = "opt_finite")]
+    pub near: Option<f32>,
+    #[serde(default, deserialize_with = "opt_finite")]
+    pub far: Option<f32>,
+}
+
+fn opt_non_negative<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<f32>, D::Error> {
+    values::non_negative(d).map(Some)
+}
+
+fn opt_map_size<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<u32>, D::Error> {
+    let v = u32::deserialize(d)?;
+    if !(1..=8192).contains(&v) {
+        return Err(serde::de::Error::custom(format!("shadow map_size {v}: must be 1..=8192")));
+    }
+    Ok(Some(v))
+}
+
+fn opt_blur_samples<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<u32>, D::Error> {
+    let v = u32::deserialize(d)?;
+    if !(1..=64).contains(&v) {
+        return Err(serde::de::Error::custom(format!("shadow blur_samples {v}: must be 1..=64")));
+    }
+    Ok(Some(v))
 }
 
 fn default_width() -> u32 {
@@ -61,6 +146,7 @@ impl Default for RendererDesc {
             antialias: false,
             samples: None,
             perspective_correct: true,
+            shadow_map: ShadowMapDesc::default(),
         }
     }
 }
@@ -475,12 +561,18 @@ fn sixty_four() -> u32 {
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum LightDesc {
     Ambient {
+        /// Refused when true: ambient light casts no shadow.
+        #[serde(default, deserialize_with = "no_shadow", rename = "cast_shadow")]
+        _cast_shadow: bool,
         #[serde(default)]
         color: Option<Color>,
         #[serde(default = "one", deserialize_with = "values::non_negative")]
         intensity: f32,
     },
     Hemisphere {
+        /// Refused when true: hemisphere light casts no shadow.
+        #[serde(default, deserialize_with = "no_shadow", rename = "cast_shadow")]
+        _cast_shadow: bool,
         /// The sky colour.
         #[serde(default)]
         color: Option<Color>,
@@ -493,6 +585,10 @@ pub enum LightDesc {
     },
     Directional {
         #[serde(default)]
+        cast_shadow: bool,
+        #[serde(default)]
+        shadow: ShadowDesc,
+        #[serde(default)]
         color: Option<Color>,
         #[serde(default = "one", deserialize_with = "values::non_negative")]
         intensity: f32,
@@ -502,6 +598,10 @@ pub enum LightDesc {
         target: Option<V3>,
     },
     Point {
+        #[serde(default)]
+        cast_shadow: bool,
+        #[serde(default)]
+        shadow: ShadowDesc,
         #[serde(default)]
         color: Option<Color>,
         #[serde(default = "one", deserialize_with = "values::non_negative")]
@@ -514,6 +614,10 @@ pub enum LightDesc {
         decay: f32,
     },
     Spot {
+        #[serde(default)]
+        cast_shadow: bool,
+        #[serde(default)]
+        shadow: ShadowDesc,
         #[serde(default)]
         color: Option<Color>,
         #[serde(default = "one", deserialize_with = "values::non_negative")]
@@ -532,6 +636,17 @@ pub enum LightDesc {
         #[serde(default, deserialize_with = "values::unit_interval")]
         penumbra: f32,
     },
+}
+
+/// `cast_shadow` on a light that cannot cast: only `false` is accepted.
+fn no_shadow<'de, D: serde::Deserializer<'de>>(d: D) -> Result<bool, D::Error> {
+    if bool::deserialize(d)? {
+        return Err(serde::de::Error::custom(
+            "ambient and hemisphere lights cast no shadows (three.js): cast_shadow must be false; \
+             use a directional, point or spot light",
+        ));
+    }
+    Ok(false)
 }
 
 fn two_f() -> f32 {

@@ -62,7 +62,8 @@ impl LightMaps {
         if !(probe.depth >= v.near && probe.depth <= v.far) {
             return 1.0;
         }
-        if !self.is_cube() && !(probe.tx >= 0.0 && probe.ty >= 0.0 && probe.tx <= size && probe.ty <= size) {
+        let inside = probe.tx >= 0.0 && probe.ty >= 0.0 && probe.tx <= size && probe.ty <= size;
+        if !self.is_cube() && !inside {
             return 1.0;
         }
         self.filtered(&probe, kind, filter::ign_angle(frag.0, frag.1))
