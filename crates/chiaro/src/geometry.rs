@@ -1,10 +1,13 @@
 //! Geometry stage: vertex transform to clip space, triangle assembly, and clipping
 //! in homogeneous space (near/far always, x/y only past a guard band).
 
+use std::borrow::Cow;
+
 use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
 use rayon::prelude::*;
 
-use crate::scene::{Object, Side};
+use crate::scene::{Material, Object, Side};
+use crate::tangent::TangentSource;
 
 /// Every object's vertices after the vertex transform, concatenated in scene order.
 /// Structure-of-arrays so the shade stage touches only what it reads.
@@ -14,6 +17,18 @@ pub struct VertexBuffer {
     pub world: Vec<Vec3>,
     pub normal: Vec<Vec3>,
     pub uv: Vec<Vec2>,
+    /// World-space tangents with handedness in w (see [`transform_tangent`]);
+    /// w = 0 marks a vertex without one.
+    pub tangent: Vec<Vec4>,
+}
+
+/// A tangent to world space: the model matrix maps tangent vectors (unlike
+/// normals); a mirroring transform (negative determinant) flips handedness.
+#[inline]
+pub fn transform_tangent(model: Mat3, tangent: Vec4) -> Vec4 {
+    let t = (model * tangent.truncate()).normalize_or_zero();
+    let w = if model.determinant() < 0.0 { -tangent.w } else { tangent.w };
+    t.extend(w)
 }
 
 /// One input triangle: its object and three indices into the [`VertexBuffer`].
@@ -26,12 +41,20 @@ pub struct DrawTriangle {
 /// Transforms every visible object's vertices (world space and clip space) and
 /// assembles its triangles, in scene order. Objects are transformed in parallel;
 /// the concatenation order is fixed, so the result does not depend on threads.
-pub fn transform_scene(objects: &[Object], view_proj: Mat4) -> (VertexBuffer, Vec<DrawTriangle>) {
+/// Objects whose material asks for MikkTSpace tangents get them generated here
+/// (the prepare step), which may split vertices at uv seams.
+pub fn transform_scene(
+    objects: &[Object],
+    materials: &[Material],
+    view_proj: Mat4,
+) -> (VertexBuffer, Vec<DrawTriangle>) {
     struct Part {
         clip: Vec<Vec4>,
         world: Vec<Vec3>,
         normal: Vec<Vec3>,
         uv: Vec<Vec2>,
+        tangent: Vec<Vec4>,
+        indices: Vec<u32>,
     }
     let parts: Vec<Option<Part>> = objects
         .par_iter()
@@ -39,7 +62,12 @@ pub fn transform_scene(objects: &[Object], view_proj: Mat4) -> (VertexBuffer, Ve
             if !object.visible {
                 return None;
             }
-            let mesh = &object.mesh;
+            let mut mesh: Cow<crate::mesh::Mesh> = Cow::Borrowed(&object.mesh);
+            let wants_mikktspace =
+                materials.get(object.material).is_some_and(|m| m.tangents == TangentSource::MikkTSpace);
+            if wants_mikktspace && let Ok(generated) = crate::tangent::with_mikktspace(&mesh) {
+                mesh = Cow::Owned(generated);
+            }
             let model = object.transform.matrix();
             // Normals transform by the inverse transpose of the model matrix.
             let normal_matrix = Mat3::from_mat4(model).inverse().transpose();
@@ -47,23 +75,28 @@ pub fn transform_scene(objects: &[Object], view_proj: Mat4) -> (VertexBuffer, Ve
             let world = mesh.positions.iter().map(|&p| model.transform_point3(p)).collect();
             let clip = mesh.positions.iter().map(|&p| mvp * p.extend(1.0)).collect();
             let normal = mesh.normals.iter().map(|&n| (normal_matrix * n).normalize_or_zero()).collect();
-            Some(Part { clip, world, normal, uv: mesh.uvs.clone() })
+            // Missing uvs read as (0,0) and missing tangents as w = 0 ("none").
+            let mut uv = mesh.uvs.clone();
+            uv.resize(mesh.positions.len(), Vec2::ZERO);
+            let model3 = Mat3::from_mat4(model);
+            let mut tangent: Vec<Vec4> = mesh.tangents.iter().map(|&t| transform_tangent(model3, t)).collect();
+            tangent.resize(mesh.positions.len(), Vec4::ZERO);
+            Some(Part { clip, world, normal, uv, tangent, indices: mesh.indices.clone() })
         })
         .collect();
 
     let mut vb = VertexBuffer::default();
     let mut triangles = Vec::new();
-    for (index, (object, part)) in objects.iter().zip(parts).enumerate() {
+    for (index, part) in parts.into_iter().enumerate() {
         let Some(part) = part else { continue };
         let base = vb.clip.len() as u32;
         vb.clip.extend(part.clip);
         vb.world.extend(part.world);
         vb.normal.extend(part.normal);
         vb.uv.extend(part.uv);
+        vb.tangent.extend(part.tangent);
         triangles.extend(
-            object
-                .mesh
-                .indices
+            part.indices
                 .chunks_exact(3)
                 .map(|t| DrawTriangle { object: index as u32, vertices: [base + t[0], base + t[1], base + t[2]] }),
         );

@@ -4,6 +4,7 @@
 //! scene -> `geometry` (transform, clip) -> `setup` (fixed point, planes) ->
 //! `bin` (tiles) -> `raster` (visibility buffer) -> `shade` -> `render` (resolve).
 
+pub mod bake;
 pub mod bin;
 pub mod camera;
 pub mod color;
@@ -15,6 +16,7 @@ pub mod render;
 pub mod scene;
 pub mod setup;
 pub mod shade;
+pub mod tangent;
 pub mod texture;
 
 pub use camera::{Camera, Projection};

@@ -1,6 +1,6 @@
 //! Triangle meshes in object space: the geometry every pipeline stage consumes.
 
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec4};
 
 /// An indexed triangle mesh. Triangles are counter-clockwise when seen from
 /// their front side (three.js / OpenGL convention).
@@ -13,6 +13,10 @@ pub struct Mesh {
     pub uvs: Vec<Vec2>,
     /// Three indices per triangle.
     pub indices: Vec<u32>,
+    /// Unit tangents (the direction of increasing u), one per position, with
+    /// the bitangent's handedness in w: B = w * cross(N, T) (glTF / MikkTSpace).
+    /// Empty = the mesh has none (see [`crate::tangent`]).
+    pub tangents: Vec<Vec4>,
 }
 
 impl Mesh {
@@ -22,5 +26,15 @@ impl Mesh {
 
     pub fn vertex_count(&self) -> usize {
         self.positions.len()
+    }
+
+    /// Whether every vertex has a tangent.
+    pub fn has_tangents(&self) -> bool {
+        !self.tangents.is_empty() && self.tangents.len() == self.positions.len()
+    }
+
+    /// Whether every vertex has a uv.
+    pub fn has_uvs(&self) -> bool {
+        !self.uvs.is_empty() && self.uvs.len() == self.positions.len()
     }
 }

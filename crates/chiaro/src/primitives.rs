@@ -112,6 +112,7 @@ impl Builder {
                 normals: Vec::with_capacity(vertices),
                 uvs: Vec::with_capacity(vertices),
                 indices: Vec::with_capacity(indices),
+                tangents: Vec::new(),
             },
         }
     }
@@ -124,6 +125,13 @@ impl Builder {
         self.mesh.positions.push(position.as_vec3());
         self.mesh.normals.push(normal.as_vec3());
         self.mesh.uvs.push(Vec2::new(u as f32, v as f32));
+    }
+
+    /// The analytic tangent of the vertex just added, from ∂p/∂u and ∂p/∂v.
+    fn tangent(&mut self, dp_du: DVec3, dp_dv: DVec3) {
+        let n = *self.mesh.normals.last().expect("tangent after vertex");
+        let t = crate::tangent::analytic_tangent(n, dp_du.as_vec3(), dp_dv.as_vec3());
+        self.mesh.tangents.push(t);
     }
 
     fn triangle(&mut self, a: u32, b: u32, c: u32) {
@@ -185,6 +193,7 @@ impl PlaneGeometry {
             for ix in 0..=gx {
                 let x = ix as f64 * segment_width - width / 2.0;
                 b.vertex(DVec3::new(x, -y, 0.0), DVec3::Z, ix as f64 / gx as f64, 1.0 - iy as f64 / gy as f64);
+                b.tangent(DVec3::X, DVec3::Y);
             }
         }
         b.grid(0, gx, gy);
@@ -305,6 +314,11 @@ impl BoxGeometry {
                     p[f.v] = y * f.v_dir;
                     p[f.w] = f.depth / 2.0;
                     b.vertex(p, normal, ix as f64 / f.grid_x as f64, 1.0 - iy as f64 / f.grid_y as f64);
+                    // u runs along the face's u axis times u_dir; v against its v axis times v_dir.
+                    let (mut dp_du, mut dp_dv) = (DVec3::ZERO, DVec3::ZERO);
+                    dp_du[f.u] = f.u_dir;
+                    dp_dv[f.v] = -f.v_dir;
+                    b.tangent(dp_du, dp_dv);
                 }
             }
             b.grid(base, f.grid_x, f.grid_y);
@@ -391,6 +405,10 @@ impl SphereGeometry {
                 let (sin_phi, cos_phi) = (phi_start + u * phi_length).sin_cos();
                 let direction = DVec3::new(-cos_phi * sin_theta, cos_theta, sin_phi * sin_theta);
                 b.vertex(radius * direction, direction, u + u_offset, 1.0 - v);
+                // ∂p/∂φ without its sin θ factor (so it survives at the poles); v falls as θ grows.
+                let dp_du = DVec3::new(sin_phi, 0.0, cos_phi) * phi_length.signum();
+                let dp_dv = -DVec3::new(-cos_phi * cos_theta, -sin_theta, sin_phi * cos_theta) * theta_length.signum();
+                b.tangent(dp_du, dp_dv);
             }
         }
         let at = |iy: u32, ix: u32| iy * row + ix;
@@ -714,8 +732,17 @@ pub enum Primitive {
 }
 
 impl Primitive {
-    /// Builds the mesh. Assumes [`Primitive::validate`] passed.
+    /// Builds the mesh, with tangents: analytic for the plane, box and sphere,
+    /// MikkTSpace for the others. Assumes [`Primitive::validate`] passed.
     pub fn mesh(&self) -> Mesh {
+        let mesh = self.mesh_without_tangents();
+        if mesh.has_tangents() {
+            return mesh;
+        }
+        crate::tangent::with_mikktspace(&mesh).unwrap_or(mesh)
+    }
+
+    fn mesh_without_tangents(&self) -> Mesh {
         match self {
             Primitive::Plane(g) => g.mesh(),
             Primitive::Box(g) => g.mesh(),

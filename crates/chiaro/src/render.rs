@@ -118,7 +118,7 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions) -> Frame {
     let view_proj = camera.projection_matrix(width as f32 / height as f32) * camera.view_matrix();
 
     // geometry
-    let (vertices, draw) = transform_scene(&scene.objects, view_proj);
+    let (vertices, draw) = transform_scene(&scene.objects, &scene.materials, view_proj);
 
     // geometry (clip) + setup, in parallel over chunks, concatenated in order.
     const CHUNK: usize = 4096;

@@ -70,6 +70,19 @@ pub struct Material {
     pub emissive: Vec3,
     pub emissive_map: Option<TextureMap>,
     pub side: Side,
+    // Surface detail (normal and bump maps; see `shade::normal_map`, `shade::bump`).
+    /// A normal map (linear data); wins over `bump_map` when both are set.
+    pub normal_map: Option<TextureMap>,
+    /// Scales the tangent-space x and y (y = -1 reads DirectX maps).
+    pub normal_scale: glam::Vec2,
+    pub normal_map_type: crate::shade::normal_map::NormalMapType,
+    /// Where tangent-space maps get their tangent frame.
+    pub tangents: crate::tangent::TangentSource,
+    /// A height map (red channel, linear data).
+    pub bump_map: Option<TextureMap>,
+    /// World units of displacement per unit of map value.
+    pub bump_scale: f32,
+    pub bump_filter: crate::texture::BumpFilter,
 }
 
 impl Default for Material {
@@ -86,6 +99,13 @@ impl Default for Material {
             emissive: Vec3::ZERO,
             emissive_map: None,
             side: Side::Front,
+            normal_map: None,
+            normal_scale: glam::Vec2::ONE,
+            normal_map_type: Default::default(),
+            tangents: Default::default(),
+            bump_map: None,
+            bump_scale: 1.0,
+            bump_filter: Default::default(),
         }
     }
 }

@@ -61,7 +61,7 @@ fn back_to_front_layers_show_only_the_front_quad() {
 fn shading_work(scene: &Scene) -> (usize, usize) {
     let viewport = Viewport { width: W, height: H };
     let view_proj = scene.camera.projection_matrix(W as f32 / H as f32) * scene.camera.view_matrix();
-    let (vb, draw) = transform_scene(&scene.objects, view_proj);
+    let (vb, draw) = transform_scene(&scene.objects, &scene.materials, view_proj);
     let mut raster = Vec::new();
     let mut poly = [ClipVertex { clip: Vec4::ZERO, bary: Vec3::ZERO }; MAX_CLIPPED + 3];
     for t in &draw {

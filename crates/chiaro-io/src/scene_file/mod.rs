@@ -4,6 +4,7 @@
 //! the file, the line and the key; references between parts (material names,
 //! texture files) are resolved after, and located by searching the source.
 
+mod detail;
 mod schema;
 mod values;
 
@@ -89,7 +90,7 @@ pub fn parse_scene(text: &str, format: SceneFormat, base_dir: &Path, file: &str)
             SceneError { file: file.to_string(), line: Some(e.line()).filter(|&l| l > 0), message }
         })?,
     };
-    Resolver { text, file, base_dir, textures: HashMap::new() }.scene(desc)
+    Resolver { text, file, base_dir, textures: HashMap::new(), meshes: HashMap::new() }.scene(desc)
 }
 
 /// 1-based line of a byte offset.
@@ -104,6 +105,7 @@ struct Resolver<'a> {
     file: &'a str,
     base_dir: &'a Path,
     textures: HashMap<(PathBuf, bool), Arc<Texture>>,
+    meshes: HashMap<PathBuf, Arc<chiaro::Mesh>>,
 }
 
 impl Resolver<'_> {
@@ -151,11 +153,17 @@ impl Resolver<'_> {
                     materials.len() - 1
                 }),
             };
-            let primitive = primitive(&o.geometry);
-            primitive.validate().map_err(|e| self.error(format!("objects[{i}] ('{name}').geometry: {e}")))?;
+            let mesh = match &o.geometry {
+                GeometryDesc::Mesh { path } => self.obj_mesh(path, &format!("objects[{i}] ('{name}').geometry"))?,
+                geometry => {
+                    let primitive = primitive(geometry);
+                    primitive.validate().map_err(|e| self.error(format!("objects[{i}] ('{name}').geometry: {e}")))?;
+                    Arc::new(primitive.mesh())
+                }
+            };
             objects.push(Object {
                 name,
-                mesh: Arc::new(primitive.mesh()),
+                mesh,
                 material,
                 transform: Transform {
                     position: o.position.map_or(Vec3::ZERO, |v| v.0),
@@ -231,7 +239,7 @@ impl Resolver<'_> {
             MaterialType::Lambert => MaterialKind::Lambert,
             MaterialType::Phong => MaterialKind::Phong,
         };
-        Ok(Material {
+        let mut material = Material {
             name: name.to_string(),
             kind,
             color: m.color.map_or(defaults.color, |c| c.0),
@@ -249,7 +257,10 @@ impl Resolver<'_> {
                 SideDesc::Back => Side::Back,
                 SideDesc::Double => Side::Double,
             },
-        })
+            ..defaults
+        };
+        self.surface_detail(m, key, &mut material)?;
+        Ok(material)
     }
 
     /// Loads a texture map; `default_space` is sRGB for colour maps, linear for data maps.
@@ -330,6 +341,7 @@ fn deg(d: f32) -> f32 {
 
 fn primitive(g: &GeometryDesc) -> Primitive {
     match *g {
+        GeometryDesc::Mesh { .. } => unreachable!("mesh geometry is loaded, not built"),
         GeometryDesc::Plane { width, height, width_segments, height_segments } => {
             Primitive::Plane(PlaneGeometry { width, height, width_segments, height_segments })
         }

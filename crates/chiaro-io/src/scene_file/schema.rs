@@ -171,6 +171,21 @@ pub struct MaterialDesc {
     pub emissive_map: Option<TextureDesc>,
     #[serde(default)]
     pub side: SideDesc,
+    // Surface detail: see scene_file/detail.rs.
+    #[serde(default)]
+    pub normal_map: Option<TextureDesc>,
+    #[serde(default)]
+    pub normal_scale: Option<V2>,
+    #[serde(default)]
+    pub normal_map_type: Option<super::detail::NormalMapTypeDesc>,
+    #[serde(default)]
+    pub tangents: Option<super::detail::TangentsDesc>,
+    #[serde(default)]
+    pub bump_map: Option<TextureDesc>,
+    #[serde(default, deserialize_with = "opt_finite")]
+    pub bump_scale: Option<f32>,
+    #[serde(default)]
+    pub bump_filter: Option<super::detail::BumpFilterDesc>,
 }
 
 fn default_shininess() -> f32 {
@@ -343,6 +358,8 @@ pub struct ObjectDesc {
 #[derive(Deserialize, Debug)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum GeometryDesc {
+    /// An OBJ file, relative to the scene file.
+    Mesh { path: String },
     Plane {
         #[serde(default = "one", deserialize_with = "values::non_negative")]
         width: f32,

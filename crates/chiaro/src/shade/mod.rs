@@ -2,8 +2,11 @@
 //! covering it, with perspective-correct attributes and exact derivatives; then
 //! samples are resolved into the tile's colour and passes.
 
+pub mod bump;
+pub mod detail;
 pub mod interpolate;
 pub mod lights;
+pub mod normal_map;
 
 use glam::{Vec2, Vec3};
 
@@ -54,6 +57,11 @@ impl ShadeContext<'_> {
         let mut normal = interpolate::lerp3(&b.w, [vb.normal[i0], vb.normal[i1], vb.normal[i2]]).normalize_or_zero();
         let object = &self.objects[tri.object as usize];
         let material = &self.materials[object.material];
+        if detail::has_detail(material) {
+            let vertices = [i0, i1, i2];
+            let point = detail::SurfacePoint { bary: &b, vertices, buffer: vb, normal, uv, duv_dx, duv_dy };
+            normal = detail::shading_normal(material, object, &point);
+        }
         // three.js: BackSide negates the normal; DoubleSide flips it on back faces.
         let flip = match material.side {
             Side::Front => false,

@@ -39,20 +39,20 @@ impl MipLevel {
     }
 
     #[inline]
-    fn at(&self, x: usize, row: usize) -> Vec4 {
+    pub(super) fn at(&self, x: usize, row: usize) -> Vec4 {
         self.texels[row * self.width as usize + x]
     }
 
     /// Wrapped column for texel index `i` along u.
     #[inline]
-    fn column(&self, i: i64, wrap: Wrap) -> usize {
+    pub(super) fn column(&self, i: i64, wrap: Wrap) -> usize {
         wrap_index(i, self.width, wrap)
     }
 
     /// Wrapped top-based row for texel index `j` counted from the bottom
     /// (GL's t axis). Wrapping commutes with the flip for all three modes.
     #[inline]
-    fn row(&self, j: i64, wrap: Wrap) -> usize {
+    pub(super) fn row(&self, j: i64, wrap: Wrap) -> usize {
         self.height as usize - 1 - wrap_index(j, self.height, wrap)
     }
 

@@ -8,6 +8,7 @@
 //! - uv (0,0) is the image's bottom-left (three.js `flipY`); texel rows are
 //!   stored top row first, as images are.
 
+mod gradient;
 mod mip;
 mod sampler;
 mod transform;
@@ -17,6 +18,7 @@ use std::sync::Arc;
 use glam::{Vec2, Vec4};
 
 pub use crate::color::{linear_to_srgb, srgb_to_linear};
+pub use gradient::BumpFilter;
 pub use mip::MipLevel;
 pub use sampler::{ColorSpace, MagFilter, MinFilter, Sampler, Wrap};
 pub use transform::UvTransform;

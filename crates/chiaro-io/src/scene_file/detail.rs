@@ -1,0 +1,91 @@
+//! Scene-file keys for surface detail (normal and bump maps, tangents) and
+//! OBJ mesh geometry, resolved into the scene model.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use chiaro::Mesh;
+use chiaro::scene::Material;
+use chiaro::shade::normal_map::NormalMapType;
+use chiaro::tangent::TangentSource;
+use chiaro::texture::{BumpFilter, ColorSpace};
+use serde::Deserialize;
+
+use super::schema::MaterialDesc;
+use super::{Resolver, SceneError};
+
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum NormalMapTypeDesc {
+    Tangent,
+    Object,
+}
+
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum TangentsDesc {
+    Auto,
+    Mesh,
+    #[serde(alias = "mikkt_space")]
+    Mikktspace,
+    Derivative,
+}
+
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum BumpFilterDesc {
+    Bilinear,
+    Bicubic,
+}
+
+impl Resolver<'_> {
+    /// Fills the normal/bump fields of `material` from its description. Data
+    /// maps are linear unless the texture table says otherwise.
+    pub(super) fn surface_detail(
+        &mut self,
+        m: &MaterialDesc,
+        key: &str,
+        material: &mut Material,
+    ) -> Result<(), SceneError> {
+        material.normal_map = m
+            .normal_map
+            .as_ref()
+            .map(|t| self.texture(t, ColorSpace::Linear, &format!("{key}.normal_map")))
+            .transpose()?;
+        material.bump_map =
+            m.bump_map.as_ref().map(|t| self.texture(t, ColorSpace::Linear, &format!("{key}.bump_map"))).transpose()?;
+        if let Some(s) = m.normal_scale {
+            material.normal_scale = s.0;
+        }
+        if let Some(s) = m.bump_scale {
+            material.bump_scale = s;
+        }
+        material.normal_map_type = match m.normal_map_type {
+            Some(NormalMapTypeDesc::Object) => NormalMapType::Object,
+            Some(NormalMapTypeDesc::Tangent) | None => NormalMapType::Tangent,
+        };
+        material.tangents = match m.tangents {
+            Some(TangentsDesc::Mesh) => TangentSource::Mesh,
+            Some(TangentsDesc::Mikktspace) => TangentSource::MikkTSpace,
+            Some(TangentsDesc::Derivative) => TangentSource::Derivative,
+            Some(TangentsDesc::Auto) | None => TangentSource::Auto,
+        };
+        material.bump_filter = match m.bump_filter {
+            Some(BumpFilterDesc::Bicubic) => BumpFilter::Bicubic,
+            Some(BumpFilterDesc::Bilinear) | None => BumpFilter::Bilinear,
+        };
+        Ok(())
+    }
+
+    /// An OBJ mesh relative to the scene file, each file read once.
+    pub(super) fn obj_mesh(&mut self, path: &str, key: &str) -> Result<Arc<Mesh>, SceneError> {
+        let full: PathBuf = self.base_dir.join(path);
+        if let Some(mesh) = self.meshes.get(&full) {
+            return Ok(mesh.clone());
+        }
+        let mesh = crate::obj::load_obj(&full).map_err(|e| self.error_at(path, format!("{key}: {e}")))?;
+        let mesh = Arc::new(mesh);
+        self.meshes.insert(full, mesh.clone());
+        Ok(mesh)
+    }
+}
