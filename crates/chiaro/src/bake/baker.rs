@@ -108,7 +108,7 @@ fn uv_coverage(low: &Mesh, size: u32) -> Result<Vec<Option<(u32, Vec3)>>, BakeEr
         for y in y0..=y1 {
             for x in x0..=x1 {
                 let p = Vec2::new((x as f32 + 0.5) / size as f32, 1.0 - (y as f32 + 0.5) / size as f32);
-                let b1 = (p - uv[0]).perp_dot(uv[2] - uv[0]) / -area;
+                let b1 = (p - uv[0]).perp_dot(uv[2] - uv[0]) / area;
                 let b2 = (uv[1] - uv[0]).perp_dot(p - uv[0]) / area;
                 let b = Vec3::new(1.0 - b1 - b2, b1, b2);
                 let k = y * n + x;
