@@ -13,9 +13,10 @@ use chiaro_io::image::{PassKind, write_pass, write_png_rgb8, write_png_rgba8};
 use crate::render_cmd::frame_pass;
 
 /// Embedded example scenes: (file name, text).
-pub const SCENES: [(&str, &str); 2] = [
+pub const SCENES: [(&str, &str); 3] = [
     ("checker-floor.toml", include_str!("../../../examples/checker-floor.toml")),
     ("primitives.toml", include_str!("../../../examples/primitives.toml")),
+    ("stone-wall.toml", include_str!("../../../examples/stone-wall.toml")),
 ];
 
 /// A procedural texture: (file name, width, height, RGBA8 pixels, row 0 at the top).
@@ -64,7 +65,9 @@ pub fn uv_grid() -> Procedural {
 }
 
 pub fn textures() -> Vec<Procedural> {
-    vec![checker(), uv_grid()]
+    let mut all = vec![checker(), uv_grid()];
+    all.extend(crate::stone_wall::textures());
+    all
 }
 
 /// Writes the procedural textures into `dir`.
@@ -110,6 +113,17 @@ pub fn run(out: &Path, threads: usize) -> Result<()> {
     let scene = chiaro_io::load_scene(&out.join("primitives.toml"))?;
     let frame = chiaro::render(&scene, &RenderOptions { threads, passes: PassSet::default() })?;
     write_png_rgb8(&out.join("primitives.png"), frame.width, frame.height, &frame.to_srgb8())?;
+
+    // The stone wall under a point light circling the cubes.
+    let mut scene = chiaro_io::load_scene(&out.join("stone-wall.toml"))?;
+    let moving = scene.lights.len() - 1;
+    for frame in 0..4 {
+        let angle = frame as f32 * std::f32::consts::FRAC_PI_2 - 0.6;
+        scene.lights[moving].position = glam::Vec3::new(3.0 * angle.sin(), 1.5, 3.0 * angle.cos());
+        let image = chiaro::render(&scene, &RenderOptions { threads, passes: PassSet::default() })?;
+        let path = out.join(format!("stone-wall-{frame}.png"));
+        write_png_rgb8(&path, image.width, image.height, &image.to_srgb8())?;
+    }
 
     eprintln!("demo images written to {}", out.display());
     Ok(())

@@ -2,7 +2,9 @@
 
 mod bench;
 mod demo;
+mod maps_cmd;
 mod render_cmd;
+mod stone_wall;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -31,6 +33,10 @@ enum Command {
     },
     /// Time the example scenes at a given size for 1 and 2 threads.
     Bench(bench::BenchArgs),
+    /// Turn a grayscale height map into a tangent-space normal map.
+    HeightToNormal(maps_cmd::HeightToNormalArgs),
+    /// Bake a high-poly mesh's normals into a normal map for a low-poly mesh.
+    BakeNormals(maps_cmd::BakeNormalsArgs),
 }
 
 fn main() -> ExitCode {
@@ -39,6 +45,8 @@ fn main() -> ExitCode {
         Command::Render(args) => render_cmd::run(&args),
         Command::Demo { output, threads } => demo::run(&output, threads),
         Command::Bench(args) => bench::run(&args),
+        Command::HeightToNormal(args) => maps_cmd::run_height_to_normal(&args),
+        Command::BakeNormals(args) => maps_cmd::run_bake_normals(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

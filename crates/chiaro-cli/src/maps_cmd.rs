@@ -1,0 +1,119 @@
+//! `chiaro height-to-normal` and `chiaro bake-normals`: the tools that make
+//! normal maps. Inputs are checked before anything is written, and outputs are
+//! written atomically, so a failure leaves no file behind.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use chiaro::bake::{BakeOptions, BakeSpace, GreenAxis, HeightToNormal, bake_normals, height_to_normal};
+use chiaro::shade::normal_map::encode8;
+use chiaro_io::image::{read_image, write_png_rgb8};
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Green {
+    /// OpenGL / three.js / glTF convention.
+    Up,
+    /// DirectX convention.
+    Down,
+}
+
+#[derive(clap::Args)]
+pub struct HeightToNormalArgs {
+    /// Grayscale height image (PNG or JPEG; the red channel is read).
+    pub height: PathBuf,
+    /// Output normal map (PNG).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Slope multiplier: heights 0..1, one texel = one unit.
+    #[arg(long, default_value_t = 1.0)]
+    pub strength: f32,
+    /// Wrap at the borders (for tiling textures).
+    #[arg(long)]
+    pub wrap: bool,
+    /// Which way green points.
+    #[arg(long, value_enum, default_value_t = Green::Up)]
+    pub green: Green,
+}
+
+pub fn run_height_to_normal(args: &HeightToNormalArgs) -> Result<()> {
+    if !args.strength.is_finite() {
+        bail!("--strength {}: must be a finite number", args.strength);
+    }
+    let image =
+        read_image(&args.height).with_context(|| format!("{}: cannot read height map", args.height.display()))?;
+    let heights: Vec<f32> = image.pixels.chunks_exact(4).map(|p| p[0] as f32 / 255.0).collect();
+    let options = HeightToNormal {
+        strength: args.strength,
+        wrap: args.wrap,
+        green: if args.green == Green::Up { GreenAxis::Up } else { GreenAxis::Down },
+    };
+    let normals = height_to_normal(image.width as usize, image.height as usize, &heights, options);
+    let rgb: Vec<u8> = normals.iter().flat_map(|&n| encode8(n)).collect();
+    write_png_rgb8(&args.output, image.width, image.height, &rgb)
+        .with_context(|| format!("writing {}", args.output.display()))?;
+    Ok(())
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Space {
+    Tangent,
+    Object,
+}
+
+#[derive(clap::Args)]
+pub struct BakeNormalsArgs {
+    /// High-poly OBJ whose normals are baked.
+    #[arg(long)]
+    pub high: PathBuf,
+    /// Low-poly OBJ with the uv layout the map is for.
+    #[arg(long)]
+    pub low: PathBuf,
+    /// Output normal map (PNG).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Map width and height in texels.
+    #[arg(long, default_value_t = 1024)]
+    pub size: u32,
+    /// Search distance along the low surface's normal (default: 10% of its bounding box diagonal).
+    #[arg(long)]
+    pub max_distance: Option<f32>,
+    #[arg(long, value_enum, default_value_t = Space::Tangent)]
+    pub space: Space,
+    /// Worker threads (0 = one per core).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+}
+
+pub fn run_bake_normals(args: &BakeNormalsArgs) -> Result<()> {
+    let high = chiaro_io::obj::load_obj(&args.high).context("high-poly mesh")?;
+    let low = chiaro_io::obj::load_obj(&args.low).context("low-poly mesh")?;
+    let options = BakeOptions {
+        size: args.size,
+        max_distance: args.max_distance,
+        space: if args.space == Space::Tangent { BakeSpace::Tangent } else { BakeSpace::Object },
+        ..BakeOptions::default()
+    };
+    let bar = indicatif::ProgressBar::new(args.size as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("baking {bar:40} {pos}/{len} rows, {eta} left")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    // indicatif hides the bar by itself when stderr is not a terminal.
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads).build()?;
+    let baked = pool
+        .install(|| bake_normals(&high, &low, &options, &|rows| bar.inc(rows as u64)))
+        .with_context(|| format!("baking {} onto {}", args.high.display(), args.low.display()))?;
+    bar.finish_and_clear();
+    write_png_rgb8(&args.output, baked.size, baked.size, &baked.to_rgb8())
+        .with_context(|| format!("writing {}", args.output.display()))?;
+    let covered = baked.covered.iter().filter(|&&c| c).count();
+    eprintln!(
+        "baked {} ({}x{}): {covered} texels covered, {} rays hit the high mesh, {} missed",
+        args.output.display(),
+        baked.size,
+        baked.size,
+        baked.hits,
+        baked.misses
+    );
+    Ok(())
+}
