@@ -114,6 +114,13 @@ pub fn validate(scene: &Scene) -> Result<(), RenderError> {
                 m.uvs.len()
             )));
         }
+        if !m.tangents.is_empty() && m.tangents.len() != m.positions.len() {
+            return Err(invalid(format!(
+                "mesh has {} positions but {} tangents (none, or one per vertex)",
+                m.positions.len(),
+                m.tangents.len()
+            )));
+        }
         if m.indices.len() % 3 != 0 {
             return Err(invalid(format!("mesh has {} indices, not a multiple of 3", m.indices.len())));
         }
@@ -157,7 +164,7 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions) -> Frame {
     let view_proj = camera.projection_matrix(width as f32 / height as f32) * camera.view_matrix();
 
     // geometry
-    let (vertices, draw) = transform_scene(&scene.objects, view_proj);
+    let (vertices, draw) = transform_scene(&scene.objects, &scene.materials, view_proj);
 
     // geometry (clip) + setup, in parallel over chunks, concatenated in order.
     const CHUNK: usize = 4096;

@@ -25,6 +25,7 @@ fn quad(c: Vec3, u: Vec3, v: Vec3, half: f32) -> Mesh {
         normals: vec![n; 4],
         uvs: vec![Vec2::ZERO, Vec2::X, Vec2::ONE, Vec2::Y],
         indices: vec![0, 1, 2, 0, 2, 3],
+        ..Default::default()
     }
 }
 

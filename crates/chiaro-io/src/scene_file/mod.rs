@@ -4,6 +4,7 @@
 //! the file, the line and the key; references between parts (material names,
 //! texture files) are resolved after, and located by searching the source.
 
+mod detail;
 mod schema;
 mod values;
 
@@ -98,7 +99,7 @@ pub fn parse_scene(text: &str, format: SceneFormat, base_dir: &Path, file: &str)
             SceneError { file: file.to_string(), line: Some(line_of_offset(text, offset)), message }
         })?,
     };
-    Resolver { text, file, base_dir, textures: HashMap::new() }.scene(desc)
+    Resolver { text, file, base_dir, textures: HashMap::new(), meshes: HashMap::new() }.scene(desc)
 }
 
 /// Most triangles a scene file may instantiate (all objects together): bounds
@@ -217,6 +218,7 @@ struct Resolver<'a> {
     file: &'a str,
     base_dir: &'a Path,
     textures: HashMap<(PathBuf, bool), Arc<Texture>>,
+    meshes: HashMap<PathBuf, Arc<chiaro::Mesh>>,
 }
 
 impl Resolver<'_> {
@@ -269,29 +271,40 @@ impl Resolver<'_> {
                     materials.len() - 1
                 }),
             };
-            let primitive = primitive(&o.geometry);
             // Each object has one `geometry` key, so the i-th one is this object's.
             let at_geometry = |message: String| SceneError {
                 file: self.file.to_string(),
                 line: key_offsets(self.text, "geometry").get(i).map(|&o| line_of_offset(self.text, o)),
                 message,
             };
-            primitive.validate().map_err(|e| at_geometry(format!("objects[{i}] ('{name}').geometry: {e}")))?;
-            triangles += primitive_triangles(&primitive);
-            if triangles > MAX_SCENE_TRIANGLES {
-                return Err(at_geometry(format!(
-                    "objects[{i}] ('{name}'): the scene now has {triangles} triangles; the limit is {MAX_SCENE_TRIANGLES}"
-                )));
-            }
-            // Objects with the same geometry share one mesh.
-            let mesh = match meshes.iter().find(|(p, _)| *p == primitive) {
-                Some((_, mesh)) => Arc::clone(mesh),
-                None => {
-                    let mesh = Arc::new(primitive.mesh());
-                    meshes.push((primitive, Arc::clone(&mesh)));
-                    mesh
+            let over_budget = |total: u64| {
+                if total > MAX_SCENE_TRIANGLES {
+                    return Err(at_geometry(format!(
+                        "objects[{i}] ('{name}'): the scene would have {total} triangles; the limit is {MAX_SCENE_TRIANGLES}"
+                    )));
+                }
+                Ok(())
+            };
+            let mesh = match &o.geometry {
+                GeometryDesc::Mesh { path } => self.obj_mesh(path, &format!("objects[{i}] ('{name}').geometry"))?,
+                geometry => {
+                    let primitive = primitive(geometry);
+                    primitive.validate().map_err(|e| at_geometry(format!("objects[{i}] ('{name}').geometry: {e}")))?;
+                    // The budget is checked from the parameters, before building.
+                    over_budget(triangles + primitive_triangles(&primitive))?;
+                    // Objects with the same geometry share one mesh.
+                    match meshes.iter().find(|(p, _)| *p == primitive) {
+                        Some((_, mesh)) => Arc::clone(mesh),
+                        None => {
+                            let mesh = Arc::new(primitive.mesh());
+                            meshes.push((primitive, Arc::clone(&mesh)));
+                            mesh
+                        }
+                    }
                 }
             };
+            triangles += mesh.triangle_count() as u64;
+            over_budget(triangles)?;
             objects.push(Object {
                 name,
                 mesh,
@@ -401,7 +414,7 @@ impl Resolver<'_> {
             MaterialType::Lambert => MaterialKind::Lambert,
             MaterialType::Phong => MaterialKind::Phong,
         };
-        Ok(Material {
+        let mut material = Material {
             name: name.to_string(),
             kind,
             color: m.color.map_or(defaults.color, |c| c.0),
@@ -419,7 +432,10 @@ impl Resolver<'_> {
                 SideDesc::Back => Side::Back,
                 SideDesc::Double => Side::Double,
             },
-        })
+            ..defaults
+        };
+        self.surface_detail(m, key, &mut material)?;
+        Ok(material)
     }
 
     /// Loads a texture map; `default_space` is sRGB for colour maps, linear for data maps.
@@ -556,6 +572,7 @@ fn deg(d: f32) -> f32 {
 
 fn primitive(g: &GeometryDesc) -> Primitive {
     match *g {
+        GeometryDesc::Mesh { .. } => unreachable!("mesh geometry is loaded, not built"),
         GeometryDesc::Plane { width, height, width_segments, height_segments } => {
             Primitive::Plane(PlaneGeometry { width, height, width_segments, height_segments })
         }
