@@ -27,6 +27,22 @@ pub fn vogel(i: usize, n: usize, phi: f32) -> (f32, f32) {
     (r * theta.cos(), r * theta.sin())
 }
 
+/// The unrotated Vogel disk of `n` taps (n ≤ 16), computed once per size, so a
+/// pixel's taps cost one `sin_cos` for its rotation instead of one per tap.
+fn vogel_disk(n: usize) -> &'static [(f32, f32)] {
+    use std::sync::OnceLock;
+    static DISKS: [OnceLock<[(f32, f32); 16]>; 17] = [const { OnceLock::new() }; 17];
+    let n = n.min(16);
+    &DISKS[n].get_or_init(|| std::array::from_fn(|i| if i < n { vogel(i, n, 0.0) } else { (0.0, 0.0) }))[..n]
+}
+
+/// The `n` Vogel taps rotated by `phi`.
+#[inline]
+fn rotated_disk(n: usize, phi: f32) -> impl Iterator<Item = (f32, f32)> {
+    let (s, c) = phi.sin_cos();
+    vogel_disk(n).iter().map(move |&(x, y)| (x * c - y * s, x * s + y * c))
+}
+
 impl LightMaps {
     /// Visibility of a prepared receiver (1 lit, 0 shadowed) with filter `kind`;
     /// `phi` is the pixel's noise rotation.
@@ -49,8 +65,7 @@ impl LightMaps {
     /// `radius` texels.
     pub fn pcf(&self, probe: &Probe, taps: usize, radius: f32, phi: f32) -> f32 {
         let mut sum = 0.0;
-        for i in 0..taps {
-            let (ox, oy) = vogel(i, taps, phi);
+        for (ox, oy) in rotated_disk(taps, phi) {
             sum += self.tap(probe, probe.tx + ox * radius, probe.ty + oy * radius, true);
         }
         sum / taps as f32
@@ -76,8 +91,7 @@ impl LightMaps {
         let view = &self.views[probe.view];
         let search = (self.penumbra(probe.depth, view.near) / probe.texel).clamp(1.0, MAX_TEXELS);
         let (mut found, mut total) = (0usize, 0.0f32);
-        for i in 0..TAPS {
-            let (ox, oy) = vogel(i, TAPS, phi);
+        for (ox, oy) in rotated_disk(TAPS, phi) {
             let (cx, cy) = ((probe.tx + ox * search).floor(), (probe.ty + oy * search).floor());
             let stored = self.maps[probe.view].texel(cx as i32, cy as i32);
             let receiver = self.plane_depth(probe, cx + 0.5, cy + 0.5) - probe.tolerance;
@@ -98,6 +112,18 @@ impl LightMaps {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn rotated_table_equals_the_direct_formula() {
+        for n in [5, 16] {
+            for phi in [0.0, 1.0, 4.0] {
+                for (i, (x, y)) in rotated_disk(n, phi).enumerate() {
+                    let (ex, ey) = vogel(i, n, phi);
+                    assert!((x - ex).abs() < 1e-5 && (y - ey).abs() < 1e-5);
+                }
+            }
+        }
+    }
 
     #[test]
     fn vogel_taps_stay_in_the_unit_disk_and_noise_is_an_angle() {

@@ -12,7 +12,7 @@
 use glam::Vec3;
 
 use crate::shadow::LightMaps;
-use crate::shadow::camera::ShadowView;
+use crate::shadow::camera::{ShadowView, ViewLens};
 
 /// Largest receiver slope (tan of the incidence angle, about 87°) followed from texel to texel.
 pub const MAX_SLOPE: f32 = 20.0;
@@ -32,6 +32,12 @@ pub struct Probe {
     pub tolerance: f32,
     /// World size of a texel at the receiver.
     pub texel: f32,
+    /// The receiver plane's depth along the light ray through texel position
+    /// (cx, cy) is q(cx, cy) = plane[0] + plane[1] cx + plane[2] cy (orthographic
+    /// views), or n·p / q(cx, cy) (perspective views, `n_dot_p`): the ray–plane
+    /// intersection of `texel_ray`, solved once per probe instead of per compare.
+    plane: [f32; 3],
+    n_dot_p: Option<f32>,
 }
 
 impl LightMaps {
@@ -47,18 +53,34 @@ impl LightMaps {
         let texel = v.texel_world(depth);
         let s = &self.params;
         let tolerance = s.slope_bias * texel * (1.0 + tan) - s.bias * (v.far - v.near);
-        Probe { view, p: pv, n: nv, tx, ty, depth, tolerance, texel }
+        let size = v.size as f32;
+        let (plane, n_dot_p) = match v.lens {
+            // Ray origin (left + cx (r−l)/s, top − cy (t−b)/s, 0), direction −Z:
+            // t = (n·p − n.x o.x − n.y o.y) / −n.z.
+            ViewLens::Orthographic { left, right, top, bottom } => {
+                let k = -1.0 / nv.z;
+                let a = (nv.dot(pv) - nv.x * left - nv.y * top) * k;
+                ([a, -nv.x * (right - left) / size * k, nv.y * (top - bottom) / size * k], None)
+            }
+            // Ray from the origin along (nx tan, ny tan, −1), nx = 2cx/s − 1, ny = 1 − 2cy/s:
+            // t = n·p / n·dir, and n·dir is affine in (cx, cy).
+            ViewLens::Perspective { tan_half } => {
+                let d0 = (nv.y - nv.x) * tan_half - nv.z;
+                ([d0, 2.0 * nv.x * tan_half / size, -2.0 * nv.y * tan_half / size], Some(nv.dot(pv)))
+            }
+        };
+        Probe { view, p: pv, n: nv, tx, ty, depth, tolerance, texel, plane, n_dot_p }
     }
 
     /// The receiver plane's depth on the light ray through texel position
     /// (cx, cy), kept within MAX_SLOPE of the receiver's own depth.
     #[inline]
     pub fn plane_depth(&self, probe: &Probe, cx: f32, cy: f32) -> f32 {
-        let v = &self.views[probe.view];
-        let (origin, dir) = v.texel_ray(cx, cy);
-        // n · (origin + t dir − p) = 0.
-        let denom = probe.n.dot(dir);
-        let t = probe.n.dot(probe.p - origin) / denom;
+        let q = probe.plane[0] + probe.plane[1] * cx + probe.plane[2] * cy;
+        let t = match probe.n_dot_p {
+            Some(n_dot_p) => n_dot_p / q,
+            None => q,
+        };
         let reach = MAX_SLOPE * probe.texel * (1.0 + (cx - probe.tx).abs() + (cy - probe.ty).abs());
         if t.is_finite() { t.clamp(probe.depth - reach, probe.depth + reach) } else { probe.depth }
     }
@@ -67,23 +89,35 @@ impl LightMaps {
     #[inline]
     pub fn compare(&self, probe: &Probe, ix: i32, iy: i32) -> f32 {
         let stored = self.maps[probe.view].texel(ix, iy);
-        if stored == f32::INFINITY {
-            return 1.0;
-        }
         let d = self.plane_depth(probe, ix as f32 + 0.5, iy as f32 + 0.5) - probe.tolerance;
-        if d <= stored { 1.0 } else { 0.0 }
+        lit(d, stored)
     }
 
     /// Bilinear blend of the four compares around texel position (tx, ty)
-    /// (GL's `sampler2DShadow` with LINEAR filtering).
+    /// (GL's `sampler2DShadow` with LINEAR filtering). The four receiver depths
+    /// come from one plane evaluation and its per-texel steps.
     #[inline]
     pub fn bilinear(&self, probe: &Probe, tx: f32, ty: f32) -> f32 {
         let (u, v) = (tx - 0.5, ty - 0.5);
         let (x0, y0) = (u.floor(), v.floor());
         let (fx, fy) = (u - x0, v - y0);
-        let (x0, y0) = (x0 as i32, y0 as i32);
-        let top = lerp(self.compare(probe, x0, y0), self.compare(probe, x0 + 1, y0), fx);
-        let bottom = lerp(self.compare(probe, x0, y0 + 1), self.compare(probe, x0 + 1, y0 + 1), fx);
+        let (cx, cy) = (x0 + 0.5, y0 + 0.5);
+        let q00 = probe.plane[0] + probe.plane[1] * cx + probe.plane[2] * cy;
+        let q = [q00, q00 + probe.plane[1], q00 + probe.plane[2], q00 + probe.plane[1] + probe.plane[2]];
+        // One clamp range for the 2x2 footprint (its far corner bounds all four).
+        let reach = MAX_SLOPE * probe.texel * (2.0 + (cx - probe.tx).abs() + (cy - probe.ty).abs());
+        let (lo, hi) = (probe.depth - reach, probe.depth + reach);
+        let d = q.map(|q| {
+            let t = match probe.n_dot_p {
+                Some(n_dot_p) => n_dot_p / q,
+                None => q,
+            };
+            // max/min, not clamp: a ray parallel to the plane (±inf, NaN) lands on a bound.
+            t.max(lo).min(hi) - probe.tolerance
+        });
+        let stored = self.maps[probe.view].quad(x0 as i32, y0 as i32);
+        let top = lerp(lit(d[0], stored[0]), lit(d[1], stored[1]), fx);
+        let bottom = lerp(lit(d[2], stored[2]), lit(d[3], stored[3]), fx);
         lerp(top, bottom, fy)
     }
 
@@ -109,6 +143,13 @@ impl LightMaps {
         }
         if bilinear { self.bilinear(probe, tx, ty) } else { self.compare(probe, tx.floor() as i32, ty.floor() as i32) }
     }
+}
+
+/// The compare itself: lit when the receiver is no deeper than the stored
+/// caster (an empty texel, +inf, is always lit).
+#[inline]
+fn lit(receiver: f32, stored: f32) -> f32 {
+    if receiver <= stored { 1.0 } else { 0.0 }
 }
 
 #[inline]

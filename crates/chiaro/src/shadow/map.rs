@@ -19,4 +19,18 @@ impl ShadowMap {
         let m = self.size as i32 - 1;
         self.depth[(y.clamp(0, m) * self.size as i32 + x.clamp(0, m)) as usize]
     }
+
+    /// Texels (x, y), (x+1, y), (x, y+1), (x+1, y+1), clamped to the edge; the
+    /// interior (nearly every lookup) reads them without per-texel clamps.
+    #[inline]
+    pub fn quad(&self, x: i32, y: i32) -> [f32; 4] {
+        let n = self.size as i32;
+        if x >= 0 && y >= 0 && x + 1 < n && y + 1 < n {
+            let i = (y * n + x) as usize;
+            let row = self.size as usize;
+            [self.depth[i], self.depth[i + 1], self.depth[i + row], self.depth[i + row + 1]]
+        } else {
+            [self.texel(x, y), self.texel(x + 1, y), self.texel(x, y + 1), self.texel(x + 1, y + 1)]
+        }
+    }
 }
