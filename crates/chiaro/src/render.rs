@@ -70,7 +70,8 @@ impl Frame {
     pub fn to_srgb8(&self) -> Vec<u8> {
         let mut out = Vec::with_capacity(self.color.len() * 3);
         for c in &self.color {
-            out.extend_from_slice(&[c.x, c.y, c.z].map(crate::color::linear_to_srgb8));
+            use crate::color::linear_to_srgb8 as encode;
+            out.extend_from_slice(&[encode(c.x), encode(c.y), encode(c.z)]);
         }
         out
     }
