@@ -1,6 +1,9 @@
 //! Chiaro's file formats: scene files, images in and out.
 
+pub mod asset;
+pub mod gltf;
+pub mod hdr;
 pub mod image;
 pub mod scene_file;
 
-pub use scene_file::{SceneError, SceneFormat, load_scene, parse_scene};
+pub use scene_file::{SceneError, SceneFormat, load_scene, load_scene_with, parse_scene, parse_scene_with};

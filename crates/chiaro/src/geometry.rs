@@ -14,6 +14,8 @@ pub struct VertexBuffer {
     pub world: Vec<Vec3>,
     pub normal: Vec<Vec3>,
     pub uv: Vec<Vec2>,
+    /// Vertex colours, empty when no object has any (else 1 where one lacks them).
+    pub color: Vec<Vec4>,
 }
 
 /// One input triangle: its object and three indices into the [`VertexBuffer`].
@@ -52,6 +54,7 @@ pub fn transform_scene(objects: &[Object], view_proj: Mat4) -> (VertexBuffer, Ve
         .collect();
 
     let mut vb = VertexBuffer::default();
+    let any_colors = objects.iter().any(|o| o.visible && !o.mesh.colors.is_empty());
     let mut triangles = Vec::new();
     for (index, (object, part)) in objects.iter().zip(parts).enumerate() {
         let Some(part) = part else { continue };
@@ -60,6 +63,9 @@ pub fn transform_scene(objects: &[Object], view_proj: Mat4) -> (VertexBuffer, Ve
         vb.world.extend(part.world);
         vb.normal.extend(part.normal);
         vb.uv.extend(part.uv);
+        if any_colors {
+            crate::alpha::extend_colors(&mut vb.color, &object.mesh);
+        }
         triangles.extend(
             object
                 .mesh

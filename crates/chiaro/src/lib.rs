@@ -4,9 +4,11 @@
 //! scene -> `geometry` (transform, clip) -> `setup` (fixed point, planes) ->
 //! `bin` (tiles) -> `raster` (visibility buffer) -> `shade` -> `render` (resolve).
 
+pub mod alpha;
 pub mod bin;
 pub mod camera;
 pub mod color;
+pub mod environment;
 pub mod geometry;
 pub mod mesh;
 pub mod primitives;
@@ -16,9 +18,12 @@ pub mod scene;
 pub mod setup;
 pub mod shade;
 pub mod texture;
+pub mod tonemap;
 
 pub use camera::{Camera, Projection};
 pub use mesh::Mesh;
 pub use render::{Frame, RenderError, RenderOptions, render};
-pub use scene::{Light, LightKind, Material, MaterialKind, Object, RendererSettings, Scene, Side, Transform};
+pub use scene::{
+    AlphaMode, Light, LightKind, Material, MaterialKind, Object, RendererSettings, Scene, Side, Transform,
+};
 pub use shade::PassSet;

@@ -1,6 +1,6 @@
 //! Triangle meshes in object space: the geometry every pipeline stage consumes.
 
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec4};
 
 /// An indexed triangle mesh. Triangles are counter-clockwise when seen from
 /// their front side (three.js / OpenGL convention).
@@ -13,6 +13,9 @@ pub struct Mesh {
     pub uvs: Vec<Vec2>,
     /// Three indices per triangle.
     pub indices: Vec<u32>,
+    /// Optional linear RGBA vertex colours (glTF `COLOR_0`), one per position,
+    /// multiplied with the material's base colour; empty = none.
+    pub colors: Vec<Vec4>,
 }
 
 impl Mesh {

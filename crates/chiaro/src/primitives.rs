@@ -112,6 +112,7 @@ impl Builder {
                 normals: Vec::with_capacity(vertices),
                 uvs: Vec::with_capacity(vertices),
                 indices: Vec::with_capacity(indices),
+                ..Mesh::default()
             },
         }
     }

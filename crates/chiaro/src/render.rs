@@ -52,13 +52,18 @@ pub struct Frame {
     pub object_id: Option<Vec<u32>>,
     pub albedo: Option<Vec<Vec3>>,
     pub stats: RenderStats,
+    /// Applied by [`Frame::to_srgb8`]; `color` stays linear.
+    pub tone_mapping: crate::tonemap::ToneMapping,
+    pub exposure: f32,
 }
 
 impl Frame {
     /// The colour image as 8-bit sRGB RGB, three.js's output encoding.
     pub fn to_srgb8(&self) -> Vec<u8> {
         let mut out = Vec::with_capacity(self.color.len() * 3);
-        for c in &self.color {
+        let tone = self.tone_mapping != crate::tonemap::ToneMapping::None || self.exposure != 1.0;
+        for &c in &self.color {
+            let c = if tone { self.tone_mapping.apply(c, self.exposure) } else { c };
             out.extend_from_slice(&[c.x, c.y, c.z].map(crate::color::linear_to_srgb8));
         }
         out
@@ -171,7 +176,15 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions) -> Frame {
     }
 
     // bin
-    let bins = bin_triangles(&raster_tris, width, height);
+    let mut bins = bin_triangles(&raster_tris, width, height);
+    let layered = crate::alpha::take_layered(
+        &mut bins.lists,
+        &shade_tris,
+        &vertices,
+        &scene.objects,
+        &scene.materials,
+        camera.position,
+    );
 
     // raster + shade per tile
     let lights = LightSetup::new(&scene.lights);
@@ -185,6 +198,14 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions) -> Frame {
         camera_forward: camera.forward(),
         orthographic: camera.is_orthographic(),
         background: settings.background,
+        environment: scene.environment.as_deref(),
+        background_rays: scene.environment.as_ref().filter(|e| e.show_background).map(|_| {
+            crate::environment::BackgroundRays {
+                inv_view_proj: view_proj.inverse(),
+                width: width as f32,
+                height: height as f32,
+            }
+        }),
     };
     let offsets = sample_offsets(settings.samples);
     let tiles: Vec<_> = (0..bins.tile_count())
@@ -197,7 +218,22 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions) -> Frame {
             let th = TILE_SIZE.min(height - y0);
             let mut vis = VisBuffer::new(tw, th, offsets.len() as u32);
             raster_tile(&mut vis, x0, y0, &raster_tris, &bins.lists[tile], offsets);
-            shade_tile(&ctx, &vis, x0, y0, options.passes)
+            let mut out = shade_tile(&ctx, &vis, x0, y0, options.passes);
+            if let Some(layers) = &layered {
+                let list = &layers[tile];
+                crate::alpha::composite_tile(
+                    &ctx,
+                    &mut vis,
+                    &mut out,
+                    x0,
+                    y0,
+                    &raster_tris,
+                    list,
+                    offsets,
+                    options.passes,
+                );
+            }
+            out
         })
         .collect();
 
@@ -218,6 +254,8 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions) -> Frame {
             raster_triangles: raster_tris.len(),
             tiles: bins.tile_count(),
         },
+        tone_mapping: settings.tone_mapping,
+        exposure: settings.exposure,
     };
     for (tile, out) in tiles.into_iter().enumerate() {
         let tx = tile as u32 % bins.tiles_x;

@@ -21,6 +21,10 @@ pub struct RendererSettings {
     pub samples: u32,
     /// Interpolate attributes perspective-correctly (`false` = the affine artifact).
     pub perspective_correct: bool,
+    /// Applied before the sRGB encode of 8-bit output (the colour pass stays linear).
+    pub tone_mapping: crate::tonemap::ToneMapping,
+    /// three.js `toneMappingExposure`.
+    pub exposure: f32,
 }
 
 impl Default for RendererSettings {
@@ -31,6 +35,8 @@ impl Default for RendererSettings {
             background: Vec3::splat(crate::color::srgb_hex_to_linear(0x20)),
             samples: 1,
             perspective_correct: true,
+            tone_mapping: crate::tonemap::ToneMapping::None,
+            exposure: 1.0,
         }
     }
 }
@@ -54,6 +60,22 @@ pub enum MaterialKind {
     /// Lambert diffuse plus normalised Blinn-Phong specular with Schlick Fresnel.
     #[default]
     Phong,
+    /// three.js `MeshStandardMaterial`: metalness / roughness with GGX specular
+    /// (see [`crate::shade::standard`]); its parameters are `Material::standard`.
+    Standard,
+}
+
+/// How a material's alpha (colour alpha × map alpha × vertex alpha × opacity)
+/// is used (glTF `alphaMode`; three.js `transparent` / `alphaTest`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum AlphaMode {
+    /// Alpha is ignored.
+    #[default]
+    Opaque,
+    /// Fragments with alpha below the cutoff are discarded.
+    Mask { cutoff: f32 },
+    /// Blended over what is behind, drawn after the opaque pass, back to front.
+    Blend,
 }
 
 #[derive(Clone, Debug)]
@@ -70,6 +92,11 @@ pub struct Material {
     pub emissive: Vec3,
     pub emissive_map: Option<TextureMap>,
     pub side: Side,
+    /// Metalness / roughness, AO and emissive intensity, read by `MaterialKind::Standard`.
+    pub standard: crate::shade::standard::StandardParams,
+    pub alpha_mode: AlphaMode,
+    /// three.js `opacity`, multiplied into alpha.
+    pub opacity: f32,
 }
 
 impl Default for Material {
@@ -86,6 +113,9 @@ impl Default for Material {
             emissive: Vec3::ZERO,
             emissive_map: None,
             side: Side::Front,
+            standard: Default::default(),
+            alpha_mode: AlphaMode::Opaque,
+            opacity: 1.0,
         }
     }
 }
@@ -166,4 +196,6 @@ pub struct Scene {
     pub materials: Vec<Material>,
     pub objects: Vec<Object>,
     pub lights: Vec<Light>,
+    /// Image-based light (three.js `scene.environment`), read by the standard material.
+    pub environment: Option<Arc<crate::environment::Environment>>,
 }

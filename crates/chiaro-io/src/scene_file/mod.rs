@@ -16,8 +16,12 @@ use chiaro::camera::{Camera, Projection};
 use chiaro::primitives::{
     BoxGeometry, CylinderGeometry, PlaneGeometry, Primitive, SphereGeometry, TorusGeometry, TorusKnotGeometry,
 };
-use chiaro::scene::{Light, LightKind, Material, MaterialKind, Object, RendererSettings, Scene, Side, Transform};
+use chiaro::scene::{
+    AlphaMode, Light, LightKind, Material, MaterialKind, Object, RendererSettings, Scene, Side, Transform,
+};
+use chiaro::shade::standard::StandardParams;
 use chiaro::texture::{ColorSpace, MagFilter, MinFilter, Sampler, Texture, TextureMap, UvTransform, Wrap};
+use chiaro::tonemap::ToneMapping;
 use glam::{Vec2, Vec3};
 
 use schema::*;
@@ -63,6 +67,11 @@ impl SceneFormat {
 
 /// Reads and resolves a scene file; relative paths in it are relative to its folder.
 pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
+    load_scene_with(path, &crate::gltf::LoadOptions::default())
+}
+
+/// [`load_scene`] with options for the assets the scene places.
+pub fn load_scene_with(path: &Path, options: &crate::gltf::LoadOptions) -> Result<Scene, SceneError> {
     let file = path.display().to_string();
     let error = |message: String| SceneError { file: file.clone(), line: None, message };
     let meta = std::fs::metadata(path).map_err(|e| error(format!("cannot read scene file: {e}")))?;
@@ -71,11 +80,22 @@ pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
     }
     let text = std::fs::read_to_string(path).map_err(|e| error(format!("cannot read scene file: {e}")))?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    parse_scene(&text, SceneFormat::from_path(path), &base, &file)
+    parse_scene_with(&text, SceneFormat::from_path(path), &base, &file, options)
 }
 
 /// Parses scene text. `base_dir` resolves texture paths; `file` names the source in errors.
 pub fn parse_scene(text: &str, format: SceneFormat, base_dir: &Path, file: &str) -> Result<Scene, SceneError> {
+    parse_scene_with(text, format, base_dir, file, &crate::gltf::LoadOptions::default())
+}
+
+/// [`parse_scene`] with options for the assets a scene file places.
+pub fn parse_scene_with(
+    text: &str,
+    format: SceneFormat,
+    base_dir: &Path,
+    file: &str,
+    options: &crate::gltf::LoadOptions,
+) -> Result<Scene, SceneError> {
     let desc: SceneFile = match format {
         SceneFormat::Toml => toml::from_str(text).map_err(|e| {
             let line = e.span().map(|s| line_of_offset(text, s.start));
@@ -89,7 +109,7 @@ pub fn parse_scene(text: &str, format: SceneFormat, base_dir: &Path, file: &str)
             SceneError { file: file.to_string(), line: Some(e.line()).filter(|&l| l > 0), message }
         })?,
     };
-    Resolver { text, file, base_dir, textures: HashMap::new() }.scene(desc)
+    Resolver { text, file, base_dir, textures: HashMap::new(), options: *options }.scene(desc)
 }
 
 /// 1-based line of a byte offset.
@@ -104,6 +124,7 @@ struct Resolver<'a> {
     file: &'a str,
     base_dir: &'a Path,
     textures: HashMap<(PathBuf, bool), Arc<Texture>>,
+    options: crate::gltf::LoadOptions,
 }
 
 impl Resolver<'_> {
@@ -151,24 +172,58 @@ impl Resolver<'_> {
                     materials.len() - 1
                 }),
             };
+            let transform = Transform {
+                position: o.position.map_or(Vec3::ZERO, |v| v.0),
+                rotation: o.rotation.map_or(Vec3::ZERO, |v| v.0 * (std::f32::consts::PI / 180.0)),
+                scale: o.scale.map_or(Vec3::ONE, |v| v.0),
+            };
+            if let GeometryDesc::Mesh { path } = &o.geometry {
+                let asset = crate::asset::load_asset(&self.base_dir.join(path), &self.options)
+                    .map_err(|e| self.error_at(path, format!("objects[{i}] ('{name}').geometry: {e}")))?;
+                let explicit = o.material.is_some().then_some(material);
+                let mut scene = Scene { materials: std::mem::take(&mut materials), ..Scene::default() };
+                asset.add_to_scene(&mut scene, &name, transform, explicit);
+                materials = scene.materials;
+                for mut obj in scene.objects {
+                    obj.cast_shadow = o.cast_shadow;
+                    obj.receive_shadow = o.receive_shadow;
+                    obj.visible = o.visible;
+                    objects.push(obj);
+                }
+                continue;
+            }
             let primitive = primitive(&o.geometry);
             primitive.validate().map_err(|e| self.error(format!("objects[{i}] ('{name}').geometry: {e}")))?;
             objects.push(Object {
                 name,
                 mesh: Arc::new(primitive.mesh()),
                 material,
-                transform: Transform {
-                    position: o.position.map_or(Vec3::ZERO, |v| v.0),
-                    rotation: o.rotation.map_or(Vec3::ZERO, |v| v.0 * (std::f32::consts::PI / 180.0)),
-                    scale: o.scale.map_or(Vec3::ONE, |v| v.0),
-                },
+                transform,
                 cast_shadow: o.cast_shadow,
                 receive_shadow: o.receive_shadow,
                 visible: o.visible,
             });
         }
         let lights = desc.lights.iter().map(light).collect();
-        Ok(Scene { renderer, camera, materials, objects, lights })
+        let environment = match &desc.environment {
+            Some(e) => Some(Arc::new(self.environment(e)?)),
+            None => None,
+        };
+        Ok(Scene { renderer, camera, materials, objects, lights, environment })
+    }
+
+    fn environment(&self, e: &EnvironmentDesc) -> Result<chiaro::environment::Environment, SceneError> {
+        let mut env = if e.source == "neutral" {
+            chiaro::environment::Environment::neutral()
+        } else {
+            let path = self.base_dir.join(&e.source);
+            let image = crate::hdr::read_hdr(&path)
+                .map_err(|err| self.error_at(&e.source, format!("environment.source: {err}")))?;
+            chiaro::environment::Environment::from_equirect(image)
+        };
+        env.intensity = e.intensity;
+        env.show_background = e.background;
+        Ok(env)
     }
 
     fn renderer(&self, r: &RendererDesc) -> Result<RendererSettings, SceneError> {
@@ -187,6 +242,14 @@ impl Resolver<'_> {
             background: r.background.map_or(Vec3::ZERO, |c| c.0),
             samples: r.samples.unwrap_or(if r.antialias { 4 } else { 1 }),
             perspective_correct: r.perspective_correct,
+            tone_mapping: match r.tone_mapping {
+                ToneMappingDesc::None => ToneMapping::None,
+                ToneMappingDesc::Aces => ToneMapping::Aces,
+                ToneMappingDesc::Agx => ToneMapping::Agx,
+                ToneMappingDesc::Neutral => ToneMapping::Neutral,
+                ToneMappingDesc::Reinhard => ToneMapping::Reinhard,
+            },
+            exposure: r.exposure,
         })
     }
 
@@ -230,6 +293,27 @@ impl Resolver<'_> {
             MaterialType::Basic => MaterialKind::Basic,
             MaterialType::Lambert => MaterialKind::Lambert,
             MaterialType::Phong => MaterialKind::Phong,
+            MaterialType::Standard => MaterialKind::Standard,
+        };
+        let data = |this: &mut Self, t: &Option<TextureDesc>, slot: &str| {
+            t.as_ref().map(|t| this.texture(t, ColorSpace::Linear, &format!("{key}.{slot}"))).transpose()
+        };
+        let standard = StandardParams {
+            metalness: m.metalness,
+            roughness: m.roughness,
+            metalness_map: data(self, &m.metalness_map, "metalness_map")?,
+            roughness_map: data(self, &m.roughness_map, "roughness_map")?,
+            ao_map: data(self, &m.ao_map, "ao_map")?,
+            ao_map_intensity: m.ao_map_intensity,
+            emissive_intensity: m.emissive_intensity,
+            env_map_intensity: m.env_map_intensity,
+        };
+        let alpha_mode = if m.alpha_test > 0.0 {
+            AlphaMode::Mask { cutoff: m.alpha_test }
+        } else if m.transparent {
+            AlphaMode::Blend
+        } else {
+            AlphaMode::Opaque
         };
         Ok(Material {
             name: name.to_string(),
@@ -249,6 +333,9 @@ impl Resolver<'_> {
                 SideDesc::Back => Side::Back,
                 SideDesc::Double => Side::Double,
             },
+            standard,
+            alpha_mode,
+            opacity: m.opacity,
         })
     }
 
@@ -319,6 +406,7 @@ impl Resolver<'_> {
             repeat: table.repeat.map_or(Vec2::ONE, |v| v.0),
             rotation: table.rotation.unwrap_or(0.0).to_radians(),
             center: table.center.map_or(Vec2::ZERO, |v| v.0),
+            affine: None,
         };
         Ok(TextureMap { texture, sampler, transform })
     }
@@ -375,6 +463,7 @@ fn primitive(g: &GeometryDesc) -> Primitive {
         GeometryDesc::Torus { radius, tube, radial_segments, tubular_segments, arc } => {
             Primitive::Torus(TorusGeometry { radius, tube, radial_segments, tubular_segments, arc: deg(arc) })
         }
+        GeometryDesc::Mesh { .. } => unreachable!("mesh geometry is loaded as an asset"),
         GeometryDesc::TorusKnot { radius, tube, tubular_segments, radial_segments, p, q } => {
             Primitive::TorusKnot(TorusKnotGeometry { radius, tube, tubular_segments, radial_segments, p, q })
         }

@@ -21,6 +21,32 @@ pub struct SceneFile {
     pub objects: Vec<ObjectDesc>,
     #[serde(default)]
     pub lights: Vec<LightDesc>,
+    #[serde(default)]
+    pub environment: Option<EnvironmentDesc>,
+}
+
+/// `[environment]`: image-based light for the standard material.
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub struct EnvironmentDesc {
+    /// An equirectangular Radiance `.hdr` path, or `"neutral"` (a studio made by code).
+    pub source: String,
+    #[serde(default = "one", deserialize_with = "values::non_negative")]
+    pub intensity: f32,
+    /// Show the environment where nothing is drawn.
+    #[serde(default)]
+    pub background: bool,
+}
+
+#[derive(Deserialize, Debug, Default, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum ToneMappingDesc {
+    #[default]
+    None,
+    Aces,
+    Agx,
+    Neutral,
+    Reinhard,
 }
 
 fn yes() -> bool {
@@ -43,6 +69,10 @@ pub struct RendererDesc {
     pub samples: Option<u32>,
     #[serde(default = "yes")]
     pub perspective_correct: bool,
+    #[serde(default)]
+    pub tone_mapping: ToneMappingDesc,
+    #[serde(default = "one", deserialize_with = "values::non_negative")]
+    pub exposure: f32,
 }
 
 fn default_width() -> u32 {
@@ -61,6 +91,8 @@ impl Default for RendererDesc {
             antialias: false,
             samples: None,
             perspective_correct: true,
+            tone_mapping: ToneMappingDesc::None,
+            exposure: 1.0,
         }
     }
 }
@@ -141,6 +173,7 @@ pub enum MaterialType {
     Lambert,
     #[default]
     Phong,
+    Standard,
 }
 
 #[derive(Deserialize, Debug, Default, Clone, Copy, PartialEq, Eq)]
@@ -171,6 +204,32 @@ pub struct MaterialDesc {
     pub emissive_map: Option<TextureDesc>,
     #[serde(default)]
     pub side: SideDesc,
+    /// Standard material (three.js defaults: metalness 0, roughness 1).
+    #[serde(default, deserialize_with = "values::fraction")]
+    pub metalness: f32,
+    #[serde(default = "one", deserialize_with = "values::fraction")]
+    pub roughness: f32,
+    #[serde(default)]
+    pub metalness_map: Option<TextureDesc>,
+    #[serde(default)]
+    pub roughness_map: Option<TextureDesc>,
+    #[serde(default)]
+    pub ao_map: Option<TextureDesc>,
+    #[serde(default = "one", deserialize_with = "values::non_negative")]
+    pub ao_map_intensity: f32,
+    #[serde(default = "one", deserialize_with = "values::non_negative")]
+    pub emissive_intensity: f32,
+    #[serde(default = "one", deserialize_with = "values::non_negative")]
+    pub env_map_intensity: f32,
+    /// three.js `opacity` (used with `transparent` or `alpha_test`).
+    #[serde(default = "one", deserialize_with = "values::fraction")]
+    pub opacity: f32,
+    /// three.js `transparent`: blend after the opaque pass, back to front.
+    #[serde(default)]
+    pub transparent: bool,
+    /// three.js `alphaTest`: discard below this alpha (0 = off).
+    #[serde(default, deserialize_with = "values::fraction")]
+    pub alpha_test: f32,
 }
 
 fn default_shininess() -> f32 {
@@ -413,6 +472,8 @@ pub enum GeometryDesc {
         #[serde(default = "full_turn", deserialize_with = "values::finite")]
         arc: f32,
     },
+    /// A glTF (.gltf / .glb) or OBJ asset; its node transforms are baked in.
+    Mesh { path: String },
     TorusKnot {
         #[serde(default = "one", deserialize_with = "values::non_negative")]
         radius: f32,

@@ -151,6 +151,7 @@ ranged_u32!(anisotropy, "anisotropy", 1, 16, "must be in 1..=16");
 ranged_f32!(fov, "fov", 1e-3, 179.0, "vertical field of view must be in (0, 180) degrees");
 ranged_f32!(non_negative, "value", 0.0, f64::MAX, "must not be negative");
 ranged_f32!(finite, "value", f64::MIN, f64::MAX, "must be a finite number");
+ranged_f32!(fraction, "value", 0.0, 1.0, "must be in 0..=1");
 ranged_f32!(unit_interval, "penumbra", 0.0, 1.0, "must be in 0..=1");
 ranged_f32!(spot_angle, "angle", 0.0, 90.0, "spot cone half-angle must be in 0..=90 degrees");
 

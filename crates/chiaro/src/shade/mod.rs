@@ -4,6 +4,7 @@
 
 pub mod interpolate;
 pub mod lights;
+pub mod standard;
 
 use glam::{Vec2, Vec3};
 
@@ -26,6 +27,10 @@ pub struct ShadeContext<'a> {
     pub camera_forward: glam::Vec3,
     pub orthographic: bool,
     pub background: Vec3,
+    /// Image-based light for the standard material (diffuse SH + prefiltered specular).
+    pub environment: Option<&'a crate::environment::Environment>,
+    /// Set when the environment is shown as the background.
+    pub background_rays: Option<crate::environment::BackgroundRays>,
 }
 
 /// The shaded result of one triangle at one pixel.
@@ -40,6 +45,8 @@ pub struct Fragment {
     pub uv: Vec2,
     /// Distance along the camera's viewing axis.
     pub depth: f32,
+    /// Base alpha × map alpha × vertex alpha × opacity (used by `AlphaMode`).
+    pub alpha: f32,
 }
 
 impl ShadeContext<'_> {
@@ -69,16 +76,26 @@ impl ShadeContext<'_> {
             (self.camera_position - position).normalize_or_zero()
         };
         let mut diffuse = material.color;
+        let mut alpha = material.opacity;
         if let Some(map) = &material.map {
-            diffuse *= map.sample(uv, duv_dx, duv_dy).truncate();
+            let texel = map.sample(uv, duv_dx, duv_dy);
+            diffuse *= texel.truncate();
+            alpha *= texel.w;
+        }
+        if !vb.color.is_empty() {
+            let c = interpolate::lerp3(&b.w, [vb.color[i0], vb.color[i1], vb.color[i2]]);
+            diffuse *= c.truncate();
+            alpha *= c.w;
         }
         let mut emissive = material.emissive;
         if let Some(map) = &material.emissive_map {
             emissive *= map.sample(uv, duv_dx, duv_dy).truncate();
         }
+        let standard = (material.kind == MaterialKind::Standard)
+            .then(|| standard::Surface::new(&material.standard, diffuse, uv, duv_dx, duv_dy));
         let color = match material.kind {
             MaterialKind::Basic => diffuse,
-            MaterialKind::Lambert | MaterialKind::Phong => {
+            MaterialKind::Lambert | MaterialKind::Phong | MaterialKind::Standard => {
                 let phong = material.kind == MaterialKind::Phong;
                 let mut direct_diffuse = Vec3::ZERO;
                 let mut direct_specular = Vec3::ZERO;
@@ -90,13 +107,26 @@ impl ShadeContext<'_> {
                         continue;
                     }
                     let irradiance = incident.color * dot_nl;
+                    if let Some(surface) = &standard {
+                        let (d, s) = surface.direct(incident.to_light, view_dir, normal);
+                        direct_diffuse += irradiance * d;
+                        direct_specular += irradiance * s;
+                        continue;
+                    }
                     direct_diffuse += irradiance * brdf_lambert(diffuse);
                     if phong {
                         direct_specular += irradiance
                             * brdf_blinn_phong(incident.to_light, view_dir, normal, material.specular, shininess);
                     }
                 }
-                let indirect = self.lights.indirect_irradiance(normal) * brdf_lambert(diffuse);
+                let irradiance = self.lights.indirect_irradiance(normal);
+                let indirect = match &standard {
+                    Some(surface) => {
+                        emissive *= material.standard.emissive_intensity;
+                        self.standard_indirect(surface, material, normal, view_dir, irradiance)
+                    }
+                    None => irradiance * brdf_lambert(diffuse),
+                };
                 direct_diffuse + direct_specular + indirect + emissive
             }
         };
@@ -106,7 +136,41 @@ impl ShadeContext<'_> {
             normal,
             uv,
             depth: (position - self.camera_position).dot(self.camera_forward),
+            alpha,
         }
+    }
+
+    /// The background at a pixel point: the colour, or the environment behind it.
+    #[inline]
+    pub fn background_at(&self, x: f64, y: f64) -> Vec3 {
+        match (self.environment, self.background_rays) {
+            (Some(env), Some(rays)) => env.background(rays.direction(x, y)),
+            _ => self.background,
+        }
+    }
+
+    /// The standard material's indirect light: ambient and hemisphere
+    /// irradiance plus the environment, AO applied (see [`standard::Surface::indirect`]).
+    fn standard_indirect(
+        &self,
+        surface: &standard::Surface,
+        material: &Material,
+        normal: Vec3,
+        view_dir: Vec3,
+        irradiance: Vec3,
+    ) -> Vec3 {
+        let (env_irradiance, env_radiance) = match self.environment {
+            Some(env) => {
+                let k = material.standard.env_map_intensity;
+                // three.js bends the lookup towards the normal as roughness grows.
+                let r4 = surface.roughness.powi(4);
+                let reflected = (-view_dir).reflect(normal).lerp(normal, r4).normalize_or(normal);
+                (env.irradiance(normal) * k, env.radiance(reflected, surface.roughness) * k)
+            }
+            None => (Vec3::ZERO, Vec3::ZERO),
+        };
+        let (d, s) = surface.indirect(normal, view_dir, irradiance, env_irradiance, env_radiance);
+        d + s
     }
 }
 
@@ -169,7 +233,7 @@ pub fn shade_tile(ctx: &ShadeContext, vis: &VisBuffer, x0: u32, y0: u32, passes:
             for &(id, covered) in &distinct[..count] {
                 let weight = covered as f32 * inv_samples;
                 if id == NO_TRIANGLE {
-                    color += ctx.background * weight;
+                    color += ctx.background_at(px, py) * weight;
                     continue;
                 }
                 let f = ctx.shade(id, px, py);

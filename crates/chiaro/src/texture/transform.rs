@@ -16,12 +16,15 @@ pub struct UvTransform {
     pub rotation: f32,
     /// Pivot of rotation and scaling (three.js `center`).
     pub center: Vec2,
+    /// A general affine map used instead of the parameters above when set
+    /// (e.g. glTF's KHR_texture_transform after its v flip, which is R·S, not S·R).
+    pub affine: Option<Affine2>,
 }
 
 impl Default for UvTransform {
     /// three.js `Texture` defaults: no offset, repeat 1, no rotation, center 0.
     fn default() -> Self {
-        UvTransform { offset: Vec2::ZERO, repeat: Vec2::ONE, rotation: 0.0, center: Vec2::ZERO }
+        UvTransform { offset: Vec2::ZERO, repeat: Vec2::ONE, rotation: 0.0, center: Vec2::ZERO, affine: None }
     }
 }
 
@@ -30,6 +33,9 @@ impl UvTransform {
     /// `center` is irrelevant then (it only pivots scale and rotation).
     #[inline]
     pub fn is_identity(&self) -> bool {
+        if let Some(a) = self.affine {
+            return a == Affine2::IDENTITY;
+        }
         self.offset == Vec2::ZERO && self.repeat == Vec2::ONE && self.rotation == 0.0
     }
 
@@ -41,6 +47,9 @@ impl UvTransform {
     /// Build it once per map when transforming many points.
     #[inline]
     pub fn matrix(&self) -> Affine2 {
+        if let Some(a) = self.affine {
+            return a;
+        }
         let (s, c) = if self.rotation == 0.0 { (0.0, 1.0) } else { self.rotation.sin_cos() };
         let Vec2 { x: sx, y: sy } = self.repeat;
         let Vec2 { x: cx, y: cy } = self.center;
@@ -129,6 +138,7 @@ mod tests {
             repeat: Vec2::new(2.0, 3.0),
             rotation: std::f32::consts::FRAC_PI_2,
             center: Vec2::new(0.5, 0.25),
+            affine: None,
         };
         let p = Vec2::new(0.3, 0.4);
         assert!(close(t.apply_point(p), Vec2::new(2.0 * 0.4 + 0.1, -3.0 * 0.3 + 1.95)));

@@ -1,0 +1,167 @@
+//! Buffer and image bytes for a glTF file: the .glb blob, data URIs and files
+//! beside the asset, with paths kept inside the asset's folder and every size
+//! checked before anything is allocated.
+
+use std::path::{Component, Path, PathBuf};
+
+use base64::Engine;
+
+use super::{AssetError, LoadOptions};
+
+/// Largest single buffer, image or asset file read (1 GiB).
+pub const MAX_BYTES: u64 = 1 << 30;
+
+/// Decodes `%XX` escapes of a URI (glTF URIs are RFC 3986 references).
+fn percent_decode(uri: &str) -> Result<String, String> {
+    let bytes = uri.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] == b'%' {
+            let hex = bytes.get(i + 1..i + 3).and_then(|h| std::str::from_utf8(h).ok());
+            let value =
+                hex.and_then(|h| u8::from_str_radix(h, 16).ok()).ok_or_else(|| format!("bad escape in URI '{uri}'"))?;
+            out.push(value);
+            i += 3;
+        } else {
+            out.push(bytes[i]);
+            i += 1;
+        }
+    }
+    String::from_utf8(out).map_err(|_| format!("URI '{uri}' is not UTF-8 after decoding"))
+}
+
+/// Resolves a relative URI against the asset's folder. Without
+/// `allow_outside_paths`, absolute paths, other schemes and `..` that leave
+/// the folder are refused (also through symbolic links).
+pub fn resolve_uri(base: &Path, uri: &str, options: &LoadOptions) -> Result<PathBuf, String> {
+    let decoded = percent_decode(uri)?;
+    if let Some(colon) = decoded.find(':') {
+        let scheme = &decoded[..colon];
+        if !scheme.is_empty() && scheme.chars().all(|c| c.is_ascii_alphanumeric() || "+-.".contains(c)) {
+            if scheme.len() == 1 && !options.allow_outside_paths {
+                return Err(format!("URI '{uri}' is an absolute path"));
+            }
+            if scheme.len() > 1 {
+                return Err(format!("URI '{uri}': only relative file paths and data: URIs are supported"));
+            }
+        }
+    }
+    let rel = Path::new(&decoded);
+    if rel.is_absolute() || decoded.starts_with('/') || decoded.starts_with('\\') {
+        if !options.allow_outside_paths {
+            return Err(format!(
+                "URI '{uri}' is an absolute path; only paths inside the asset's folder are allowed (--allow-outside-paths lifts this)"
+            ));
+        }
+        return Ok(rel.to_path_buf());
+    }
+    let mut depth: i32 = 0;
+    let mut joined = base.to_path_buf();
+    for c in rel.components() {
+        match c {
+            Component::Normal(p) => {
+                depth += 1;
+                joined.push(p);
+            }
+            Component::ParentDir => {
+                depth -= 1;
+                if depth < 0 && !options.allow_outside_paths {
+                    return Err(format!(
+                        "URI '{uri}' leaves the asset's folder; only paths inside it are allowed (--allow-outside-paths lifts this)"
+                    ));
+                }
+                joined.push("..");
+            }
+            Component::CurDir => {}
+            _ => return Err(format!("URI '{uri}' is not a relative path")),
+        }
+    }
+    if !options.allow_outside_paths
+        && let (Ok(b), Ok(t)) = (base.canonicalize(), joined.canonicalize())
+        && !t.starts_with(&b)
+    {
+        return Err(format!("URI '{uri}' resolves outside the asset's folder (through a link)"));
+    }
+    Ok(joined)
+}
+
+/// Reads a file with a size limit checked from its metadata first.
+pub fn read_limited(path: &Path, limit: u64) -> Result<Vec<u8>, String> {
+    let meta = std::fs::metadata(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    if meta.len() > limit {
+        return Err(format!("{} is {} bytes; the limit is {limit}", path.display(), meta.len()));
+    }
+    std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))
+}
+
+/// Decodes a `data:` URI's payload (base64 or percent-encoded).
+pub fn data_uri(uri: &str) -> Option<Result<Vec<u8>, String>> {
+    let rest = uri.strip_prefix("data:")?;
+    let Some((header, payload)) = rest.split_once(',') else {
+        return Some(Err("data: URI without a ',' before its payload".into()));
+    };
+    if payload.len() as u64 / 4 * 3 > MAX_BYTES {
+        return Some(Err(format!("data: URI payload is {} bytes; the limit is {MAX_BYTES}", payload.len())));
+    }
+    Some(if header.ends_with(";base64") {
+        base64::engine::general_purpose::STANDARD
+            .decode(payload.trim_end())
+            .map_err(|e| format!("data: URI is not valid base64: {e}"))
+    } else {
+        percent_decode(payload).map(String::into_bytes)
+    })
+}
+
+/// Loads every buffer: the blob for the GLB chunk, else its URI. Each must be
+/// at least its declared `byteLength`.
+pub fn load_buffers(
+    doc: &gltf::Document,
+    blob: Option<&[u8]>,
+    base: &Path,
+    options: &LoadOptions,
+    file: &Path,
+) -> Result<Vec<Vec<u8>>, AssetError> {
+    let mut out = Vec::new();
+    for buffer in doc.buffers() {
+        let declared = buffer.length() as u64;
+        let err = |m: String| AssetError::new(file, format!("buffers[{}]: {m}", buffer.index()));
+        if declared > MAX_BYTES {
+            return Err(err(format!("byteLength {declared} exceeds the limit of {MAX_BYTES} bytes")));
+        }
+        let bytes = match buffer.source() {
+            gltf::buffer::Source::Bin => match blob {
+                Some(b) => b.to_vec(),
+                None => return Err(err("refers to the GLB binary chunk, but the file has none".into())),
+            },
+            gltf::buffer::Source::Uri(uri) => match data_uri(uri) {
+                Some(r) => r.map_err(err)?,
+                None => {
+                    let path = resolve_uri(base, uri, options).map_err(err)?;
+                    read_limited(&path, MAX_BYTES).map_err(err)?
+                }
+            },
+        };
+        if (bytes.len() as u64) < declared {
+            return Err(err(format!("byteLength is {declared} but only {} bytes are there (truncated?)", bytes.len())));
+        }
+        out.push(bytes);
+    }
+    Ok(out)
+}
+
+/// The bytes of a buffer view, range-checked.
+pub fn view_bytes<'b>(view: &gltf::buffer::View, buffers: &'b [Vec<u8>]) -> Result<&'b [u8], String> {
+    let buffer = buffers.get(view.buffer().index()).ok_or("buffer view refers to a missing buffer")?;
+    let end = view.offset().checked_add(view.length()).ok_or("buffer view range overflows")?;
+    if end > buffer.len() {
+        return Err(format!(
+            "bufferViews[{}] spans bytes {}..{end} but buffer {} has {} bytes",
+            view.index(),
+            view.offset(),
+            view.buffer().index(),
+            buffer.len()
+        ));
+    }
+    Ok(&buffer[view.offset()..end])
+}

@@ -1,0 +1,162 @@
+//! glTF materials (metallic-roughness) and textures into Chiaro's standard material.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use chiaro::scene::{AlphaMode, Material, MaterialKind, Side};
+use chiaro::shade::standard::StandardParams;
+use chiaro::texture::{ColorSpace, MagFilter, MinFilter, Sampler, Texture, TextureMap, UvTransform, Wrap};
+use glam::{Affine2, Mat2, Vec2, Vec3};
+
+use super::buffers::{MAX_BYTES, data_uri, read_limited, resolve_uri, view_bytes};
+use super::{AssetError, Loader};
+
+/// Decoded images, one per (image, colour space).
+pub type TextureCache = HashMap<(usize, bool), Arc<Texture>>;
+
+impl Loader<'_> {
+    fn image_bytes(&self, image: &gltf::Image) -> Result<Vec<u8>, String> {
+        match image.source() {
+            gltf::image::Source::View { view, .. } => view_bytes(&view, self.buffers).map(<[u8]>::to_vec),
+            gltf::image::Source::Uri { uri, .. } => match data_uri(uri) {
+                Some(r) => r,
+                None => {
+                    let path = resolve_uri(self.base, uri, self.options)?;
+                    read_limited(&path, MAX_BYTES)
+                }
+            },
+        }
+    }
+
+    fn texture(&mut self, texture: gltf::Texture, space: ColorSpace) -> Result<Arc<Texture>, AssetError> {
+        let image = texture.source();
+        let key = (image.index(), space == ColorSpace::Srgb);
+        if let Some(t) = self.textures.get(&key) {
+            return Ok(t.clone());
+        }
+        let what = format!("images[{}]", image.index());
+        let bytes = self.image_bytes(&image).map_err(|e| self.error(format!("{what}: {e}")))?;
+        let name = format!("{}#{what}", self.file.display());
+        let decoded = crate::image::decode_image(&bytes, &name).map_err(|e| self.error(format!("{what}: {e}")))?;
+        let t = Texture::from_rgba8(decoded.width, decoded.height, &decoded.pixels, space)
+            .map_err(|e| self.error(format!("{what}: {e}")))?;
+        let t = Arc::new(t);
+        self.textures.insert(key, t.clone());
+        Ok(t)
+    }
+
+    /// A texture slot: image, sampler and (KHR_texture_transform) uv transform.
+    fn map(
+        &mut self,
+        texture: gltf::Texture,
+        tex_coord: u32,
+        transform: Option<gltf::texture::TextureTransform>,
+        space: ColorSpace,
+    ) -> Result<Option<TextureMap>, AssetError> {
+        let set = transform.as_ref().and_then(|t| t.tex_coord()).unwrap_or(tex_coord);
+        if set != 0 {
+            // Only the first uv set is carried through the pipeline.
+            self.warnings
+                .push(format!("textures[{}] uses TEXCOORD_{set}; TEXCOORD_0 is used instead", texture.index()));
+        }
+        let image = self.texture(texture.clone(), space)?;
+        let s = texture.sampler();
+        let wrap = |w: gltf::texture::WrappingMode| match w {
+            gltf::texture::WrappingMode::ClampToEdge => Wrap::Clamp,
+            gltf::texture::WrappingMode::MirroredRepeat => Wrap::Mirror,
+            gltf::texture::WrappingMode::Repeat => Wrap::Repeat,
+        };
+        use gltf::texture::MagFilter as GMag;
+        use gltf::texture::MinFilter as GMin;
+        let sampler = Sampler {
+            wrap_s: wrap(s.wrap_s()),
+            wrap_t: wrap(s.wrap_t()),
+            mag_filter: match s.mag_filter() {
+                Some(GMag::Nearest) => MagFilter::Nearest,
+                _ => MagFilter::Linear,
+            },
+            min_filter: match s.min_filter() {
+                Some(GMin::Nearest) => MinFilter::Nearest,
+                Some(GMin::Linear) => MinFilter::Linear,
+                Some(GMin::NearestMipmapNearest) => MinFilter::NearestMipmapNearest,
+                Some(GMin::LinearMipmapNearest) => MinFilter::LinearMipmapNearest,
+                Some(GMin::NearestMipmapLinear) => MinFilter::NearestMipmapLinear,
+                Some(GMin::LinearMipmapLinear) | None => MinFilter::LinearMipmapLinear,
+            },
+            anisotropy: 1,
+        };
+        let transform =
+            transform.map_or(UvTransform::default(), |t| gltf_uv_transform(t.offset(), t.rotation(), t.scale()));
+        Ok(Some(TextureMap { texture: image, sampler, transform }))
+    }
+
+    pub(super) fn material(&mut self, m: gltf::Material) -> Result<Material, AssetError> {
+        let pbr = m.pbr_metallic_roughness();
+        let base = pbr.base_color_factor();
+        let map = match pbr.base_color_texture() {
+            Some(info) => self.map(info.texture(), info.tex_coord(), info.texture_transform(), ColorSpace::Srgb)?,
+            None => None,
+        };
+        let metal_rough = match pbr.metallic_roughness_texture() {
+            Some(info) => self.map(info.texture(), info.tex_coord(), info.texture_transform(), ColorSpace::Linear)?,
+            None => None,
+        };
+        let ao = match m.occlusion_texture() {
+            Some(o) => self.map(o.texture(), o.tex_coord(), None, ColorSpace::Linear)?.map(|t| (t, o.strength())),
+            None => None,
+        };
+        let emissive_map = match m.emissive_texture() {
+            Some(info) => self.map(info.texture(), info.tex_coord(), info.texture_transform(), ColorSpace::Srgb)?,
+            None => None,
+        };
+        let alpha_mode = match m.alpha_mode() {
+            gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,
+            gltf::material::AlphaMode::Mask => AlphaMode::Mask { cutoff: m.alpha_cutoff().unwrap_or(0.5) },
+            gltf::material::AlphaMode::Blend => AlphaMode::Blend,
+        };
+        Ok(Material {
+            name: m.name().unwrap_or("").to_string(),
+            kind: MaterialKind::Standard,
+            color: Vec3::new(base[0], base[1], base[2]),
+            opacity: if alpha_mode == AlphaMode::Opaque { 1.0 } else { base[3] },
+            map,
+            emissive: Vec3::from_array(m.emissive_factor()),
+            emissive_map,
+            side: if m.double_sided() { Side::Double } else { Side::Front },
+            alpha_mode,
+            standard: StandardParams {
+                metalness: pbr.metallic_factor(),
+                roughness: pbr.roughness_factor(),
+                metalness_map: metal_rough.clone(),
+                roughness_map: metal_rough,
+                ao_map_intensity: ao.as_ref().map_or(1.0, |a| a.1),
+                ao_map: ao.map(|a| a.0),
+                emissive_intensity: m.emissive_strength().unwrap_or(1.0),
+                ..StandardParams::default()
+            },
+            ..Material::default()
+        })
+    }
+}
+
+/// The glTF default material: white, metallic 1, roughness 1.
+pub fn default_material() -> Material {
+    Material {
+        name: "glTF default".into(),
+        kind: MaterialKind::Standard,
+        standard: StandardParams { metalness: 1.0, roughness: 1.0, ..StandardParams::default() },
+        ..Material::default()
+    }
+}
+
+/// KHR_texture_transform (uv' = T R S uv in glTF's top-left uv space) in
+/// Chiaro's bottom-left uv space: F ∘ M ∘ F with F(u, v) = (u, 1 − v).
+pub fn gltf_uv_transform(offset: [f32; 2], rotation: f32, scale: [f32; 2]) -> UvTransform {
+    let (s, c) = rotation.sin_cos();
+    // glTF: rotation matrix [c s; -s c] (row-major), applied after scale.
+    let rot = Mat2::from_cols(Vec2::new(c, -s), Vec2::new(s, c));
+    let m =
+        Affine2::from_mat2_translation(rot * Mat2::from_diagonal(Vec2::from_array(scale)), Vec2::from_array(offset));
+    let flip = Affine2::from_mat2_translation(Mat2::from_diagonal(Vec2::new(1.0, -1.0)), Vec2::new(0.0, 1.0));
+    UvTransform { affine: Some(flip * m * flip), ..UvTransform::default() }
+}

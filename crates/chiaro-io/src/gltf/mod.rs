@@ -1,0 +1,360 @@
+//! glTF 2.0 (.gltf with .bin / data URIs, and .glb) into Chiaro meshes,
+//! standard materials, cameras and KHR_lights_punctual lights.
+//!
+//! - Node world transforms are baked into the vertex data (a negative
+//!   determinant flips the winding), so every primitive becomes one part in
+//!   the asset's world space.
+//! - uv v is flipped at load (glTF's origin is the image's top-left, Chiaro's
+//!   the bottom-left) and KHR_texture_transform converted accordingly.
+//! - Missing normals become flat normals, as the spec asks.
+//! - Buffers are read here, not by the `gltf` crate: URIs stay inside the
+//!   asset's folder unless allowed, declared sizes are checked against real
+//!   ones, and every accessor range is checked before it is read.
+
+mod accessor;
+mod buffers;
+mod material;
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use chiaro::Mesh;
+use chiaro::camera::{Camera, Projection};
+use chiaro::scene::{Light, LightKind, Material, Object, Scene, Transform};
+use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
+
+pub use buffers::resolve_uri;
+pub use material::gltf_uv_transform;
+
+/// Why an asset could not be loaded: the file and what is wrong.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{}: {message}", file.display())]
+pub struct AssetError {
+    pub file: PathBuf,
+    pub message: String,
+}
+
+impl AssetError {
+    pub fn new(file: &Path, message: impl Into<String>) -> Self {
+        AssetError { file: file.to_path_buf(), message: message.into() }
+    }
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+pub struct LoadOptions {
+    /// Let URIs point outside the asset's folder (absolute paths, `..`).
+    pub allow_outside_paths: bool,
+}
+
+/// One drawable piece of an asset: a primitive in the asset's world space.
+#[derive(Clone, Debug)]
+pub struct Part {
+    pub name: String,
+    pub mesh: Arc<Mesh>,
+    /// Index into [`Asset::materials`].
+    pub material: usize,
+}
+
+/// A loaded asset, in its own world space.
+#[derive(Clone, Debug, Default)]
+pub struct Asset {
+    pub parts: Vec<Part>,
+    pub materials: Vec<Material>,
+    /// Cameras placed by their nodes, in node order.
+    pub cameras: Vec<Camera>,
+    pub lights: Vec<Light>,
+    /// Things that were read but not fully supported.
+    pub warnings: Vec<String>,
+}
+
+impl Asset {
+    /// Axis-aligned bounds of every part (None when there is no vertex).
+    pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
+        let mut it = self.parts.iter().flat_map(|p| p.mesh.positions.iter().copied());
+        let first = it.next()?;
+        Some(it.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p))))
+    }
+
+    /// Adds the asset's parts to a scene as objects with `transform`; their
+    /// materials are appended unless `material` overrides them all.
+    pub fn add_to_scene(&self, scene: &mut Scene, name: &str, transform: Transform, material: Option<usize>) {
+        let base = scene.materials.len();
+        if material.is_none() {
+            scene.materials.extend(self.materials.iter().cloned());
+        }
+        for p in &self.parts {
+            scene.objects.push(Object {
+                name: if p.name.is_empty() { name.to_string() } else { format!("{name}/{}", p.name) },
+                mesh: p.mesh.clone(),
+                material: material.unwrap_or(base + p.material),
+                transform,
+                cast_shadow: true,
+                receive_shadow: true,
+                visible: true,
+            });
+        }
+    }
+}
+
+/// Loads a .gltf or .glb file.
+pub fn load_gltf(path: &Path, options: &LoadOptions) -> Result<Asset, AssetError> {
+    let bytes = buffers::read_limited(path, buffers::MAX_BYTES).map_err(|e| AssetError::new(path, e))?;
+    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let base = if base.as_os_str().is_empty() { PathBuf::from(".") } else { base };
+    load_gltf_slice(&bytes, &base, path, options)
+}
+
+/// Loads glTF from memory; `base` resolves relative URIs, `file` names it in errors.
+pub fn load_gltf_slice(bytes: &[u8], base: &Path, file: &Path, options: &LoadOptions) -> Result<Asset, AssetError> {
+    if bytes.is_empty() {
+        return Err(AssetError::new(file, "the file is empty"));
+    }
+    if bytes.starts_with(b"glTF") && bytes.len() < 12 {
+        return Err(AssetError::new(file, "truncated GLB: shorter than its 12-byte header"));
+    }
+    let parsed = std::panic::catch_unwind(|| gltf::Gltf::from_slice(bytes));
+    let gltf = match parsed {
+        Ok(Ok(g)) => g,
+        Ok(Err(e)) => return Err(AssetError::new(file, format!("not a valid glTF file: {e}"))),
+        Err(_) => return Err(AssetError::new(file, "not a valid glTF file (the parser failed)")),
+    };
+    for ext in gltf.document.extensions_required() {
+        if !["KHR_texture_transform", "KHR_materials_emissive_strength", "KHR_lights_punctual"].contains(&ext) {
+            return Err(AssetError::new(file, format!("requires extension {ext}, which is not supported")));
+        }
+    }
+    let buffers = buffers::load_buffers(&gltf.document, gltf.blob.as_deref(), base, options, file)?;
+    let mut loader =
+        Loader { file, base, options, buffers: &buffers, textures: Default::default(), warnings: Vec::new() };
+    loader.asset(&gltf.document)
+}
+
+pub(crate) struct Loader<'a> {
+    file: &'a Path,
+    base: &'a Path,
+    options: &'a LoadOptions,
+    buffers: &'a [Vec<u8>],
+    textures: material::TextureCache,
+    warnings: Vec<String>,
+}
+
+/// Deepest node hierarchy followed (guards against cycles).
+const MAX_DEPTH: usize = 256;
+
+impl Loader<'_> {
+    fn error(&self, message: impl Into<String>) -> AssetError {
+        AssetError::new(self.file, message)
+    }
+
+    fn asset(&mut self, doc: &gltf::Document) -> Result<Asset, AssetError> {
+        let mut asset = Asset::default();
+        for m in doc.materials() {
+            let m = self.material(m)?;
+            asset.materials.push(m);
+        }
+        let default_material = asset.materials.len();
+        asset.materials.push(material::default_material());
+        let roots: Vec<gltf::Node> = match doc.default_scene().or_else(|| doc.scenes().next()) {
+            Some(scene) => scene.nodes().collect(),
+            None => doc.nodes().collect(),
+        };
+        let mut stack: Vec<(gltf::Node, Mat4, usize)> =
+            roots.into_iter().rev().map(|n| (n, Mat4::IDENTITY, 0)).collect();
+        while let Some((node, parent, depth)) = stack.pop() {
+            if depth > MAX_DEPTH {
+                return Err(self.error(format!("node hierarchy deeper than {MAX_DEPTH} (a cycle?)")));
+            }
+            let local = Mat4::from_cols_array_2d(&node.transform().matrix());
+            let world = parent * local;
+            if !world.is_finite() {
+                return Err(self.error(format!("nodes[{}]: transform is not finite", node.index())));
+            }
+            if let Some(mesh) = node.mesh() {
+                for (pi, prim) in mesh.primitives().enumerate() {
+                    let what = format!("meshes[{}].primitives[{pi}]", mesh.index());
+                    let Some(m) = self.primitive(&prim, world).map_err(|e| self.error(format!("{what}: {e}")))? else {
+                        self.warnings.push(format!("{what}: not triangles, skipped"));
+                        continue;
+                    };
+                    let name = mesh.name().or(node.name()).unwrap_or("").to_string();
+                    let material = prim.material().index().unwrap_or(default_material);
+                    asset.parts.push(Part { name, mesh: Arc::new(m), material });
+                }
+            }
+            if let Some(cam) = node.camera() {
+                asset.cameras.push(camera(&cam, world));
+            }
+            if let Some(light) = node.light() {
+                asset.lights.push(punctual_light(&light, world));
+            }
+            for child in node.children().collect::<Vec<_>>().into_iter().rev() {
+                stack.push((child, world, depth + 1));
+            }
+        }
+        asset.warnings = std::mem::take(&mut self.warnings);
+        Ok(asset)
+    }
+
+    /// One primitive baked into world space, or None for points and lines.
+    fn primitive(&self, prim: &gltf::Primitive, world: Mat4) -> Result<Option<Mesh>, String> {
+        use gltf::mesh::Mode;
+        let mode = prim.mode();
+        if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
+            return Ok(None);
+        }
+        let positions = prim.get(&gltf::Semantic::Positions).ok_or("has no POSITION attribute")?;
+        let positions: Vec<Vec3> =
+            accessor::read_f32::<3>(&positions, self.buffers)?.into_iter().map(Vec3::from_array).collect();
+        let n = positions.len();
+        let attr = |s: gltf::Semantic| prim.get(&s).filter(|a| a.count() > 0);
+        let check_count = |what: &str, len: usize| {
+            if len != n { Err(format!("{what} has {len} elements but POSITION has {n}")) } else { Ok(()) }
+        };
+        let normals = match attr(gltf::Semantic::Normals) {
+            Some(a) => {
+                let v: Vec<Vec3> =
+                    accessor::read_f32::<3>(&a, self.buffers)?.into_iter().map(Vec3::from_array).collect();
+                check_count("NORMAL", v.len())?;
+                Some(v)
+            }
+            None => None,
+        };
+        let uvs = match attr(gltf::Semantic::TexCoords(0)) {
+            Some(a) => {
+                let v: Vec<Vec2> = accessor::read_f32::<2>(&a, self.buffers)?
+                    .into_iter()
+                    .map(|[u, v]| Vec2::new(u, 1.0 - v))
+                    .collect();
+                check_count("TEXCOORD_0", v.len())?;
+                v
+            }
+            None => vec![Vec2::ZERO; n],
+        };
+        let colors = match attr(gltf::Semantic::Colors(0)) {
+            Some(a) => {
+                let v: Vec<Vec4> = match a.dimensions() {
+                    gltf::accessor::Dimensions::Vec3 => accessor::read_f32::<3>(&a, self.buffers)?
+                        .into_iter()
+                        .map(|c| Vec3::from_array(c).extend(1.0))
+                        .collect(),
+                    _ => accessor::read_f32::<4>(&a, self.buffers)?.into_iter().map(Vec4::from_array).collect(),
+                };
+                check_count("COLOR_0", v.len())?;
+                v
+            }
+            None => Vec::new(),
+        };
+        let raw: Vec<u32> = match prim.indices() {
+            Some(a) => accessor::read_indices(&a, self.buffers)?,
+            None => (0..n as u32).collect(),
+        };
+        if let Some(bad) = raw.iter().find(|&&i| i as usize >= n) {
+            return Err(format!("index {bad} is past the {n} vertices"));
+        }
+        let mut indices = Vec::with_capacity(raw.len());
+        match mode {
+            Mode::Triangles => indices.extend_from_slice(&raw[..raw.len() / 3 * 3]),
+            Mode::TriangleStrip => {
+                for i in 2..raw.len() {
+                    let t =
+                        if i % 2 == 0 { [raw[i - 2], raw[i - 1], raw[i]] } else { [raw[i - 1], raw[i - 2], raw[i]] };
+                    indices.extend_from_slice(&t);
+                }
+            }
+            _ => {
+                for i in 2..raw.len() {
+                    indices.extend_from_slice(&[raw[0], raw[i - 1], raw[i]]);
+                }
+            }
+        }
+        let normal_matrix = Mat3::from_mat4(world).inverse().transpose();
+        let flip = Mat3::from_mat4(world).determinant() < 0.0;
+        let mut mesh = Mesh {
+            positions: positions.iter().map(|&p| world.transform_point3(p)).collect(),
+            uvs,
+            indices,
+            colors,
+            ..Mesh::default()
+        };
+        if flip {
+            for t in mesh.indices.chunks_exact_mut(3) {
+                t.swap(1, 2);
+            }
+        }
+        match normals {
+            Some(ns) => mesh.normals = ns.iter().map(|&v| (normal_matrix * v).normalize_or(Vec3::Y)).collect(),
+            None => flat_normals(&mut mesh),
+        }
+        Ok(Some(mesh))
+    }
+}
+
+/// Splits vertices per triangle and gives each the face normal (glTF: flat
+/// normals when NORMAL is missing).
+fn flat_normals(mesh: &mut Mesh) {
+    let mut out = Mesh::default();
+    let has_colors = !mesh.colors.is_empty();
+    for t in mesh.indices.chunks_exact(3) {
+        let [a, b, c] = [t[0], t[1], t[2]].map(|i| i as usize);
+        let n =
+            (mesh.positions[b] - mesh.positions[a]).cross(mesh.positions[c] - mesh.positions[a]).normalize_or(Vec3::Y);
+        for i in [a, b, c] {
+            out.indices.push(out.positions.len() as u32);
+            out.positions.push(mesh.positions[i]);
+            out.normals.push(n);
+            out.uvs.push(mesh.uvs[i]);
+            if has_colors {
+                out.colors.push(mesh.colors[i]);
+            }
+        }
+    }
+    *mesh = out;
+}
+
+fn camera(cam: &gltf::Camera, world: Mat4) -> Camera {
+    let position = world.transform_point3(Vec3::ZERO);
+    let forward = world.transform_vector3(-Vec3::Z).normalize_or(-Vec3::Z);
+    let up = world.transform_vector3(Vec3::Y).normalize_or(Vec3::Y);
+    match cam.projection() {
+        gltf::camera::Projection::Perspective(p) => Camera {
+            projection: Projection::Perspective { fov_y: p.yfov() },
+            near: p.znear(),
+            far: p.zfar().unwrap_or(p.znear() * 1e5),
+            position,
+            look_at: position + forward,
+            up,
+        },
+        gltf::camera::Projection::Orthographic(o) => Camera {
+            projection: Projection::Orthographic { left: -o.xmag(), right: o.xmag(), top: o.ymag(), bottom: -o.ymag() },
+            near: o.znear(),
+            far: o.zfar(),
+            position,
+            look_at: position + forward,
+            up,
+        },
+    }
+}
+
+/// KHR_lights_punctual as three.js's GLTFLoader maps it (decay 2, distance = range).
+fn punctual_light(light: &gltf::khr_lights_punctual::Light, world: Mat4) -> Light {
+    use gltf::khr_lights_punctual::Kind;
+    let position = world.transform_point3(Vec3::ZERO);
+    let dir = world.transform_vector3(-Vec3::Z).normalize_or(-Vec3::Z);
+    let range = light.range().unwrap_or(0.0);
+    let kind = match light.kind() {
+        Kind::Directional => LightKind::Directional { target: position + dir },
+        Kind::Point => LightKind::Point { distance: range, decay: 2.0 },
+        Kind::Spot { inner_cone_angle, outer_cone_angle } => LightKind::Spot {
+            target: position + dir,
+            angle: outer_cone_angle,
+            penumbra: if outer_cone_angle > 0.0 {
+                (1.0 - inner_cone_angle / outer_cone_angle).clamp(0.0, 1.0)
+            } else {
+                0.0
+            },
+            distance: range,
+            decay: 2.0,
+        },
+    };
+    Light { kind, color: Vec3::from_array(light.color()), intensity: light.intensity(), position }
+}
