@@ -1,5 +1,6 @@
 //! `chiaro`: render scene files, the lecture's demos, and benchmarks.
 
+mod asset_cmd;
 mod bench;
 mod demo;
 mod render_cmd;
@@ -18,7 +19,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Render a scene file (TOML or JSON) to an image and optional passes.
+    /// Render a scene file (TOML or JSON) or a model (.gltf, .glb, .obj) to an image and passes.
     Render(render_cmd::RenderArgs),
     /// Render the lecture's demos (scene files, textures and images) into a folder.
     Demo {

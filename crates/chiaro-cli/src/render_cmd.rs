@@ -9,7 +9,8 @@ use chiaro_io::image::{Pass, PassData, PassKind, write_pass};
 
 #[derive(clap::Args)]
 pub struct RenderArgs {
-    /// Scene file (.toml, or .json with the same structure).
+    /// Scene file (.toml, or .json with the same structure), or a model
+    /// (.gltf, .glb, .obj) rendered on its own.
     pub scene: PathBuf,
     /// Output image: .png (8-bit sRGB), or .exr / .npy (linear float colour).
     #[arg(short, long)]
@@ -34,6 +35,8 @@ pub struct RenderArgs {
     /// Write a JSON file describing the render (size, timing, objects, passes).
     #[arg(long)]
     pub metadata: Option<PathBuf>,
+    #[command(flatten)]
+    pub asset: crate::asset_cmd::AssetArgs,
 }
 
 const OUTPUT_EXTENSIONS: [&str; 3] = ["png", "exr", "npy"];
@@ -137,6 +140,23 @@ pub fn write_color(path: &Path, frame: &Frame) -> Result<()> {
     Ok(())
 }
 
+/// Writes RGBA PNG: alpha 0 where no object covers the pixel.
+fn write_transparent(path: &Path, frame: &Frame) -> Result<()> {
+    let is_png = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    if !is_png {
+        bail!("--transparent needs a .png output");
+    }
+    let rgb = frame.to_srgb8();
+    let ids = frame.object_id.as_deref().unwrap_or_default();
+    let rgba: Vec<u8> = rgb
+        .chunks_exact(3)
+        .zip(ids)
+        .flat_map(|(c, &id)| [c[0], c[1], c[2], if id == u32::MAX { 0 } else { 255 }])
+        .collect();
+    chiaro_io::image::write_png_rgba8(path, frame.width, frame.height, &rgba)?;
+    Ok(())
+}
+
 pub fn run(args: &RenderArgs) -> Result<()> {
     let output = args
         .output
@@ -150,14 +170,30 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     {
         bail!("--metadata '{}': must end in .json", m.display());
     }
-    let mut scene = chiaro_io::load_scene(&args.scene)?;
+    let mut scene = if chiaro_io::asset::is_asset_path(&args.scene) {
+        crate::asset_cmd::asset_scene(args)?
+    } else {
+        let options = chiaro_io::gltf::LoadOptions { allow_outside_paths: args.asset.allow_outside_paths };
+        let mut scene = chiaro_io::load_scene_with(&args.scene, &options)?;
+        let base = args.scene.parent().unwrap_or(Path::new("."));
+        crate::asset_cmd::apply_lighting_overrides(&mut scene, &args.asset, base)?;
+        scene
+    };
     apply_overrides(&mut scene, args)?;
-    let options = RenderOptions { threads: args.threads, passes: pass_set(&aovs) };
+    let mut passes = pass_set(&aovs);
+    if args.asset.transparent {
+        passes.object_id = true;
+    }
+    let options = RenderOptions { threads: args.threads, passes };
     let start = Instant::now();
     let frame = chiaro::render(&scene, &options).with_context(|| format!("rendering {}", args.scene.display()))?;
     let elapsed = start.elapsed();
 
-    write_color(&output, &frame)?;
+    if args.asset.transparent {
+        write_transparent(&output, &frame)?;
+    } else {
+        write_color(&output, &frame)?;
+    }
     for a in &aovs {
         write_pass(&a.path, &frame_pass(&frame, a.kind))?;
     }
