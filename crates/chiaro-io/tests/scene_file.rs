@@ -434,8 +434,8 @@ fn refuses_unknown_keys() {
     refuse_toml(t, "widht", &["widht"]);
     let t = "[materials.a]\ncolor = \"#ffffff\"\nmap = { path = \"tex.png\", wrapp = \"repeat\" }\n";
     refuse_toml(t, "wrapp", &["wrapp"]);
-    let t = "[materials.a]\nmetalness = 1\n";
-    refuse_toml(t, "metalness", &["metalness"]);
+    let t = "[materials.a]\nmetalnesss = 1\n";
+    refuse_toml(t, "metalnesss", &["metalnesss"]);
     let t = "[[lights]]\ntype = \"point\"\nangle = 30\n";
     refuse_toml(t, "angle", &["angle"]);
     // A multi-line inline table (TOML 1.1): the line of the field itself.

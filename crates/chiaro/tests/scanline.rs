@@ -61,8 +61,13 @@ fn triangle_scene(perspective_correct: bool) -> (chiaro::Scene, [DVec3; 3], [Vec
     // A floor triangle receding from 0.5 to 12 units in front of the camera.
     let positions = [Vec3::new(-2.0, 0.0, 1.5), Vec3::new(2.5, 0.0, 0.5), Vec3::new(0.5, 0.0, -10.0)];
     let uvs = [Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.1), Vec2::new(0.3, 1.0)];
-    let mesh =
-        Mesh { positions: positions.to_vec(), normals: vec![Vec3::Y; 3], uvs: uvs.to_vec(), indices: vec![0, 1, 2] };
+    let mesh = Mesh {
+        positions: positions.to_vec(),
+        normals: vec![Vec3::Y; 3],
+        uvs: uvs.to_vec(),
+        indices: vec![0, 1, 2],
+        ..Mesh::default()
+    };
     let m = add_material(&mut scene, material(MaterialKind::Basic, Vec3::ONE, Side::Double));
     add_object(&mut scene, mesh, m, Transform::default());
     (scene, positions.map(|p| p.as_dvec3()), uvs)
