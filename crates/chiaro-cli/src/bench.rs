@@ -75,6 +75,56 @@ pub fn overdraw_scene(layers: usize, width: u32, height: u32) -> Scene {
     scene
 }
 
+/// A heavy asset made by code: a torus knot of 4096 x 128 segments
+/// (1,048,576 triangles) in the standard material under the neutral environment.
+pub fn heavy_scene(width: u32, height: u32) -> Scene {
+    let knot = chiaro::primitives::TorusKnotGeometry {
+        radius: 1.0,
+        tube: 0.3,
+        tubular_segments: 4096,
+        radial_segments: 128,
+        p: 2,
+        q: 3,
+    };
+    let material = Material {
+        kind: MaterialKind::Standard,
+        color: Vec3::new(0.9, 0.6, 0.3),
+        standard: chiaro::shade::standard::StandardParams { metalness: 0.7, roughness: 0.35, ..Default::default() },
+        ..Material::default()
+    };
+    let mut scene = Scene {
+        camera: Camera {
+            projection: Projection::Perspective { fov_y: 40f32.to_radians() },
+            near: 0.1,
+            far: 100.0,
+            position: Vec3::new(0.0, 1.0, 5.0),
+            look_at: Vec3::ZERO,
+            up: Vec3::Y,
+        },
+        materials: vec![material],
+        objects: vec![Object {
+            name: "knot".into(),
+            mesh: Arc::new(knot.mesh()),
+            material: 0,
+            transform: Transform::default(),
+            cast_shadow: true,
+            receive_shadow: true,
+            visible: true,
+        }],
+        lights: vec![chiaro::Light {
+            kind: chiaro::LightKind::Directional { target: Vec3::ZERO },
+            color: Vec3::ONE,
+            intensity: 2.0,
+            position: Vec3::new(1.0, 2.0, 3.0),
+        }],
+        environment: Some(Arc::new(chiaro::environment::Environment::neutral())),
+        ..Scene::default()
+    };
+    scene.renderer.width = width;
+    scene.renderer.height = height;
+    scene
+}
+
 fn time(scene: &Scene, threads: usize, frames: usize) -> Result<f64> {
     let options = RenderOptions { threads, passes: PassSet::default() };
     chiaro::render(scene, &options)?;
@@ -111,6 +161,8 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     }
     cases.push(("overdraw x1 (1 full-screen quad)".into(), overdraw_scene(1, args.width, args.height)));
     cases.push(("overdraw x8 (8 quads, back to front)".into(), overdraw_scene(8, args.width, args.height)));
+    cases
+        .push(("heavy: torus knot, 1M triangles, standard + environment".into(), heavy_scene(args.width, args.height)));
 
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
         .ok()

@@ -192,7 +192,7 @@ fn huge_png_glb() -> Vec<u8> {
     let mut bin: Vec<u8> = [0f32, 0., 0., 1., 0., 0., 0., 1., 0.].iter().flat_map(|v| v.to_le_bytes()).collect();
     let png_at = bin.len();
     bin.extend_from_slice(&png);
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let json = format!(
@@ -207,7 +207,7 @@ fn huge_png_glb() -> Vec<u8> {
         png.len()
     );
     let mut j = json.into_bytes();
-    while j.len() % 4 != 0 {
+    while !j.len().is_multiple_of(4) {
         j.push(b' ');
     }
     let total = 12 + 8 + j.len() + 8 + bin.len();
