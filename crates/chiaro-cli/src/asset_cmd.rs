@@ -146,7 +146,7 @@ pub fn asset_scene(args: &RenderArgs) -> Result<Scene> {
         };
     }
     if asset.lights.is_empty() {
-        let light = |kind, intensity, position| Light { kind, color: Vec3::ONE, intensity, position };
+        let light = |kind, intensity, position| Light::new(kind, Vec3::ONE, intensity, position);
         let k = center + Vec3::new(1.0, 2.0, 2.5).normalize() * radius * 4.0;
         let f = center + Vec3::new(-2.0, 0.5, 1.0).normalize() * radius * 4.0;
         scene.lights.push(light(LightKind::Directional { target: center }, 2.0, k));

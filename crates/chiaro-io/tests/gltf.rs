@@ -79,12 +79,12 @@ fn peaks(materials: Vec<chiaro::Material>) -> Vec<Vec3> {
             up: Vec3::Y,
         },
         materials,
-        lights: vec![Light {
-            kind: LightKind::Directional { target: Vec3::ZERO },
-            color: Vec3::ONE,
-            intensity: 3.0,
-            position: Vec3::new(0.0, 0.0, 1.0),
-        }],
+        lights: vec![Light::new(
+            LightKind::Directional { target: Vec3::ZERO },
+            Vec3::ONE,
+            3.0,
+            Vec3::new(0.0, 0.0, 1.0),
+        )],
         ..Scene::default()
     };
     scene.renderer.width = 64 * n as u32;
@@ -165,12 +165,12 @@ fn white_rough_dielectric_head_on_is_close_to_lambert() {
             up: Vec3::Y,
         },
         materials: vec![m],
-        lights: vec![Light {
-            kind: LightKind::Directional { target: Vec3::ZERO },
-            color: Vec3::ONE,
-            intensity: 1.0,
-            position: Vec3::new(0.0, 0.0, 1.0),
-        }],
+        lights: vec![Light::new(
+            LightKind::Directional { target: Vec3::ZERO },
+            Vec3::ONE,
+            1.0,
+            Vec3::new(0.0, 0.0, 1.0),
+        )],
         ..Scene::default()
     };
     scene.renderer.width = 8;

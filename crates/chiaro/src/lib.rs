@@ -17,6 +17,7 @@ pub mod render;
 pub mod scene;
 pub mod setup;
 pub mod shade;
+pub mod shadow;
 pub mod texture;
 pub mod tonemap;
 
@@ -27,3 +28,4 @@ pub use scene::{
     AlphaMode, Light, LightKind, Material, MaterialKind, Object, RendererSettings, Scene, Side, Transform,
 };
 pub use shade::PassSet;
+pub use shadow::{LightShadow, ShadowFrustum, ShadowMapSettings, ShadowType};

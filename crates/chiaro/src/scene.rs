@@ -25,6 +25,8 @@ pub struct RendererSettings {
     pub tone_mapping: crate::tonemap::ToneMapping,
     /// three.js `toneMappingExposure`.
     pub exposure: f32,
+    /// three.js `renderer.shadowMap`: `enabled` (default off) and `type` (default PCF).
+    pub shadow_map: crate::shadow::ShadowMapSettings,
 }
 
 impl Default for RendererSettings {
@@ -38,6 +40,7 @@ impl Default for RendererSettings {
             perspective_correct: true,
             tone_mapping: crate::tonemap::ToneMapping::None,
             exposure: 1.0,
+            shadow_map: Default::default(),
         }
     }
 }
@@ -188,6 +191,16 @@ pub struct Light {
     pub color: Vec3,
     pub intensity: f32,
     pub position: Vec3,
+    /// three.js `light.castShadow` (directional, point and spot lights only).
+    pub cast_shadow: bool,
+    pub shadow: crate::shadow::LightShadow,
+}
+
+impl Light {
+    /// A light that casts no shadow, with three.js's shadow defaults.
+    pub fn new(kind: LightKind, color: Vec3, intensity: f32, position: Vec3) -> Light {
+        Light { kind, color, intensity, position, cast_shadow: false, shadow: Default::default() }
+    }
 }
 
 #[derive(Clone, Debug, Default)]

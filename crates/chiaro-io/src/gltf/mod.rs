@@ -356,5 +356,5 @@ fn punctual_light(light: &gltf::khr_lights_punctual::Light, world: Mat4) -> Ligh
             decay: 2.0,
         },
     };
-    Light { kind, color: Vec3::from_array(light.color()), intensity: light.intensity(), position }
+    Light::new(kind, Vec3::from_array(light.color()), light.intensity(), position)
 }
