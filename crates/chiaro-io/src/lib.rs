@@ -4,6 +4,7 @@ pub mod asset;
 pub mod gltf;
 pub mod hdr;
 pub mod image;
+pub mod obj;
 pub mod scene_file;
 
 pub use scene_file::{SceneError, SceneFormat, load_scene, load_scene_with, parse_scene, parse_scene_with};

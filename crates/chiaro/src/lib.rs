@@ -5,6 +5,7 @@
 //! `bin` (tiles) -> `raster` (visibility buffer) -> `shade` -> `render` (resolve).
 
 pub mod alpha;
+pub mod bake;
 pub mod bin;
 pub mod camera;
 pub mod color;
@@ -18,6 +19,7 @@ pub mod scene;
 pub mod setup;
 pub mod shade;
 pub mod shadow;
+pub mod tangent;
 pub mod texture;
 pub mod tonemap;
 

@@ -16,6 +16,10 @@ pub struct Mesh {
     /// Optional linear RGBA vertex colours (glTF `COLOR_0`), one per position,
     /// multiplied with the material's base colour; empty = none.
     pub colors: Vec<Vec4>,
+    /// Unit tangents (the direction of increasing u), one per position, with
+    /// the bitangent's handedness in w: B = w * cross(N, T) (glTF / MikkTSpace).
+    /// Empty = the mesh has none (see [`crate::tangent`]).
+    pub tangents: Vec<Vec4>,
 }
 
 impl Mesh {
@@ -25,5 +29,15 @@ impl Mesh {
 
     pub fn vertex_count(&self) -> usize {
         self.positions.len()
+    }
+
+    /// Whether every vertex has a tangent.
+    pub fn has_tangents(&self) -> bool {
+        !self.tangents.is_empty() && self.tangents.len() == self.positions.len()
+    }
+
+    /// Whether every vertex has a uv.
+    pub fn has_uvs(&self) -> bool {
+        !self.uvs.is_empty() && self.uvs.len() == self.positions.len()
     }
 }

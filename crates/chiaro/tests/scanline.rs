@@ -66,7 +66,7 @@ fn triangle_scene(perspective_correct: bool) -> (chiaro::Scene, [DVec3; 3], [Vec
         normals: vec![Vec3::Y; 3],
         uvs: uvs.to_vec(),
         indices: vec![0, 1, 2],
-        ..Mesh::default()
+        ..Default::default()
     };
     let m = add_material(&mut scene, material(MaterialKind::Basic, Vec3::ONE, Side::Double));
     add_object(&mut scene, mesh, m, Transform::default());

@@ -109,6 +109,10 @@ impl Loader<'_> {
             Some(info) => self.map(info.texture(), info.tex_coord(), info.texture_transform(), ColorSpace::Srgb)?,
             None => None,
         };
+        let normal = match m.normal_texture() {
+            Some(n) => self.map(n.texture(), n.tex_coord(), None, ColorSpace::Linear)?.map(|t| (t, n.scale())),
+            None => None,
+        };
         let alpha_mode = match m.alpha_mode() {
             gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,
             gltf::material::AlphaMode::Mask => AlphaMode::Mask { cutoff: m.alpha_cutoff().unwrap_or(0.5) },
@@ -124,6 +128,11 @@ impl Loader<'_> {
             emissive_map,
             side: if m.double_sided() { Side::Double } else { Side::Front },
             alpha_mode,
+            normal_scale: Vec2::splat(normal.as_ref().map_or(1.0, |n| n.1)),
+            normal_map: normal.map(|n| n.0),
+            // glTF specifies MikkTSpace tangents; they are generated from the
+            // v-flipped uvs, so the map's green stays "up" in Chiaro's uv space.
+            tangents: chiaro::tangent::TangentSource::MikkTSpace,
             standard: StandardParams {
                 metalness: pbr.metallic_factor(),
                 roughness: pbr.roughness_factor(),

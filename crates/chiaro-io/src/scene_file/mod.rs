@@ -4,6 +4,7 @@
 //! the file, the line and the key; references between parts (material names,
 //! texture files) are resolved after, and located by searching the source.
 
+mod detail;
 mod schema;
 mod values;
 
@@ -118,7 +119,7 @@ pub fn parse_scene_with(
             SceneError { file: file.to_string(), line: Some(line_of_offset(text, offset)), message }
         })?,
     };
-    Resolver { text, file, base_dir, textures: HashMap::new(), options: *options }.scene(desc)
+    Resolver { text, file, base_dir, textures: HashMap::new(), meshes: HashMap::new(), options: *options }.scene(desc)
 }
 
 /// Most triangles a scene file may instantiate (all objects together): bounds
@@ -238,6 +239,7 @@ struct Resolver<'a> {
     base_dir: &'a Path,
     textures: HashMap<(PathBuf, bool), Arc<Texture>>,
     options: crate::gltf::LoadOptions,
+    meshes: HashMap<PathBuf, Arc<chiaro::Mesh>>,
 }
 
 impl Resolver<'_> {
@@ -290,18 +292,24 @@ impl Resolver<'_> {
                     materials.len() - 1
                 }),
             };
-            let transform = Transform {
-                position: o.position.map_or(Vec3::ZERO, |v| v.0),
-                rotation: o.rotation.map_or(Vec3::ZERO, |v| v.0 * (std::f32::consts::PI / 180.0)),
-                scale: o.scale.map_or(Vec3::ONE, |v| v.0),
-            };
-            if let GeometryDesc::Mesh { path } = &o.geometry {
+            if let GeometryDesc::Mesh { path } = &o.geometry
+                && [".gltf", ".glb"].iter().any(|e| path.to_ascii_lowercase().ends_with(e))
+            {
+                let transform = Transform {
+                    position: o.position.map_or(Vec3::ZERO, |v| v.0),
+                    rotation: o.rotation.map_or(Vec3::ZERO, |v| v.0 * (std::f32::consts::PI / 180.0)),
+                    scale: o.scale.map_or(Vec3::ONE, |v| v.0),
+                };
                 let asset = crate::asset::load_asset(&self.base_dir.join(path), &self.options)
                     .map_err(|e| self.error_at(path, format!("objects[{i}] ('{name}').geometry: {e}")))?;
                 let explicit = o.material.is_some().then_some(material);
                 let mut scene = Scene { materials: std::mem::take(&mut materials), ..Scene::default() };
                 asset.add_to_scene(&mut scene, &name, transform, explicit);
                 materials = scene.materials;
+                triangles += scene.objects.iter().map(|o| o.mesh.triangle_count() as u64).sum::<u64>();
+                if triangles > MAX_SCENE_TRIANGLES {
+                    return Err(self.error_at(path, format!("objects[{i}] ('{name}'): the scene would have {triangles} triangles; the limit is {MAX_SCENE_TRIANGLES}")));
+                }
                 for mut obj in scene.objects {
                     obj.cast_shadow = o.cast_shadow;
                     obj.receive_shadow = o.receive_shadow;
@@ -310,34 +318,49 @@ impl Resolver<'_> {
                 }
                 continue;
             }
-            let primitive = primitive(&o.geometry);
             // Each object has one `geometry` key, so the i-th one is this object's.
             let at_geometry = |message: String| SceneError {
                 file: self.file.to_string(),
                 line: key_offsets(self.text, "geometry").get(i).map(|&o| line_of_offset(self.text, o)),
                 message,
             };
-            primitive.validate().map_err(|e| at_geometry(format!("objects[{i}] ('{name}').geometry: {e}")))?;
-            triangles += primitive_triangles(&primitive);
-            if triangles > MAX_SCENE_TRIANGLES {
-                return Err(at_geometry(format!(
-                    "objects[{i}] ('{name}'): the scene now has {triangles} triangles; the limit is {MAX_SCENE_TRIANGLES}"
-                )));
-            }
-            // Objects with the same geometry share one mesh.
-            let mesh = match meshes.iter().find(|(p, _)| *p == primitive) {
-                Some((_, mesh)) => Arc::clone(mesh),
-                None => {
-                    let mesh = Arc::new(primitive.mesh());
-                    meshes.push((primitive, Arc::clone(&mesh)));
-                    mesh
+            let over_budget = |total: u64| {
+                if total > MAX_SCENE_TRIANGLES {
+                    return Err(at_geometry(format!(
+                        "objects[{i}] ('{name}'): the scene would have {total} triangles; the limit is {MAX_SCENE_TRIANGLES}"
+                    )));
+                }
+                Ok(())
+            };
+            let mesh = match &o.geometry {
+                GeometryDesc::Mesh { path } => self.obj_mesh(path, &format!("objects[{i}] ('{name}').geometry"))?,
+                geometry => {
+                    let primitive = primitive(geometry);
+                    primitive.validate().map_err(|e| at_geometry(format!("objects[{i}] ('{name}').geometry: {e}")))?;
+                    // The budget is checked from the parameters, before building.
+                    over_budget(triangles + primitive_triangles(&primitive))?;
+                    // Objects with the same geometry share one mesh.
+                    match meshes.iter().find(|(p, _)| *p == primitive) {
+                        Some((_, mesh)) => Arc::clone(mesh),
+                        None => {
+                            let mesh = Arc::new(primitive.mesh());
+                            meshes.push((primitive, Arc::clone(&mesh)));
+                            mesh
+                        }
+                    }
                 }
             };
+            triangles += mesh.triangle_count() as u64;
+            over_budget(triangles)?;
             objects.push(Object {
                 name,
                 mesh,
                 material,
-                transform,
+                transform: Transform {
+                    position: o.position.map_or(Vec3::ZERO, |v| v.0),
+                    rotation: o.rotation.map_or(Vec3::ZERO, |v| v.0 * (std::f32::consts::PI / 180.0)),
+                    scale: o.scale.map_or(Vec3::ONE, |v| v.0),
+                },
                 cast_shadow: o.cast_shadow,
                 receive_shadow: o.receive_shadow,
                 visible: o.visible,
@@ -485,7 +508,7 @@ impl Resolver<'_> {
         } else {
             AlphaMode::Opaque
         };
-        Ok(Material {
+        let mut material = Material {
             name: name.to_string(),
             kind,
             color: m.color.map_or(defaults.color, |c| c.0),
@@ -506,7 +529,10 @@ impl Resolver<'_> {
             standard,
             alpha_mode,
             opacity: m.opacity,
-        })
+            ..defaults
+        };
+        self.surface_detail(m, key, &mut material)?;
+        Ok(material)
     }
 
     /// Loads a texture map; `default_space` is sRGB for colour maps, linear for data maps.
@@ -644,6 +670,7 @@ fn deg(d: f32) -> f32 {
 
 fn primitive(g: &GeometryDesc) -> Primitive {
     match *g {
+        GeometryDesc::Mesh { .. } => unreachable!("mesh geometry is loaded, not built"),
         GeometryDesc::Plane { width, height, width_segments, height_segments } => {
             Primitive::Plane(PlaneGeometry { width, height, width_segments, height_segments })
         }
@@ -689,7 +716,6 @@ fn primitive(g: &GeometryDesc) -> Primitive {
         GeometryDesc::Torus { radius, tube, radial_segments, tubular_segments, arc } => {
             Primitive::Torus(TorusGeometry { radius, tube, radial_segments, tubular_segments, arc: deg(arc) })
         }
-        GeometryDesc::Mesh { .. } => unreachable!("mesh geometry is loaded as an asset"),
         GeometryDesc::TorusKnot { radius, tube, tubular_segments, radial_segments, p, q } => {
             Primitive::TorusKnot(TorusKnotGeometry { radius, tube, tubular_segments, radial_segments, p, q })
         }

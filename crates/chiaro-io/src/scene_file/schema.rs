@@ -73,6 +73,7 @@ pub struct RendererDesc {
     pub tone_mapping: ToneMappingDesc,
     #[serde(default = "one", deserialize_with = "values::non_negative")]
     pub exposure: f32,
+    #[serde(default)]
     pub shadow_map: ShadowMapDesc,
 }
 
@@ -315,6 +316,21 @@ pub struct MaterialDesc {
     /// three.js `alphaTest`: discard below this alpha (0 = off).
     #[serde(default, deserialize_with = "values::fraction")]
     pub alpha_test: f32,
+    // Surface detail: see scene_file/detail.rs.
+    #[serde(default)]
+    pub normal_map: Option<TextureDesc>,
+    #[serde(default)]
+    pub normal_scale: Option<V2>,
+    #[serde(default)]
+    pub normal_map_type: Option<super::detail::NormalMapTypeDesc>,
+    #[serde(default)]
+    pub tangents: Option<super::detail::TangentsDesc>,
+    #[serde(default)]
+    pub bump_map: Option<TextureDesc>,
+    #[serde(default, deserialize_with = "opt_finite")]
+    pub bump_scale: Option<f32>,
+    #[serde(default)]
+    pub bump_filter: Option<super::detail::BumpFilterDesc>,
 }
 
 fn default_shininess() -> f32 {
@@ -487,6 +503,8 @@ pub struct ObjectDesc {
 #[derive(Deserialize, Debug)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum GeometryDesc {
+    /// An OBJ file, relative to the scene file.
+    Mesh { path: String },
     Plane {
         #[serde(default = "one", deserialize_with = "keyed::width")]
         width: f32,
@@ -557,8 +575,6 @@ pub enum GeometryDesc {
         #[serde(default = "full_turn", deserialize_with = "keyed::arc")]
         arc: f32,
     },
-    /// A glTF (.gltf / .glb) or OBJ asset; its node transforms are baked in.
-    Mesh { path: String },
     TorusKnot {
         #[serde(default = "one", deserialize_with = "keyed::radius")]
         radius: f32,
