@@ -17,6 +17,8 @@ pub struct VertexBuffer {
     pub world: Vec<Vec3>,
     pub normal: Vec<Vec3>,
     pub uv: Vec<Vec2>,
+    /// Vertex colours, empty when no object has any (else 1 where one lacks them).
+    pub color: Vec<Vec4>,
     /// World-space tangents with handedness in w (see [`transform_tangent`]);
     /// w = 0 marks a vertex without one.
     pub tangent: Vec<Vec4>,
@@ -86,6 +88,7 @@ pub fn transform_scene(
         .collect();
 
     let mut vb = VertexBuffer::default();
+    let any_colors = objects.iter().any(|o| o.visible && !o.mesh.colors.is_empty());
     let mut triangles = Vec::new();
     for (index, part) in parts.into_iter().enumerate() {
         let Some(part) = part else { continue };
@@ -94,6 +97,9 @@ pub fn transform_scene(
         vb.world.extend(part.world);
         vb.normal.extend(part.normal);
         vb.uv.extend(part.uv);
+        if any_colors {
+            crate::alpha::extend_colors(&mut vb.color, &objects[index].mesh);
+        }
         vb.tangent.extend(part.tangent);
         // A mirroring transform (negative determinant) reverses the winding on
         // screen; swapping two indices restores it, as three.js's frontFaceCW does.

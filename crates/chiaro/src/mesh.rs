@@ -13,6 +13,9 @@ pub struct Mesh {
     pub uvs: Vec<Vec2>,
     /// Three indices per triangle.
     pub indices: Vec<u32>,
+    /// Optional linear RGBA vertex colours (glTF `COLOR_0`), one per position,
+    /// multiplied with the material's base colour; empty = none.
+    pub colors: Vec<Vec4>,
     /// Unit tangents (the direction of increasing u), one per position, with
     /// the bitangent's handedness in w: B = w * cross(N, T) (glTF / MikkTSpace).
     /// Empty = the mesh has none (see [`crate::tangent`]).

@@ -113,6 +113,7 @@ impl Builder {
                 uvs: Vec::with_capacity(vertices),
                 indices: Vec::with_capacity(indices),
                 tangents: Vec::new(),
+                colors: Vec::new(),
             },
         }
     }
