@@ -155,11 +155,27 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Frame, RenderErr
     if options.threads > MAX_THREADS {
         return Err(RenderError::Threads(options.threads, format!("at most {MAX_THREADS} threads")));
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(options.threads)
-        .build()
-        .map_err(|e| RenderError::Threads(options.threads, e.to_string()))?;
+    let pool = thread_pool(options.threads)?;
     Ok(pool.install(|| render_in_pool(scene, options)))
+}
+
+/// One rayon pool per thread count, kept for the process: a new pool per frame
+/// costs thread start-up and leaves the scheduler re-placing fresh threads.
+fn thread_pool(threads: usize) -> Result<std::sync::Arc<rayon::ThreadPool>, RenderError> {
+    use std::sync::{Arc, Mutex, OnceLock};
+    static POOLS: OnceLock<Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>>> = OnceLock::new();
+    let mut pools = POOLS.get_or_init(|| Mutex::new(Vec::new())).lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, pool)) = pools.iter().find(|(n, _)| *n == threads) {
+        return Ok(Arc::clone(pool));
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .thread_name(|i| format!("chiaro-{i}"))
+        .build()
+        .map_err(|e| RenderError::Threads(threads, e.to_string()))?;
+    let pool = Arc::new(pool);
+    pools.push((threads, Arc::clone(&pool)));
+    Ok(pool)
 }
 
 fn render_in_pool(scene: &Scene, options: &RenderOptions) -> Frame {
