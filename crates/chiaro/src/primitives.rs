@@ -534,6 +534,14 @@ impl CylinderGeometry {
                 let position = DVec3::new(radius * sin_theta, -v * height + half_height, radius * cos_theta);
                 let normal = DVec3::new(sin_theta, slope, cos_theta).normalize();
                 b.vertex(position, normal, u, 1.0 - v);
+                // ∂p/∂u follows θ round the axis; uv.y = 1 − v runs up the slant.
+                let dp_du = DVec3::new(cos_theta, 0.0, -sin_theta) * theta_length;
+                let dp_dv = DVec3::new(
+                    -(radius_bottom - radius_top) * sin_theta,
+                    height,
+                    -(radius_bottom - radius_top) * cos_theta,
+                );
+                b.tangent(dp_du, dp_dv);
             }
         }
         for x in 0..rs {
@@ -559,8 +567,11 @@ impl CylinderGeometry {
             let sign = if top { 1.0 } else { -1.0 };
             let normal = DVec3::new(0.0, sign, 0.0);
             let centre_start = b.index();
+            // Cap uvs are (z/2r + 1/2, sign·x/2r + 1/2): ∂p/∂u = +z, ∂p/∂v = sign·x.
+            let (dp_du, dp_dv) = (DVec3::Z, DVec3::new(sign, 0.0, 0.0));
             for _ in 0..rs {
                 b.vertex(DVec3::new(0.0, half_height * sign, 0.0), normal, 0.5, 0.5);
+                b.tangent(dp_du, dp_dv);
             }
             let ring_start = b.index();
             for x in 0..=rs {
@@ -572,6 +583,7 @@ impl CylinderGeometry {
                     cos_theta * 0.5 + 0.5,
                     sin_theta * 0.5 * sign + 0.5,
                 );
+                b.tangent(dp_du, dp_dv);
             }
             for x in 0..rs {
                 let c = centre_start + x;
@@ -638,6 +650,10 @@ impl TorusGeometry {
                     DVec3::new((radius + tube * cos_v) * cos_u, (radius + tube * cos_v) * sin_u, tube * sin_v);
                 let centre = DVec3::new(radius * cos_u, radius * sin_u, 0.0);
                 b.vertex(position, (position - centre).normalize(), i as f64 / ts as f64, j as f64 / rs as f64);
+                // u runs round the ring, v round the tube.
+                let dp_du = DVec3::new(-sin_u, cos_u, 0.0) * arc;
+                let dp_dv = DVec3::new(-sin_v * cos_u, -sin_v * sin_u, cos_v);
+                b.tangent(dp_du, dp_dv);
             }
         }
         let row = ts + 1;
@@ -727,6 +743,21 @@ impl TorusKnotGeometry {
                 b.vertex(p1 + offset, offset.normalize(), i as f64 / ts as f64, j as f64 / rs as f64);
             }
         }
+        // The tube's frame turns along the curve, so ∂p/∂u is not the curve's
+        // tangent alone: take ∂p/∂u and ∂p/∂v as central differences on the
+        // vertex grid (both directions close on themselves).
+        let row = (rs + 1) as usize;
+        let at = |i: usize, j: usize| b.mesh.positions[i * row + j];
+        let tangents: Vec<glam::Vec4> = (0..=ts as usize)
+            .flat_map(|i| (0..row).map(move |j| (i, j)))
+            .map(|(i, j)| {
+                let (ip, im) = (if i == ts as usize { 1 } else { i + 1 }, if i == 0 { ts as usize - 1 } else { i - 1 });
+                let (jp, jm) = (if j == rs as usize { 1 } else { j + 1 }, if j == 0 { rs as usize - 1 } else { j - 1 });
+                let n = b.mesh.normals[i * row + j];
+                crate::tangent::analytic_tangent(n, at(ip, j) - at(im, j), at(i, jp) - at(i, jm))
+            })
+            .collect();
+        b.mesh.tangents = tangents;
         let row = rs + 1;
         for j in 1..=ts {
             for i in 1..=rs {
@@ -754,8 +785,9 @@ pub enum Primitive {
 }
 
 impl Primitive {
-    /// Builds the mesh, with tangents: analytic for the plane, box and sphere,
-    /// MikkTSpace for the others. Assumes [`Primitive::validate`] passed.
+    /// Builds the mesh with analytic tangents (∂p/∂u made perpendicular to the
+    /// normal, handedness from ∂p/∂v), MikkTSpace if a geometry gave none.
+    /// Assumes [`Primitive::validate`] passed.
     pub fn mesh(&self) -> Mesh {
         let mesh = self.mesh_without_tangents();
         if mesh.has_tangents() {
@@ -1607,5 +1639,53 @@ mod tests {
         assert_eq!(Primitive::Sphere(SphereGeometry::default()).mesh(), SphereGeometry::default().mesh());
         let e = err_of(SphereGeometry { radius: -1.0, ..Default::default() });
         assert!(e.to_string().starts_with("SphereGeometry.radius:"), "{e}");
+    }
+}
+
+#[cfg(test)]
+mod tangent_tests {
+    use super::*;
+    use std::collections::HashMap;
+
+    /// Analytic tangents must agree with MikkTSpace (what glTF and the baker use)
+    /// up to tessellation: the angle between them is small and handedness equal.
+    fn agrees_with_mikktspace(p: Primitive, max_deg: f32) {
+        let analytic = p.mesh();
+        assert!(analytic.has_tangents(), "{}", p.type_name());
+        let bare = Mesh { tangents: Vec::new(), ..analytic.clone() };
+        let mikk = crate::tangent::with_mikktspace(&bare).expect("mikktspace");
+        let key = |m: &Mesh, i: usize| {
+            let (p, uv) = (m.positions[i], m.uvs[i]);
+            [p.x, p.y, p.z, uv.x, uv.y].map(f32::to_bits)
+        };
+        let lookup: HashMap<_, _> = (0..analytic.positions.len()).map(|i| (key(&analytic, i), i)).collect();
+        let (mut worst, mut compared) = (0f32, 0);
+        for j in 0..mikk.positions.len() {
+            let Some(&i) = lookup.get(&key(&mikk, j)) else { continue };
+            let (a, m) = (analytic.tangents[i], mikk.tangents[j]);
+            if m.truncate().length() < 0.5 || a.truncate().length() < 0.5 {
+                continue; // degenerate corners (poles, cone tips)
+            }
+            assert_eq!(a.w.signum(), m.w.signum(), "{} vertex {i}: handedness", p.type_name());
+            worst =
+                worst.max(a.truncate().normalize().dot(m.truncate().normalize()).clamp(-1.0, 1.0).acos().to_degrees());
+            compared += 1;
+        }
+        assert!(compared > analytic.positions.len() / 2, "{}: only {compared} vertices matched", p.type_name());
+        assert!(worst < max_deg, "{}: worst angle {worst}°", p.type_name());
+    }
+
+    #[test]
+    fn cylinder_torus_and_knot_tangents_match_mikktspace() {
+        agrees_with_mikktspace(CylinderGeometry::default().into(), 5.0);
+        agrees_with_mikktspace(CylinderGeometry { radius_top: 0.0, ..Default::default() }.into(), 5.0);
+        agrees_with_mikktspace(
+            TorusGeometry { radial_segments: 24, tubular_segments: 64, ..Default::default() }.into(),
+            5.0,
+        );
+        agrees_with_mikktspace(
+            TorusKnotGeometry { tubular_segments: 256, radial_segments: 16, ..Default::default() }.into(),
+            5.0,
+        );
     }
 }
