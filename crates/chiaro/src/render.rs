@@ -163,7 +163,8 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Frame, RenderErr
 /// costs thread start-up and leaves the scheduler re-placing fresh threads.
 fn thread_pool(threads: usize) -> Result<std::sync::Arc<rayon::ThreadPool>, RenderError> {
     use std::sync::{Arc, Mutex, OnceLock};
-    static POOLS: OnceLock<Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>>> = OnceLock::new();
+    type Pools = Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>>;
+    static POOLS: OnceLock<Pools> = OnceLock::new();
     let mut pools = POOLS.get_or_init(|| Mutex::new(Vec::new())).lock().unwrap_or_else(|e| e.into_inner());
     if let Some((_, pool)) = pools.iter().find(|(n, _)| *n == threads) {
         return Ok(Arc::clone(pool));
