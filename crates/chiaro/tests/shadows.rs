@@ -487,3 +487,24 @@ fn every_filter_is_deterministic_across_thread_counts() {
         let _ = Arc::new(0);
     }
 }
+
+#[test]
+fn auto_fit_covers_receivers_outside_the_default_frustum() {
+    // Everything sits 12 units from the light's target, outside three.js's
+    // default ±5 shadow frustum: without auto_fit nothing is shadowed (points
+    // outside the frustum are lit); with it, the footprint is exact again.
+    let r = Receiver { c: Vec3::new(12.0, 0.0, 0.0), u: Vec3::X, v: Vec3::NEG_Z };
+    let to_light = Vec3::new(0.35, 1.0, 0.2).normalize();
+    let b = Vec3::new(12.2, 1.5, -0.3);
+    let light = light(LightKind::Directional { target: Vec3::ZERO }, 1.0, to_light * 20.0);
+    let camera = ortho(Vec3::new(12.0, 10.0, 0.0), Vec3::new(12.0, 0.0, 0.0), Vec3::NEG_Z, 4.0);
+    let mut s = scene(r, &[b], light, camera);
+    let l = to_light.as_dvec3();
+    let fp = hull(box_corners(b).iter().map(|&c| r.coords(c - l * (c.y / l.y))).collect());
+    let without = footprint_iou(&s, &r, &fp);
+    assert!(without < 0.05, "default frustum already covers it (IoU {without})");
+    s.lights[0].shadow.auto_fit = true;
+    let with = footprint_iou(&s, &r, &fp);
+    eprintln!("auto_fit footprint IoU {with:.4} (without: {without:.4})");
+    assert!(with >= 0.98, "IoU {with}");
+}
