@@ -598,12 +598,13 @@ fn uv_normal_color_views() {
     let path = dir.join("light_depth.png");
     let ld = Pass {
         kind: PassKind::LightDepth,
-        width: 3,
         height: 1,
-        data: PassData::F32 { channels: 1, data: vec![0.0, 0.5, f32::INFINITY] },
+        width: 4,
+        data: PassData::F32 { channels: 1, data: vec![0.01, 0.02, 0.015, 1.0] },
     };
     write_pass(&path, &ld).unwrap();
-    assert_eq!(gray_of(&read_image(&path).unwrap()), [0, 128, 255]);
+    // The drawn range 0.01..0.02 is stretched to 0..200; empty (1.0) is white.
+    assert_eq!(gray_of(&read_image(&path).unwrap()), [0, 200, 100, 255]);
     fs::remove_dir_all(dir).unwrap();
 }
 

@@ -300,7 +300,28 @@ fn make_view(pass: &Pass, channels: usize) -> View {
                 })
                 .collect(),
         ),
-        PassKind::LightDepth | PassKind::ObjectId => View::Gray(data.iter().map(|&v| to_u8(v)).collect()),
+        PassKind::LightDepth => {
+            // Depth from the light, as the lecture shows it: near casters dark,
+            // far ones light, stretched over the drawn range so a small scene under
+            // a far plane of 500 is not all black; empty texels (1) are white.
+            let drawn = data.iter().filter(|d| d.is_finite() && **d < 1.0);
+            let (lo, hi) = drawn.fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &d| (lo.min(d), hi.max(d)));
+            let range = hi - lo;
+            View::Gray(
+                data.iter()
+                    .map(|&d| {
+                        if !d.is_finite() || d >= 1.0 {
+                            255
+                        } else if range > 0.0 {
+                            (((d - lo) / range).clamp(0.0, 1.0) * 200.0 + 0.5) as u8
+                        } else {
+                            0
+                        }
+                    })
+                    .collect(),
+            )
+        }
+        PassKind::ObjectId => View::Gray(data.iter().map(|&v| to_u8(v)).collect()),
     }
 }
 
