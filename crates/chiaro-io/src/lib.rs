@@ -4,6 +4,7 @@ pub mod asset;
 pub mod gltf;
 pub mod hdr;
 pub mod image;
+pub mod mtl;
 pub mod obj;
 pub mod scene_file;
 

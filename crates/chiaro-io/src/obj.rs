@@ -15,7 +15,8 @@ pub struct ObjError {
     pub message: String,
 }
 
-/// Reads every object in an OBJ file into one mesh. `Mesh::uvs` is empty when
+/// Reads every object in an OBJ file into one mesh, ignoring its materials
+/// (see [`crate::mtl::load_obj_asset`] for those). `Mesh::uvs` is empty when
 /// any part of the file lacks texture coordinates (and then so are tangents).
 pub fn load_obj(path: &Path) -> Result<Mesh, ObjError> {
     let file = path.display().to_string();
@@ -24,8 +25,11 @@ pub fn load_obj(path: &Path) -> Result<Mesh, ObjError> {
         return Err(error(format!("cannot read OBJ file: {e}")));
     }
     let options = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
+    let bytes = std::fs::read(path).map_err(|e| error(format!("cannot read OBJ file: {e}")))?;
+    // Material libraries are not read here (nor their paths followed).
     let (models, _materials) =
-        tobj::load_obj(path, &options).map_err(|e| error(format!("not a usable OBJ file: {e}")))?;
+        tobj::load_obj_buf(&mut bytes.as_slice(), &options, |_| Err(tobj::LoadError::OpenFileFailed))
+            .map_err(|e| error(format!("not a usable OBJ file: {e}")))?;
     let mut mesh = Mesh::default();
     let mut all_uvs = true;
     let mut all_normals = true;
@@ -67,7 +71,7 @@ pub fn load_obj(path: &Path) -> Result<Mesh, ObjError> {
 }
 
 /// Area-weighted vertex normals for vertices whose normal is missing (zero).
-fn smooth_normals(mesh: &mut Mesh) {
+pub(crate) fn smooth_normals(mesh: &mut Mesh) {
     let mut sum = vec![Vec3::ZERO; mesh.positions.len()];
     for t in mesh.indices.chunks_exact(3) {
         let [a, b, c] = [t[0], t[1], t[2]].map(|i| mesh.positions[i as usize]);

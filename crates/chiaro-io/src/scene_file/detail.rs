@@ -1,10 +1,9 @@
 //! Scene-file keys for surface detail (normal and bump maps, tangents) and
-//! OBJ mesh geometry, resolved into the scene model.
+//! model-file mesh geometry, resolved into the scene model.
 
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use chiaro::Mesh;
 use chiaro::scene::Material;
 use chiaro::shade::normal_map::NormalMapType;
 use chiaro::tangent::TangentSource;
@@ -77,15 +76,17 @@ impl Resolver<'_> {
         Ok(())
     }
 
-    /// An OBJ mesh relative to the scene file, each file read once.
-    pub(super) fn obj_mesh(&mut self, path: &str, key: &str) -> Result<Arc<Mesh>, SceneError> {
+    /// A model file (glTF, or OBJ with its MTL) relative to the scene file,
+    /// each file read once.
+    pub(super) fn asset(&mut self, path: &str, key: &str) -> Result<Arc<crate::asset::Asset>, SceneError> {
         let full: PathBuf = self.base_dir.join(path);
-        if let Some(mesh) = self.meshes.get(&full) {
-            return Ok(mesh.clone());
+        if let Some(asset) = self.assets.get(&full) {
+            return Ok(asset.clone());
         }
-        let mesh = crate::obj::load_obj(&full).map_err(|e| self.error_at(path, format!("{key}: {e}")))?;
-        let mesh = Arc::new(mesh);
-        self.meshes.insert(full, mesh.clone());
-        Ok(mesh)
+        let asset =
+            crate::asset::load_asset(&full, &self.options).map_err(|e| self.error_at(path, format!("{key}: {e}")))?;
+        let asset = Arc::new(asset);
+        self.assets.insert(full, asset.clone());
+        Ok(asset)
     }
 }

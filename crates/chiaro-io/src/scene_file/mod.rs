@@ -119,7 +119,7 @@ pub fn parse_scene_with(
             SceneError { file: file.to_string(), line: Some(line_of_offset(text, offset)), message }
         })?,
     };
-    Resolver { text, file, base_dir, textures: HashMap::new(), meshes: HashMap::new(), options: *options }.scene(desc)
+    Resolver { text, file, base_dir, textures: HashMap::new(), assets: HashMap::new(), options: *options }.scene(desc)
 }
 
 /// Most triangles a scene file may instantiate (all objects together): bounds
@@ -239,7 +239,7 @@ struct Resolver<'a> {
     base_dir: &'a Path,
     textures: HashMap<(PathBuf, bool), Arc<Texture>>,
     options: crate::gltf::LoadOptions,
-    meshes: HashMap<PathBuf, Arc<chiaro::Mesh>>,
+    assets: HashMap<PathBuf, Arc<crate::asset::Asset>>,
 }
 
 impl Resolver<'_> {
@@ -292,16 +292,13 @@ impl Resolver<'_> {
                     materials.len() - 1
                 }),
             };
-            if let GeometryDesc::Mesh { path } = &o.geometry
-                && [".gltf", ".glb"].iter().any(|e| path.to_ascii_lowercase().ends_with(e))
-            {
+            if let GeometryDesc::Mesh { path } = &o.geometry {
                 let transform = Transform {
                     position: o.position.map_or(Vec3::ZERO, |v| v.0),
                     rotation: o.rotation.map_or(Vec3::ZERO, |v| v.0 * (std::f32::consts::PI / 180.0)),
                     scale: o.scale.map_or(Vec3::ONE, |v| v.0),
                 };
-                let asset = crate::asset::load_asset(&self.base_dir.join(path), &self.options)
-                    .map_err(|e| self.error_at(path, format!("objects[{i}] ('{name}').geometry: {e}")))?;
+                let asset = self.asset(path, &format!("objects[{i}] ('{name}').geometry"))?;
                 let explicit = o.material.is_some().then_some(material);
                 let mut scene = Scene { materials: std::mem::take(&mut materials), ..Scene::default() };
                 asset.add_to_scene(&mut scene, &name, transform, explicit);
@@ -333,7 +330,7 @@ impl Resolver<'_> {
                 Ok(())
             };
             let mesh = match &o.geometry {
-                GeometryDesc::Mesh { path } => self.obj_mesh(path, &format!("objects[{i}] ('{name}').geometry"))?,
+                GeometryDesc::Mesh { .. } => unreachable!("mesh geometry is placed as an asset above"),
                 geometry => {
                     let primitive = primitive(geometry);
                     primitive.validate().map_err(|e| at_geometry(format!("objects[{i}] ('{name}').geometry: {e}")))?;
