@@ -103,17 +103,38 @@ pub fn raster_tile(
 /// is only the depth test. Same coverage as [`for_each_covered_sample`] with the
 /// centre sample (checked by a test), several times faster.
 fn raster_spans(vis: &mut VisBuffer, x0: u32, y0: u32, t: &RasterTriangle, index: u32) {
-    let (tw, th) = (vis.width as i32, vis.height as i32);
+    let tw = vis.width;
+    let [za, zb, zc] = t.depth_plane;
+    for_each_span(t, (x0, y0, vis.width, vis.height), |py, first, last| {
+        let row = ((py - y0) * tw) as usize;
+        let (a, b) = (row + (first - x0) as usize, row + (last - x0) as usize);
+        let zy = zb * (py as f64 + 0.5) + zc;
+        let x = first as f64 + 0.5;
+        for (k, (d, id)) in vis.depth[a..=b].iter_mut().zip(&mut vis.id[a..=b]).enumerate() {
+            let z = (za * (x + k as f64) + zy).clamp(0.0, 1.0) as f32;
+            if z <= *d {
+                *d = z;
+                *id = index;
+            }
+        }
+    });
+}
+
+/// Calls `span(y, first_x, last_x)` for each row of the region (x0, y0, w, h)
+/// with the inclusive run of pixel centres the triangle covers under the
+/// top-left rule, solved per row from the integer edge functions. Shared by the
+/// colour pass's one-sample kernel and the shadow pass's depth-only kernel.
+#[inline(always)]
+pub fn for_each_span(t: &RasterTriangle, (x0, y0, w, h): (u32, u32, u32, u32), mut span: impl FnMut(u32, u32, u32)) {
     let min_x = t.min_x.max(x0 as i32);
-    let max_x = t.max_x.min(x0 as i32 + tw - 1);
+    let max_x = t.max_x.min((x0 + w) as i32 - 1);
     let min_y = t.min_y.max(y0 as i32);
-    let max_y = t.max_y.min(y0 as i32 + th - 1);
+    let max_y = t.max_y.min((y0 + h) as i32 - 1);
     if min_x > max_x || min_y > max_y {
         return;
     }
     let edges = [t.edge(0), t.edge(1), t.edge(2)];
     let half = SUBPIXEL_ONE / 2;
-    let [za, zb, zc] = t.depth_plane;
     let count = (max_x - min_x) as i64;
     for py in min_y..=max_y {
         let cy = py as i64 * SUBPIXEL_ONE + half;
@@ -130,20 +151,8 @@ fn raster_spans(vis: &mut VisBuffer, x0: u32, y0: u32, t: &RasterTriangle, index
                 hi = -1;
             }
         }
-        if lo > hi {
-            continue;
-        }
-        let row = ((py - y0 as i32) * tw + (min_x - x0 as i32)) as usize;
-        let zy = zb * (py as f64 + 0.5) + zc;
-        let depth = &mut vis.depth[row + lo as usize..=row + hi as usize];
-        let ids = &mut vis.id[row + lo as usize..=row + hi as usize];
-        let first = (min_x as i64 + lo) as f64 + 0.5;
-        for (k, (d, id)) in depth.iter_mut().zip(ids.iter_mut()).enumerate() {
-            let z = (za * (first + k as f64) + zy).clamp(0.0, 1.0) as f32;
-            if z <= *d {
-                *d = z;
-                *id = index;
-            }
+        if lo <= hi {
+            span(py as u32, (min_x as i64 + lo) as u32, (min_x as i64 + hi) as u32);
         }
     }
 }

@@ -8,7 +8,7 @@ use rayon::prelude::*;
 use crate::bin::{TILE_SIZE, bin_triangles};
 use crate::geometry::{ClipVertex, MAX_CLIPPED, clip_triangle};
 use crate::scene::Object;
-use crate::setup::{RasterTriangle, SUBPIXEL_ONE, Viewport, setup_triangle};
+use crate::setup::{RasterTriangle, Viewport, setup_triangle};
 use crate::shadow::camera::{ShadowView, ViewLens};
 use crate::shadow::map::ShadowMap;
 
@@ -121,44 +121,18 @@ fn linear_depth(view: &ShadowView) -> impl Fn(f32) -> f32 + use<> {
 /// The depth-only span kernel: per row the covered span comes straight from the
 /// three integer edge functions (top-left rule, pixel centres), then only the
 /// nearest window depth is kept. No ids, no samples, no shading.
-fn raster_depth(depth: &mut [f32], (x0, y0, tw, th): (u32, u32, u32, u32), t: &RasterTriangle) {
-    let min_x = t.min_x.max(x0 as i32);
-    let max_x = t.max_x.min((x0 + tw) as i32 - 1);
-    let min_y = t.min_y.max(y0 as i32);
-    let max_y = t.max_y.min((y0 + th) as i32 - 1);
-    if min_x > max_x || min_y > max_y {
-        return;
-    }
-    let edges = [t.edge(0), t.edge(1), t.edge(2)];
-    let half = SUBPIXEL_ONE / 2;
+fn raster_depth(depth: &mut [f32], region: (u32, u32, u32, u32), t: &RasterTriangle) {
+    let (x0, y0, tw, _) = region;
     let [za, zb, zc] = t.depth_plane;
-    let count = (max_x - min_x) as i64;
-    for py in min_y..=max_y {
-        let cy = py as i64 * SUBPIXEL_ONE + half;
-        let cx = min_x as i64 * SUBPIXEL_ONE + half;
-        let (mut lo, mut hi) = (0i64, count);
-        for &(a, b, c, bias) in &edges {
-            let e = a * cx + b * cy + c + bias;
-            let step = a * SUBPIXEL_ONE;
-            if step > 0 {
-                lo = lo.max(-(e.div_euclid(step)));
-            } else if step < 0 {
-                hi = hi.min(e.div_euclid(-step));
-            } else if e < 0 {
-                hi = -1;
-            }
-        }
-        if lo > hi {
-            continue;
-        }
-        let row = ((py - y0 as i32) as u32 * tw) as usize + (min_x - x0 as i32) as usize;
+    crate::raster::for_each_span(t, region, |py, first, last| {
+        let row = ((py - y0) * tw) as usize;
         let zy = zb * (py as f64 + 0.5) + zc;
-        let first = (min_x as i64 + lo) as f64 + 0.5;
-        for (k, d) in depth[row + lo as usize..=row + hi as usize].iter_mut().enumerate() {
-            let z = (za * (first + k as f64) + zy).clamp(0.0, 1.0) as f32;
+        let x = first as f64 + 0.5;
+        for (k, d) in depth[row + (first - x0) as usize..=row + (last - x0) as usize].iter_mut().enumerate() {
+            let z = (za * (x + k as f64) + zy).clamp(0.0, 1.0) as f32;
             if z < *d {
                 *d = z;
             }
         }
-    }
+    });
 }
