@@ -17,6 +17,8 @@ pub struct VertexBuffer {
     pub world: Vec<Vec3>,
     pub normal: Vec<Vec3>,
     pub uv: Vec<Vec2>,
+    /// Second uv set, empty when no object has one (else the first set where one lacks it).
+    pub uv1: Vec<Vec2>,
     /// Vertex colours, empty when no object has any (else 1 where one lacks them).
     pub color: Vec<Vec4>,
     /// World-space tangents with handedness in w (see [`transform_tangent`]);
@@ -55,9 +57,13 @@ pub fn transform_scene(
         world: Vec<Vec3>,
         normal: Vec<Vec3>,
         uv: Vec<Vec2>,
+        uv1: Vec<Vec2>,
+        color: Vec<Vec4>,
         tangent: Vec<Vec4>,
         indices: Vec<u32>,
     }
+    let any_uv1 = objects.iter().any(|o| o.visible && !o.mesh.uvs1.is_empty());
+    let any_colors = objects.iter().any(|o| o.visible && !o.mesh.colors.is_empty());
     let parts: Vec<Option<Part>> = objects
         .par_iter()
         .map(|object| {
@@ -83,12 +89,21 @@ pub fn transform_scene(
             let model3 = Mat3::from_mat4(model);
             let mut tangent: Vec<Vec4> = mesh.tangents.iter().map(|&t| transform_tangent(model3, t)).collect();
             tangent.resize(mesh.positions.len(), Vec4::ZERO);
-            Some(Part { clip, world, normal, uv, tangent, indices: mesh.indices.clone() })
+            let uv1 = match (any_uv1, mesh.uvs1.len() == mesh.positions.len()) {
+                (false, _) => Vec::new(),
+                (true, true) => mesh.uvs1.clone(),
+                (true, false) => uv.clone(),
+            };
+            // Colours from the prepared mesh: MikkTSpace may have split vertices.
+            let mut color = Vec::new();
+            if any_colors {
+                crate::alpha::extend_colors(&mut color, &mesh);
+            }
+            Some(Part { clip, world, normal, uv, uv1, color, tangent, indices: mesh.indices.clone() })
         })
         .collect();
 
     let mut vb = VertexBuffer::default();
-    let any_colors = objects.iter().any(|o| o.visible && !o.mesh.colors.is_empty());
     let mut triangles = Vec::new();
     for (index, part) in parts.into_iter().enumerate() {
         let Some(part) = part else { continue };
@@ -97,9 +112,8 @@ pub fn transform_scene(
         vb.world.extend(part.world);
         vb.normal.extend(part.normal);
         vb.uv.extend(part.uv);
-        if any_colors {
-            crate::alpha::extend_colors(&mut vb.color, &objects[index].mesh);
-        }
+        vb.uv1.extend(part.uv1);
+        vb.color.extend(part.color);
         vb.tangent.extend(part.tangent);
         // A mirroring transform (negative determinant) reverses the winding on
         // screen; swapping two indices restores it, as three.js's frontFaceCW does.

@@ -11,6 +11,9 @@ pub struct Mesh {
     pub normals: Vec<Vec3>,
     /// First uv set, one per position; (0,0) is the image's bottom-left.
     pub uvs: Vec<Vec2>,
+    /// Optional second uv set (glTF `TEXCOORD_1`), one per position, read by
+    /// maps whose channel is 1 (the AO map); empty = none (the first set is used).
+    pub uvs1: Vec<Vec2>,
     /// Three indices per triangle.
     pub indices: Vec<u32>,
     /// Optional linear RGBA vertex colours (glTF `COLOR_0`), one per position,

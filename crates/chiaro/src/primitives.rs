@@ -111,6 +111,7 @@ impl Builder {
                 positions: Vec::with_capacity(vertices),
                 normals: Vec::with_capacity(vertices),
                 uvs: Vec::with_capacity(vertices),
+                uvs1: Vec::new(),
                 indices: Vec::with_capacity(indices),
                 tangents: Vec::new(),
                 colors: Vec::new(),

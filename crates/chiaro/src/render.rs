@@ -120,6 +120,13 @@ pub fn validate(scene: &Scene) -> Result<(), RenderError> {
                 m.uvs.len()
             )));
         }
+        if !m.uvs1.is_empty() && m.uvs1.len() != m.positions.len() {
+            return Err(invalid(format!(
+                "mesh has {} positions but {} second-set uvs (none, or one per vertex)",
+                m.positions.len(),
+                m.uvs1.len()
+            )));
+        }
         if !m.tangents.is_empty() && m.tangents.len() != m.positions.len() {
             return Err(invalid(format!(
                 "mesh has {} positions but {} tangents (none, or one per vertex)",

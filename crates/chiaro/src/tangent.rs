@@ -79,7 +79,8 @@ impl mikktspace::Geometry for Corners<'_> {
 /// Returns `mesh` with MikkTSpace tangents (Mikkelsen 2008, the reference
 /// implementation via the `mikktspace` crate). MikkTSpace works per triangle
 /// corner; where corners sharing a vertex get different tangents (uv seams,
-/// mirrored uvs) the vertex is split, so the result may have more vertices.
+/// mirrored uvs) the vertex is split, so the result may have more vertices;
+/// the second uv set and vertex colours are carried along.
 pub fn with_mikktspace(mesh: &Mesh) -> Result<Mesh, TangentError> {
     if !mesh.has_uvs() {
         return Err(TangentError::NoUvs);
@@ -101,6 +102,12 @@ pub fn with_mikktspace(mesh: &Mesh) -> Result<Mesh, TangentError> {
             out.positions.push(mesh.positions[i]);
             out.normals.push(mesh.normals[i]);
             out.uvs.push(mesh.uvs[i]);
+            if let Some(&uv1) = mesh.uvs1.get(i) {
+                out.uvs1.push(uv1);
+            }
+            if let Some(&c) = mesh.colors.get(i) {
+                out.colors.push(c);
+            }
             out.tangents.push(Vec4::from_array(t));
             out.positions.len() as u32 - 1
         });

@@ -53,11 +53,25 @@ impl Loader<'_> {
         transform: Option<gltf::texture::TextureTransform>,
         space: ColorSpace,
     ) -> Result<Option<TextureMap>, AssetError> {
-        let set = transform.as_ref().and_then(|t| t.tex_coord()).unwrap_or(tex_coord);
-        if set != 0 {
-            // Only the first uv set is carried through the pipeline.
+        Ok(self.map_on_set(texture, tex_coord, transform, space, 0)?.map(|(m, _)| m))
+    }
+
+    /// [`Self::map`] for a slot that can read uv sets up to `max_set`; returns
+    /// the map with the set it reads (sets past `max_set` fall back to 0).
+    fn map_on_set(
+        &mut self,
+        texture: gltf::Texture,
+        tex_coord: u32,
+        transform: Option<gltf::texture::TextureTransform>,
+        space: ColorSpace,
+        max_set: u32,
+    ) -> Result<Option<(TextureMap, u32)>, AssetError> {
+        let mut set = transform.as_ref().and_then(|t| t.tex_coord()).unwrap_or(tex_coord);
+        if set > max_set {
+            // Only the AO map reads the second uv set; the others read the first.
             self.warnings
                 .push(format!("textures[{}] uses TEXCOORD_{set}; TEXCOORD_0 is used instead", texture.index()));
+            set = 0;
         }
         let image = self.texture(texture.clone(), space)?;
         let s = texture.sampler();
@@ -87,7 +101,7 @@ impl Loader<'_> {
         };
         let transform =
             transform.map_or(UvTransform::default(), |t| gltf_uv_transform(t.offset(), t.rotation(), t.scale()));
-        Ok(Some(TextureMap { texture: image, sampler, transform }))
+        Ok(Some((TextureMap { texture: image, sampler, transform }, set)))
     }
 
     pub(super) fn material(&mut self, m: gltf::Material) -> Result<Material, AssetError> {
@@ -102,7 +116,9 @@ impl Loader<'_> {
             None => None,
         };
         let ao = match m.occlusion_texture() {
-            Some(o) => self.map(o.texture(), o.tex_coord(), None, ColorSpace::Linear)?.map(|t| (t, o.strength())),
+            Some(o) => self
+                .map_on_set(o.texture(), o.tex_coord(), None, ColorSpace::Linear, 1)?
+                .map(|(t, set)| (t, o.strength(), set)),
             None => None,
         };
         let emissive_map = match m.emissive_texture() {
@@ -130,15 +146,16 @@ impl Loader<'_> {
             alpha_mode,
             normal_scale: Vec2::splat(normal.as_ref().map_or(1.0, |n| n.1)),
             normal_map: normal.map(|n| n.0),
-            // glTF specifies MikkTSpace tangents; they are generated from the
-            // v-flipped uvs, so the map's green stays "up" in Chiaro's uv space.
-            tangents: chiaro::tangent::TangentSource::MikkTSpace,
+            // The file's TANGENT, else MikkTSpace tangents made at load (see
+            // `Loader::primitive`): either way the mesh carries them.
+            tangents: chiaro::tangent::TangentSource::Mesh,
             standard: StandardParams {
                 metalness: pbr.metallic_factor(),
                 roughness: pbr.roughness_factor(),
                 metalness_map: metal_rough.clone(),
                 roughness_map: metal_rough,
                 ao_map_intensity: ao.as_ref().map_or(1.0, |a| a.1),
+                ao_map_channel: ao.as_ref().map_or(0, |a| a.2),
                 ao_map: ao.map(|a| a.0),
                 emissive_intensity: m.emissive_strength().unwrap_or(1.0),
                 ..StandardParams::default()

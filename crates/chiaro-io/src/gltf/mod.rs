@@ -196,7 +196,7 @@ impl Loader<'_> {
     }
 
     /// One primitive baked into world space, or None for points and lines.
-    fn primitive(&self, prim: &gltf::Primitive, world: Mat4) -> Result<Option<Mesh>, String> {
+    fn primitive(&mut self, prim: &gltf::Primitive, world: Mat4) -> Result<Option<Mesh>, String> {
         use gltf::mesh::Mode;
         let mode = prim.mode();
         if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
@@ -229,6 +229,26 @@ impl Loader<'_> {
                 v
             }
             None => vec![Vec2::ZERO; n],
+        };
+        let uvs1 = match attr(gltf::Semantic::TexCoords(1)) {
+            Some(a) => {
+                let v: Vec<Vec2> = accessor::read_f32::<2>(&a, self.buffers)?
+                    .into_iter()
+                    .map(|[u, v]| Vec2::new(u, 1.0 - v))
+                    .collect();
+                check_count("TEXCOORD_1", v.len())?;
+                v
+            }
+            None => Vec::new(),
+        };
+        let tangents = match attr(gltf::Semantic::Tangents) {
+            Some(a) => {
+                let v: Vec<Vec4> =
+                    accessor::read_f32::<4>(&a, self.buffers)?.into_iter().map(Vec4::from_array).collect();
+                check_count("TANGENT", v.len())?;
+                Some(v)
+            }
+            None => None,
         };
         let colors = match attr(gltf::Semantic::Colors(0)) {
             Some(a) => {
@@ -272,6 +292,7 @@ impl Loader<'_> {
         let mut mesh = Mesh {
             positions: positions.iter().map(|&p| world.transform_point3(p)).collect(),
             uvs,
+            uvs1,
             indices,
             colors,
             ..Mesh::default()
@@ -281,12 +302,37 @@ impl Loader<'_> {
                 t.swap(1, 2);
             }
         }
+        let has_normals = normals.is_some();
         match normals {
             Some(ns) => mesh.normals = ns.iter().map(|&v| (normal_matrix * v).normalize_or(Vec3::Y)).collect(),
             None => flat_normals(&mut mesh),
         }
+        // The spec ignores TANGENT where NORMAL is missing (flat normals instead).
+        if let Some(ts) = tangents.filter(|_| has_normals) {
+            mesh.tangents = ts.iter().map(|&t| file_tangent(Mat3::from_mat4(world), t)).collect();
+        } else if prim.material().normal_texture().is_some() && mesh.has_uvs() {
+            // glTF asks for MikkTSpace where the file has no tangents. Generated
+            // here from the v-flipped uvs (the map's green is "up" = +v), so
+            // they land in the same convention as the file's own.
+            match chiaro::tangent::with_mikktspace(&mesh) {
+                Ok(m) => mesh = m,
+                Err(e) => self.warnings.push(format!("no MikkTSpace tangents ({e}); the derivative frame is used")),
+            }
+        }
         Ok(Some(mesh))
     }
+}
+
+/// A file TANGENT to Chiaro's convention, baked into world space. glTF's
+/// bitangent cross(N, T)·w is the normal map's +Y, "up" in the image, i.e.
+/// towards decreasing glTF v; after the v flip at load that is increasing v,
+/// which is what Chiaro's B = w·cross(N, T) means, so w keeps its sign there.
+/// A mirroring world transform (negative determinant) does negate it, as it
+/// reverses cross(N, T) relative to the mapped bitangent.
+fn file_tangent(model: Mat3, t: Vec4) -> Vec4 {
+    let xyz = (model * t.truncate()).normalize_or_zero();
+    let w = if t.w < 0.0 { -1.0 } else { 1.0 };
+    xyz.extend(if model.determinant() < 0.0 { -w } else { w })
 }
 
 /// Splits vertices per triangle and gives each the face normal (glTF: flat
@@ -303,6 +349,9 @@ fn flat_normals(mesh: &mut Mesh) {
             out.positions.push(mesh.positions[i]);
             out.normals.push(n);
             out.uvs.push(mesh.uvs[i]);
+            if let Some(&uv1) = mesh.uvs1.get(i) {
+                out.uvs1.push(uv1);
+            }
             if has_colors {
                 out.colors.push(mesh.colors[i]);
             }

@@ -498,6 +498,7 @@ impl Resolver<'_> {
             roughness_map: data(self, &m.roughness_map, "roughness_map")?,
             ao_map: data(self, &m.ao_map, "ao_map")?,
             ao_map_intensity: m.ao_map_intensity,
+            ao_map_channel: 0,
             emissive_intensity: m.emissive_intensity,
             env_map_intensity: m.env_map_intensity,
         };

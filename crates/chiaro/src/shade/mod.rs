@@ -103,8 +103,15 @@ impl ShadeContext<'_> {
         if let Some(map) = &material.emissive_map {
             emissive *= map.sample(uv, duv_dx, duv_dy).truncate();
         }
-        let standard = (material.kind == MaterialKind::Standard)
-            .then(|| standard::Surface::new(&material.standard, diffuse, uv, duv_dx, duv_dy));
+        let standard = (material.kind == MaterialKind::Standard).then(|| {
+            // The AO map may read the second uv set (falls back to the first).
+            let ao_uv = if material.standard.ao_map_channel == 1 && !vb.uv1.is_empty() {
+                b.interpolate([vb.uv1[i0], vb.uv1[i1], vb.uv1[i2]])
+            } else {
+                (uv, duv_dx, duv_dy)
+            };
+            standard::Surface::new(&material.standard, diffuse, uv, duv_dx, duv_dy, ao_uv)
+        });
         let color = match material.kind {
             MaterialKind::Basic => diffuse,
             MaterialKind::Lambert | MaterialKind::Phong | MaterialKind::Standard => {

@@ -24,6 +24,9 @@ pub struct StandardParams {
     /// Ambient occlusion from the red channel; darkens indirect light only.
     pub ao_map: Option<TextureMap>,
     pub ao_map_intensity: f32,
+    /// The uv set the AO map reads: 0 = `Mesh::uvs`, 1 = `Mesh::uvs1` (three.js
+    /// `Texture.channel`; glTF occlusion textures often use `TEXCOORD_1`).
+    pub ao_map_channel: u32,
     /// Multiplies `emissive` (three.js `emissiveIntensity`).
     pub emissive_intensity: f32,
     /// Multiplies environment light (three.js `envMapIntensity`).
@@ -39,6 +42,7 @@ impl Default for StandardParams {
             roughness_map: None,
             ao_map: None,
             ao_map_intensity: 1.0,
+            ao_map_channel: 0,
             emissive_intensity: 1.0,
             env_map_intensity: 1.0,
         }
@@ -59,8 +63,16 @@ pub struct Surface {
 }
 
 impl Surface {
-    /// Reads the maps and builds the surface from a base colour.
-    pub fn new(params: &StandardParams, base: Vec3, uv: Vec2, duv_dx: Vec2, duv_dy: Vec2) -> Surface {
+    /// Reads the maps and builds the surface from a base colour. `ao_uv` is the
+    /// uv (and its screen derivatives) of the AO map's uv set.
+    pub fn new(
+        params: &StandardParams,
+        base: Vec3,
+        uv: Vec2,
+        duv_dx: Vec2,
+        duv_dy: Vec2,
+        ao_uv: (Vec2, Vec2, Vec2),
+    ) -> Surface {
         let mut metalness = params.metalness;
         let mut roughness = params.roughness;
         if let Some(map) = &params.metalness_map {
@@ -70,7 +82,7 @@ impl Surface {
             roughness *= map.sample(uv, duv_dx, duv_dy).y;
         }
         let ao = match &params.ao_map {
-            Some(map) => (map.sample(uv, duv_dx, duv_dy).x - 1.0) * params.ao_map_intensity + 1.0,
+            Some(map) => (map.sample(ao_uv.0, ao_uv.1, ao_uv.2).x - 1.0) * params.ao_map_intensity + 1.0,
             None => 1.0,
         };
         Surface::from_factors(base, metalness, roughness, ao)
