@@ -7,6 +7,10 @@
 //! - uv v is flipped at load (glTF's origin is the image's top-left, Chiaro's
 //!   the bottom-left) and KHR_texture_transform converted accordingly.
 //! - Missing normals become flat normals, as the spec asks.
+//! - Tangents: the file's TANGENT when present (see `file_tangent` for its
+//!   handedness under the v flip), else MikkTSpace made here for primitives
+//!   whose material has a normal map. TEXCOORD_1 becomes `Mesh::uvs1`, read
+//!   by occlusion textures with `texCoord: 1`.
 //! - Buffers are read here, not by the `gltf` crate: URIs stay inside the
 //!   asset's folder unless allowed, declared sizes are checked against real
 //!   ones, and every accessor range is checked before it is read.
