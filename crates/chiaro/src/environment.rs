@@ -237,30 +237,34 @@ fn prefilter(src: &Equirect, roughness: f32, out_w: u32) -> Equirect {
         .map(|(x, y)| (src.direction(x, y), src.texels[(y * src.width + x) as usize], src.solid_angle(y)))
         .collect();
     let out = Equirect { width: out_w, height: out_h, texels: Vec::new() };
-    let mut texels = Vec::with_capacity((out_w * out_h) as usize);
-    for y in 0..out_h {
-        for x in 0..out_w {
-            let r = out.direction(x, y);
-            let mut sum = Vec3::ZERO;
-            let mut wsum = 0.0;
-            for &(l, radiance, dw) in &dirs {
-                let nl = r.dot(l);
-                if nl <= 0.0 {
-                    continue;
-                }
-                let h = (r + l).normalize();
-                let nh = r.dot(h);
-                let denom = nh * nh * (a2 - 1.0) + 1.0;
-                let d = a2 / (PI * denom * denom);
-                // The pdf of l for a GGX half-vector sample is D·NH / (4 VH) with VH = NH here.
-                let w = d * nl * dw;
-                sum += radiance * w;
-                wsum += w;
-            }
-            texels.push(if wsum > 0.0 { sum / wsum } else { src.sample(r) });
+    // Each output texel is independent: rows in parallel, collected in order.
+    use rayon::prelude::*;
+    let rows: Vec<Vec<Vec3>> = (0..out_h)
+        .into_par_iter()
+        .map(|y| (0..out_w).map(|x| prefiltered_texel(src, &dirs, out.direction(x, y), a2)).collect())
+        .collect();
+    Equirect { width: out_w, height: out_h, texels: rows.concat() }
+}
+
+/// One GGX-weighted average of the source radiance around direction `r`.
+fn prefiltered_texel(src: &Equirect, dirs: &[(Vec3, Vec3, f32)], r: Vec3, a2: f32) -> Vec3 {
+    let mut sum = Vec3::ZERO;
+    let mut wsum = 0.0;
+    for &(l, radiance, dw) in dirs {
+        let nl = r.dot(l);
+        if nl <= 0.0 {
+            continue;
         }
+        let h = (r + l).normalize();
+        let nh = r.dot(h);
+        let denom = nh * nh * (a2 - 1.0) + 1.0;
+        let d = a2 / (PI * denom * denom);
+        // The pdf of l for a GGX half-vector sample is D·NH / (4 VH) with VH = NH here.
+        let w = d * nl * dw;
+        sum += radiance * w;
+        wsum += w;
     }
-    Equirect { width: out_w, height: out_h, texels }
+    if wsum > 0.0 { sum / wsum } else { src.sample(r) }
 }
 
 #[cfg(test)]
