@@ -149,7 +149,13 @@ pub fn asset_scene(args: &RenderArgs) -> Result<Scene> {
         let light = |kind, intensity, position| Light::new(kind, Vec3::ONE, intensity, position);
         let k = center + Vec3::new(1.0, 2.0, 2.5).normalize() * radius * 4.0;
         let f = center + Vec3::new(-2.0, 0.5, 1.0).normalize() * radius * 4.0;
-        scene.lights.push(light(LightKind::Directional { target: center }, 2.0, k));
+        // The key light casts, with its frustum fitted to the asset (and ground).
+        let mut key = light(LightKind::Directional { target: center }, 2.0, k);
+        key.cast_shadow = true;
+        key.shadow.auto_fit = true;
+        key.shadow.map_size = 2048;
+        scene.lights.push(key);
+        scene.renderer.shadow_map.enabled = true;
         scene.lights.push(light(LightKind::Directional { target: center }, 0.6, f));
         scene.lights.push(light(LightKind::Hemisphere { ground_color: Vec3::splat(0.25) }, 0.6, Vec3::Y));
     } else {

@@ -328,3 +328,22 @@ position = [1, 2, 3]
     let s = img.pixel(67, 32);
     assert!(s[0] > s[2], "gold sphere reflects its base colour: {s:?}");
 }
+
+#[test]
+fn default_rig_casts_a_shadow_onto_the_ground_catcher() {
+    // Seen from above, the key light's shadow of the box lands on the --ground
+    // plane: the shadow pass (the key light is the one casting light) has
+    // shadowed pixels, and --no-shadows takes them away.
+    let count_shadowed = |extra: &[&str], name: &str| {
+        let mask = tmp(name);
+        let aov = format!("shadow={}", mask.display());
+        let mut args = vec!["--ground", "--view", "top", "--aov", aov.as_str()];
+        args.extend_from_slice(extra);
+        render("BoxTextured/BoxTextured.glb", &format!("{name}.png"), &args);
+        let m = read_image(&mask).unwrap();
+        m.pixels.chunks(4).filter(|p| p[0] < 64).count()
+    };
+    let shadowed = count_shadowed(&[], "rig-shadow.png");
+    assert!(shadowed > 2000, "only {shadowed} shadowed pixels under the default rig");
+    assert_eq!(count_shadowed(&["--no-shadows"], "rig-no-shadow.png"), 0);
+}
