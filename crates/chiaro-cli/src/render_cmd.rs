@@ -232,7 +232,11 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         crate::asset_cmd::asset_scene(args)?
     } else {
         let options = chiaro_io::gltf::LoadOptions { allow_outside_paths: args.asset.allow_outside_paths };
-        let mut scene = chiaro_io::load_scene_with(&args.scene, &options)?;
+        let loaded = chiaro_io::load_scene_reporting(&args.scene, &options)?;
+        for w in &loaded.warnings {
+            eprintln!("warning: {w}");
+        }
+        let mut scene = loaded.scene;
         let base = args.scene.parent().unwrap_or(Path::new("."));
         crate::asset_cmd::apply_lighting_overrides(&mut scene, &args.asset, base)?;
         scene

@@ -8,4 +8,7 @@ pub mod mtl;
 pub mod obj;
 pub mod scene_file;
 
-pub use scene_file::{SceneError, SceneFormat, load_scene, load_scene_with, parse_scene, parse_scene_with};
+pub use scene_file::{
+    LoadedScene, SceneError, SceneFormat, load_scene, load_scene_reporting, load_scene_with, parse_scene,
+    parse_scene_with,
+};

@@ -245,3 +245,22 @@ fn paths_escaping_the_folder_are_refused_unless_allowed() {
         assert!(err.contains(why) && err.contains("line 2"), "{err}");
     }
 }
+
+#[test]
+fn scene_files_report_an_objs_missing_mtl_as_a_located_warning() {
+    let dir = std::env::temp_dir().join(format!("chiaro-mtl-warn-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("t.obj"), "mtllib missing.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let scene = dir.join("s.toml");
+    std::fs::write(
+        &scene,
+        "[camera]\nposition = [0, 0, 3]\n[[objects]]\ngeometry = { type = \"mesh\", path = \"t.obj\" }\n",
+    )
+    .unwrap();
+    let loaded = chiaro_io::load_scene_reporting(&scene, &Default::default()).unwrap();
+    assert_eq!(loaded.warnings.len(), 1, "{:?}", loaded.warnings);
+    let w = &loaded.warnings[0];
+    assert!(w.contains("s.toml:4:") && w.contains("missing.mtl"), "{w}");
+    assert_eq!(loaded.scene.objects.len(), 1);
+    std::fs::remove_dir_all(dir).unwrap();
+}

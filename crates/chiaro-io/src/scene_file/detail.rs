@@ -85,6 +85,10 @@ impl Resolver<'_> {
         }
         let asset =
             crate::asset::load_asset(&full, &self.options).map_err(|e| self.error_at(path, format!("{key}: {e}")))?;
+        for w in &asset.warnings {
+            let at = self.error_at(path, format!("{key}: {path}: {w}"));
+            self.warnings.push(at.to_string());
+        }
         let asset = Arc::new(asset);
         self.assets.insert(full, asset.clone());
         Ok(asset)

@@ -71,8 +71,21 @@ pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
     load_scene_with(path, &crate::gltf::LoadOptions::default())
 }
 
-/// [`load_scene`] with options for the assets the scene places.
+/// [`load_scene`] with options for the assets the scene places. Warnings (e.g.
+/// an OBJ's missing `.mtl`) are dropped; [`load_scene_reporting`] returns them.
 pub fn load_scene_with(path: &Path, options: &crate::gltf::LoadOptions) -> Result<Scene, SceneError> {
+    load_scene_reporting(path, options).map(|loaded| loaded.scene)
+}
+
+/// A loaded scene and what its loading warned about, each warning located as
+/// `file:line: message`.
+pub struct LoadedScene {
+    pub scene: Scene,
+    pub warnings: Vec<String>,
+}
+
+/// [`load_scene_with`], also returning the warnings of the assets it placed.
+pub fn load_scene_reporting(path: &Path, options: &crate::gltf::LoadOptions) -> Result<LoadedScene, SceneError> {
     let file = path.display().to_string();
     let error = |message: String| SceneError { file: file.clone(), line: None, message };
     let meta = std::fs::metadata(path).map_err(|e| error(format!("cannot read scene file: {e}")))?;
@@ -81,7 +94,7 @@ pub fn load_scene_with(path: &Path, options: &crate::gltf::LoadOptions) -> Resul
     }
     let text = std::fs::read_to_string(path).map_err(|e| error(format!("cannot read scene file: {e}")))?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    parse_scene_with(&text, SceneFormat::from_path(path), &base, &file, options)
+    parse_scene_reporting(&text, SceneFormat::from_path(path), &base, &file, options)
 }
 
 /// Parses scene text. `base_dir` resolves texture paths; `file` names the source in errors.
@@ -97,6 +110,16 @@ pub fn parse_scene_with(
     file: &str,
     options: &crate::gltf::LoadOptions,
 ) -> Result<Scene, SceneError> {
+    parse_scene_reporting(text, format, base_dir, file, options).map(|loaded| loaded.scene)
+}
+
+fn parse_scene_reporting(
+    text: &str,
+    format: SceneFormat,
+    base_dir: &Path,
+    file: &str,
+    options: &crate::gltf::LoadOptions,
+) -> Result<LoadedScene, SceneError> {
     let desc: SceneFile = match format {
         SceneFormat::Toml => toml::from_str(text).map_err(|e| {
             let message = e.message().trim().to_string();
@@ -119,7 +142,17 @@ pub fn parse_scene_with(
             SceneError { file: file.to_string(), line: Some(line_of_offset(text, offset)), message }
         })?,
     };
-    Resolver { text, file, base_dir, textures: HashMap::new(), assets: HashMap::new(), options: *options }.scene(desc)
+    let mut resolver = Resolver {
+        text,
+        file,
+        base_dir,
+        textures: HashMap::new(),
+        assets: HashMap::new(),
+        options: *options,
+        warnings: Vec::new(),
+    };
+    let scene = resolver.scene(desc)?;
+    Ok(LoadedScene { scene, warnings: resolver.warnings })
 }
 
 /// Most triangles a scene file may instantiate (all objects together): bounds
@@ -240,6 +273,7 @@ struct Resolver<'a> {
     textures: HashMap<(PathBuf, bool), Arc<Texture>>,
     options: crate::gltf::LoadOptions,
     assets: HashMap<PathBuf, Arc<crate::asset::Asset>>,
+    warnings: Vec<String>,
 }
 
 impl Resolver<'_> {
@@ -257,7 +291,7 @@ impl Resolver<'_> {
         SceneError { file: self.file.to_string(), line, message }
     }
 
-    fn scene(mut self, desc: SceneFile) -> Result<Scene, SceneError> {
+    fn scene(&mut self, desc: SceneFile) -> Result<Scene, SceneError> {
         let renderer = self.renderer(&desc.renderer)?;
         let camera = self.camera(&desc.camera)?;
         let mut materials = Vec::new();
