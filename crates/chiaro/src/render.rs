@@ -71,13 +71,16 @@ pub struct Frame {
 impl Frame {
     /// The colour image as 8-bit sRGB RGB, three.js's output encoding.
     pub fn to_srgb8(&self) -> Vec<u8> {
-        let mut out = Vec::with_capacity(self.color.len() * 3);
+        use crate::color::linear_to_srgb8 as encode;
         let tone = self.tone_mapping != crate::tonemap::ToneMapping::None || self.exposure != 1.0;
-        for &c in &self.color {
-            let c = if tone { self.tone_mapping.apply(c, self.exposure) } else { c };
-            use crate::color::linear_to_srgb8 as encode;
-            out.extend_from_slice(&[encode(c.x), encode(c.y), encode(c.z)]);
-        }
+        let mut out = vec![0u8; self.color.len() * 3];
+        // Each pixel is encoded on its own, so chunks in parallel give the same bytes.
+        out.par_chunks_mut(3 * 4096).zip(self.color.par_chunks(4096)).for_each(|(bytes, colors)| {
+            for (b, &c) in bytes.chunks_exact_mut(3).zip(colors) {
+                let c = if tone { self.tone_mapping.apply(c, self.exposure) } else { c };
+                b.copy_from_slice(&[encode(c.x), encode(c.y), encode(c.z)]);
+            }
+        });
         out
     }
 }
