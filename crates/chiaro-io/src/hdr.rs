@@ -16,6 +16,8 @@ pub struct HdrError {
 
 /// Largest side accepted (equirect maps of 16k x 8k are the practical top).
 pub const MAX_SIDE: usize = 16384;
+/// Largest pixel count accepted, as for other images (a 16k x 4k map; 800 MiB as f32 RGB).
+pub const MAX_PIXELS: usize = 1 << 26;
 
 pub fn read_hdr(path: &Path) -> Result<Equirect, HdrError> {
     let file = path.display().to_string();
@@ -67,7 +69,17 @@ pub fn decode_hdr(bytes: &[u8]) -> Result<Equirect, String> {
     if width == 0 || height == 0 || width > MAX_SIDE || height > MAX_SIDE {
         return Err(format!("image is {width}x{height}; each side must be 1..={MAX_SIDE}"));
     }
+    if width * height > MAX_PIXELS {
+        return Err(format!("image is {width}x{height}; the limit is {MAX_PIXELS} pixels"));
+    }
     let data = &bytes[pos..];
+    // Even run-length data needs a 4-byte header and at least 2 bytes per 127
+    // texels of each channel per scanline: refuse files too short for their
+    // header's size before reserving memory for it.
+    let least = height * (4 + 8 * width.div_ceil(127));
+    if width >= 8 && data.len() < least.min(height * width * 4) {
+        return Err(format!("truncated: {width}x{height} needs at least {least} bytes of pixel data"));
+    }
     let mut texels = Vec::with_capacity(width * height);
     let mut at = 0;
     let mut scan = vec![[0u8; 4]; width];

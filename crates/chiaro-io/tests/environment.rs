@@ -115,6 +115,18 @@ fn hdr_reader_decodes_flat_and_run_length_files() {
     // A run past the end of the line is an error, not a panic.
     let mut bad = header(width, 1);
     bad.extend_from_slice(&[2, 2, 0, width as u8, 128 + 30, 1]);
+    bad.extend_from_slice(&[0; 16]); // long enough to pass the size precheck
+    std::fs::write(dir.join("bad.hdr"), &bad).unwrap();
+    assert!(read_hdr(&dir.join("bad.hdr")).unwrap_err().to_string().contains("overflows"));
+
+    // A header far larger than its data is refused before anything is reserved.
+    let mut short = header(4096, 2048);
+    short.extend_from_slice(&[0; 64]);
+    std::fs::write(dir.join("short.hdr"), &short).unwrap();
+    assert!(read_hdr(&dir.join("short.hdr")).unwrap_err().to_string().contains("truncated"));
+    let huge = header(16384, 16384);
+    std::fs::write(dir.join("huge.hdr"), &huge).unwrap();
+    assert!(read_hdr(&dir.join("huge.hdr")).unwrap_err().to_string().contains("limit"));
     std::fs::write(dir.join("bad.hdr"), &bad).unwrap();
     assert!(read_hdr(&dir.join("bad.hdr")).unwrap_err().to_string().contains("overflows"));
 }

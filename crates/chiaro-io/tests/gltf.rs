@@ -190,3 +190,34 @@ fn white_rough_dielectric_head_on_is_close_to_lambert() {
     let lambert = 1.0 / std::f32::consts::PI;
     assert!(c > lambert && c < lambert * 1.02, "{c}");
 }
+
+#[test]
+fn a_node_graph_that_is_not_a_tree_is_refused_at_once() {
+    // 40 nodes, each listing the next one twice: walked as a tree that is 2^40
+    // paths; glTF requires one parent per node, so it is an error, found quickly.
+    let nodes: Vec<String> = (0..40)
+        .map(|i| if i < 39 { format!("{{\"children\": [{0}, {0}]}}", i + 1) } else { "{\"mesh\": 0}".to_string() })
+        .collect();
+    let text = format!(
+        concat!(
+            "{{\"asset\": {{\"version\": \"2.0\"}}, \"buffers\": [{{\"byteLength\": 36, \"uri\": ",
+            "\"data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA\"}}], ",
+            "\"bufferViews\": [{{\"buffer\": 0, \"byteLength\": 36}}], \"accessors\": [{{\"bufferView\": 0, ",
+            "\"componentType\": 5126, \"count\": 3, \"type\": \"VEC3\", \"min\": [0, 0, 0], \"max\": [1, 1, 0]}}], ",
+            "\"meshes\": [{{\"primitives\": [{{\"attributes\": {{\"POSITION\": 0}}}}]}}], \"nodes\": [{}], ",
+            "\"scenes\": [{{\"nodes\": [0]}}]}}"
+        ),
+        nodes.join(", ")
+    );
+    let dir = std::env::temp_dir().join(format!("chiaro-dag-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("dag.gltf");
+    std::fs::write(&path, text).unwrap();
+    let start = std::time::Instant::now();
+    let Err(err) = load_gltf(&path, &LoadOptions::default()) else {
+        panic!("accepted a node graph that is not a tree")
+    };
+    assert!(err.to_string().contains("reached twice"), "{err}");
+    assert!(start.elapsed().as_secs() < 5);
+    std::fs::remove_dir_all(dir).unwrap();
+}

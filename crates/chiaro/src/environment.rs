@@ -77,9 +77,12 @@ impl Equirect {
         Equirect { width: w, height: h, texels }
     }
 
-    /// Halves until the width is at most `max_width`.
+    /// Halves until the width is at most `max_width` (no full-size copy first).
     fn at_most(&self, max_width: u32) -> Equirect {
-        let mut e = self.clone();
+        if self.width <= max_width || self.height <= 2 {
+            return self.clone();
+        }
+        let mut e = self.half();
         while e.width > max_width && e.height > 2 {
             e = e.half();
         }
@@ -128,7 +131,9 @@ pub struct Environment {
 impl Environment {
     /// Prepares an equirectangular radiance map (any size from 2x1).
     pub fn from_equirect(source: Equirect) -> Environment {
-        // SH projection on a small copy.
+        // Level 0 is at most 512 wide; SH and the prefiltered levels read a
+        // copy of at most 128 wide made from it.
+        let source = source.at_most(512);
         let small = source.at_most(128);
         let mut radiance_sh = [Vec3::ZERO; 9];
         for y in 0..small.height {
@@ -144,13 +149,10 @@ impl Environment {
             [PI, 2.0 * PI / 3.0, 2.0 * PI / 3.0, 2.0 * PI / 3.0, PI / 4.0, PI / 4.0, PI / 4.0, PI / 4.0, PI / 4.0];
         let sh = std::array::from_fn(|i| radiance_sh[i] * band[i]);
 
-        let mut levels = vec![source.at_most(512)];
-        let src = source.at_most(128);
-        for k in 1..LEVELS {
-            let roughness = k as f32 / (LEVELS - 1) as f32;
-            let out_w = (128u32 >> k).max(16);
-            levels.push(prefilter(&src, roughness, out_w));
-        }
+        let prefiltered: Vec<Equirect> =
+            (1..LEVELS).map(|k| prefilter(&small, k as f32 / (LEVELS - 1) as f32, (128u32 >> k).max(16))).collect();
+        let mut levels = vec![source];
+        levels.extend(prefiltered);
         Environment { sh, levels, intensity: 1.0, show_background: false }
     }
 

@@ -15,6 +15,8 @@ use crate::shade::{PassSet, ShadeContext, shade_tile};
 /// Largest image side and pixel count accepted (about 8k x 8k): bounds memory.
 pub const MAX_IMAGE_SIDE: u32 = 16384;
 pub const MAX_IMAGE_PIXELS: u64 = 1 << 26;
+/// Most shadow-map texels a frame may hold, all casting lights together.
+pub const MAX_SHADOW_TEXELS: u64 = 1 << 28;
 /// More worker threads than this is a mistake, not a speed-up.
 pub const MAX_THREADS: usize = 1024;
 
@@ -151,6 +153,30 @@ pub fn validate(scene: &Scene) -> Result<(), RenderError> {
                 material: o.material,
                 count: scene.materials.len(),
             });
+        }
+    }
+    // Shadow maps live for the whole frame: bound their total size (1 GiB of
+    // f32 depth), counting a point light's six faces.
+    if scene.renderer.shadow_map.enabled {
+        let mut texels = 0u64;
+        for (i, l) in scene.lights.iter().enumerate() {
+            if !l.cast_shadow || !crate::shadow::can_cast(&l.kind) {
+                continue;
+            }
+            let size = l.shadow.map_size as u64;
+            if size == 0 || size > 16384 {
+                return Err(RenderError::InvalidSettings(format!(
+                    "lights[{i}].shadow.map_size = {size}: must be 1..=16384"
+                )));
+            }
+            let faces = if matches!(l.kind, crate::scene::LightKind::Point { .. }) { 6 } else { 1 };
+            texels += faces * size * size;
+            if texels > MAX_SHADOW_TEXELS {
+                return Err(RenderError::InvalidSettings(format!(
+                    "lights[{i}]: shadow maps would total {texels} texels; the limit is {MAX_SHADOW_TEXELS} \
+                     (lower shadow.map_size)"
+                )));
+            }
         }
     }
     if vertices > u32::MAX as u64 {

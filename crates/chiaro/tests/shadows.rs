@@ -508,3 +508,26 @@ fn auto_fit_covers_receivers_outside_the_default_frustum() {
     eprintln!("auto_fit footprint IoU {with:.4} (without: {without:.4})");
     assert!(with >= 0.98, "IoU {with}");
 }
+
+#[test]
+fn spot_bias_is_in_perspective_window_depth_units() {
+    // A self-shadowing plane 5 units under a spot light (near 0.5, far 500): a
+    // window-depth bias b moves the receiver by b·d²(f−n)/(f·n) ≈ 50·b there
+    // (three.js's perspective depth), not b·(f−n) ≈ 500·b. The slope tolerance
+    // is half a texel (≈ 0.012 at the centre; the 50° cone covers the view), so
+    // b = 5e-5 (0.0025 deep) stays lit and b = 1e-3 (0.05 deep) self-shadows;
+    // with linear units (0.025 and 0.5 deep) both would.
+    let lit_with_bias = |bias: f32| {
+        let spot =
+            LightKind::Spot { target: Vec3::ZERO, angle: 50f32.to_radians(), penumbra: 0.0, distance: 0.0, decay: 0.0 };
+        let mut s = scene(ground(), &[], light(spot, 1.0, Vec3::new(0.0, 5.0, 0.0)), top_camera());
+        s.objects[0].cast_shadow = true;
+        s.lights[0].shadow.bias = bias; // positive: the receiver moves away from the light
+        lit_fraction(&s)
+    };
+    let small = lit_with_bias(5e-5);
+    let large = lit_with_bias(1e-3);
+    eprintln!("lit fraction: bias 5e-5 -> {small:.4}, 1e-3 -> {large:.4}");
+    assert!(small >= 0.99, "bias 5e-5 already self-shadows: lit {small}");
+    assert!(large <= 0.05, "bias 1e-3 does not self-shadow: lit {large}");
+}

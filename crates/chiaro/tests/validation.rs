@@ -34,3 +34,25 @@ fn inconsistent_meshes_are_errors() {
     fine.uvs[0] = Vec2::ZERO;
     assert!(render(&scene_with(fine), &RenderOptions::default()).is_ok());
 }
+
+#[test]
+fn shadow_maps_have_a_frame_budget() {
+    // An 8192² point-light cube alone would hold 1.6 GB of depth: refused up front.
+    let mut scene = scene_with(plane_mesh(1.0, 1.0));
+    scene.renderer.shadow_map.enabled = true;
+    for x in [0.0, 1.0] {
+        let mut l = light(chiaro::LightKind::Point { distance: 0.0, decay: 2.0 }, 1.0, Vec3::new(x, 3.0, 0.0));
+        l.cast_shadow = true;
+        l.shadow.map_size = 8192;
+        scene.lights.push(l);
+    }
+    match render(&scene, &RenderOptions::default()) {
+        Err(e @ RenderError::InvalidSettings(_)) => assert!(e.to_string().contains("lights[0]"), "{e}"),
+        Err(e) => panic!("wrong error: {e}"),
+        Ok(_) => panic!("accepted 3 GB of shadow maps"),
+    }
+    // A 1024² cube is well within it.
+    scene.lights.truncate(1);
+    scene.lights[0].shadow.map_size = 1024;
+    assert!(render(&scene, &RenderOptions::default()).is_ok());
+}

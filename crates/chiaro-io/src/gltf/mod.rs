@@ -142,8 +142,11 @@ pub(crate) struct Loader<'a> {
     warnings: Vec<String>,
 }
 
-/// Deepest node hierarchy followed (guards against cycles).
+/// Deepest node hierarchy followed.
 const MAX_DEPTH: usize = 256;
+
+/// Most triangles one asset may bring, all its node instances together.
+const MAX_ASSET_TRIANGLES: u64 = chiaro::primitives::MAX_TRIANGLES;
 
 impl Loader<'_> {
     fn error(&self, message: impl Into<String>) -> AssetError {
@@ -164,9 +167,20 @@ impl Loader<'_> {
         };
         let mut stack: Vec<(gltf::Node, Mat4, usize)> =
             roots.into_iter().rev().map(|n| (n, Mat4::IDENTITY, 0)).collect();
+        // glTF requires the node graph to be disjoint trees (spec 3.5.2): a node
+        // reached twice (a shared child, a cycle) would make the walk exponential.
+        let mut visited = vec![false; doc.nodes().len()];
+        let mut triangles = 0u64;
         while let Some((node, parent, depth)) = stack.pop() {
             if depth > MAX_DEPTH {
                 return Err(self.error(format!("node hierarchy deeper than {MAX_DEPTH} (a cycle?)")));
+            }
+            let seen = visited.get_mut(node.index()).ok_or_else(|| self.error("node index out of range"))?;
+            if std::mem::replace(seen, true) {
+                return Err(self.error(format!(
+                    "nodes[{}] is reached twice (more than one parent, or listed twice in the scene); glTF requires a tree",
+                    node.index()
+                )));
             }
             let local = Mat4::from_cols_array_2d(&node.transform().matrix());
             let world = parent * local;
@@ -180,6 +194,12 @@ impl Loader<'_> {
                         self.warnings.push(format!("{what}: not triangles, skipped"));
                         continue;
                     };
+                    // Instancing one mesh from many nodes copies it per node: bound the total.
+                    triangles += m.triangle_count() as u64;
+                    if triangles > MAX_ASSET_TRIANGLES {
+                        return Err(self
+                            .error(format!("{what}: the asset would have more than {MAX_ASSET_TRIANGLES} triangles")));
+                    }
                     let name = mesh.name().or(node.name()).unwrap_or("").to_string();
                     let material = prim.material().index().unwrap_or(default_material);
                     asset.parts.push(Part { name, mesh: Arc::new(m), material });

@@ -52,7 +52,15 @@ impl LightMaps {
         let tan = ((1.0 - cos * cos).max(0.0).sqrt() / cos).min(MAX_SLOPE);
         let texel = v.texel_world(depth);
         let s = &self.params;
-        let tolerance = s.slope_bias * texel * (1.0 + tan) - s.bias * (v.far - v.near);
+        // three.js adds `bias` to window depth. Orthographic window depth is
+        // linear, one unit = far − near; a perspective one (spot, cube faces)
+        // maps a step Δz at view depth d to Δd = Δz · d² (f − n) / (f n).
+        let bias_world = if v.is_orthographic() {
+            s.bias * (v.far - v.near)
+        } else {
+            s.bias * depth * depth * (v.far - v.near) / (v.far * v.near)
+        };
+        let tolerance = s.slope_bias * texel * (1.0 + tan) - bias_world;
         let size = v.size as f32;
         let (plane, n_dot_p) = match v.lens {
             // Ray origin (left + cx (r−l)/s, top − cy (t−b)/s, 0), direction −Z:
