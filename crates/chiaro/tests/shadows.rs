@@ -531,3 +531,41 @@ fn spot_bias_is_in_perspective_window_depth_units() {
     assert!(small >= 0.99, "bias 5e-5 already self-shadows: lit {small}");
     assert!(large <= 0.05, "bias 1e-3 does not self-shadow: lit {large}");
 }
+
+#[test]
+fn alpha_tested_casters_cast_cut_out_shadows() {
+    // A 2x2 quad at height 1 whose map is transparent on its left half (u < 0.5)
+    // and opaque on its right, alpha-tested (glTF MASK / three.js alphaTest).
+    // The light leans 1.5 units in x per unit of height, so the two halves'
+    // shadows land beside the quad: x in [-2.5, -1.5] (left half: must be lit)
+    // and [-1.5, -0.5] (right half: shadowed; partly hidden under the quad).
+    use chiaro::texture::{ColorSpace, MagFilter, MinFilter, Sampler, Texture, TextureMap};
+    let to_light = Vec3::new(1.5, 1.0, 0.0).normalize();
+    let sun = light(LightKind::Directional { target: Vec3::ZERO }, 1.0, to_light * 20.0);
+    let mut s = scene(ground(), &[], sun, top_camera());
+    let rgba = [255, 255, 255, 0, 255, 255, 255, 255];
+    let texture = Arc::new(Texture::from_rgba8(2, 1, &rgba, ColorSpace::Srgb).unwrap());
+    let sampler = Sampler { mag_filter: MagFilter::Nearest, min_filter: MinFilter::Nearest, ..Sampler::default() };
+    let map = TextureMap { texture, sampler, transform: Default::default() };
+    let cutout = chiaro::Material {
+        alpha_mode: chiaro::scene::AlphaMode::Mask { cutoff: 0.5 },
+        map: Some(map),
+        ..material(MaterialKind::Basic, Vec3::ONE, Side::Double)
+    };
+    let m = add_material(&mut s, cutout);
+    let q = add_object(&mut s, quad(Vec3::new(0.0, 1.0, 0.0), Vec3::X, Vec3::NEG_Z, 1.0), m, Transform::default());
+    s.objects[q].cast_shadow = true;
+    let frame = render(&s, 2);
+    let shadow = frame.shadow.as_ref().unwrap();
+    // World x on the z = 0 row of the top view (±4 units across SIZE pixels).
+    let at = |x: f32| {
+        let px = ((x / 4.0 * 0.5 + 0.5) * SIZE as f32) as u32;
+        shadow[((SIZE / 2) * SIZE + px) as usize]
+    };
+    for x in [-2.3, -2.0, -1.7] {
+        assert!(at(x) > 0.99, "x = {x}: the transparent half cast a shadow ({})", at(x));
+    }
+    for x in [-1.35, -1.2] {
+        assert!(at(x) < 0.01, "x = {x}: the opaque half cast none ({})", at(x));
+    }
+}

@@ -128,7 +128,7 @@ impl ShadowSet {
         if !scene.renderer.shadow_map.enabled || set.channels.is_empty() {
             return set;
         }
-        let casters = Casters::gather(&scene.objects, set.kind == ShadowType::Vsm);
+        let casters = Casters::gather(&scene.objects, &scene.materials, set.kind == ShadowType::Vsm);
         let direct: Vec<&Light> = scene.lights.iter().filter(|l| can_cast(&l.kind)).collect();
         for &k in &set.channels {
             set.direct[k] = Some(light_maps(scene, direct[k], &casters, set.kind));
