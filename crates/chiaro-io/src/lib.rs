@@ -6,6 +6,7 @@ pub mod hdr;
 pub mod image;
 pub mod mtl;
 pub mod obj;
+pub mod paths;
 pub mod scene_file;
 
 pub use scene_file::{

@@ -78,44 +78,9 @@ fn folder_of(path: &Path) -> PathBuf {
 }
 
 /// Resolves `rel` (a path as written in an OBJ/MTL file, relative to the
-/// folder `from`, which is `root` or inside it) and keeps it inside `root`
-/// unless outside paths are allowed: no absolute paths, no `..` above
-/// `root`, no symbolic link out of it.
+/// folder `from`) inside the OBJ's folder `root` (see [`crate::paths`]).
 fn resolve(root: &Path, from: &Path, rel: &str, options: &LoadOptions) -> Result<PathBuf, String> {
-    use std::path::Component;
-    let lift = "only paths inside the asset's folder are allowed (--allow-outside-paths lifts this)";
-    let rel_path = Path::new(rel);
-    if options.allow_outside_paths {
-        return Ok(from.join(rel_path));
-    }
-    if rel_path.is_absolute() || rel.starts_with('/') || rel.starts_with('\\') || rel_path.has_root() {
-        return Err(format!("path '{rel}' is absolute; {lift}"));
-    }
-    let mut depth = from.strip_prefix(root).map_or(0, |sub| sub.components().count() as i64);
-    let mut joined = from.to_path_buf();
-    for c in rel_path.components() {
-        match c {
-            Component::Normal(p) => {
-                depth += 1;
-                joined.push(p);
-            }
-            Component::ParentDir => {
-                depth -= 1;
-                if depth < 0 {
-                    return Err(format!("path '{rel}' leaves the asset's folder; {lift}"));
-                }
-                joined.push("..");
-            }
-            Component::CurDir => {}
-            _ => return Err(format!("path '{rel}' is not a relative path; {lift}")),
-        }
-    }
-    if let (Ok(b), Ok(t)) = (root.canonicalize(), joined.canonicalize())
-        && !t.starts_with(&b)
-    {
-        return Err(format!("path '{rel}' resolves outside the asset's folder (through a link); {lift}"));
-    }
-    Ok(joined)
+    crate::paths::resolve_inside(root, from, rel, &format!("path '{rel}'"), options.allow_outside_paths)
 }
 
 /// Loads an OBJ file and the MTL files it names.

@@ -2,7 +2,7 @@
 //! beside the asset, with paths kept inside the asset's folder and every size
 //! checked before anything is allocated.
 
-use std::path::{Component, Path, PathBuf};
+use std::path::{Path, PathBuf};
 
 use base64::Engine;
 
@@ -47,43 +47,7 @@ pub fn resolve_uri(base: &Path, uri: &str, options: &LoadOptions) -> Result<Path
             }
         }
     }
-    let rel = Path::new(&decoded);
-    if rel.is_absolute() || decoded.starts_with('/') || decoded.starts_with('\\') {
-        if !options.allow_outside_paths {
-            return Err(format!(
-                "URI '{uri}' is an absolute path; only paths inside the asset's folder are allowed (--allow-outside-paths lifts this)"
-            ));
-        }
-        return Ok(rel.to_path_buf());
-    }
-    let mut depth: i32 = 0;
-    let mut joined = base.to_path_buf();
-    for c in rel.components() {
-        match c {
-            Component::Normal(p) => {
-                depth += 1;
-                joined.push(p);
-            }
-            Component::ParentDir => {
-                depth -= 1;
-                if depth < 0 && !options.allow_outside_paths {
-                    return Err(format!(
-                        "URI '{uri}' leaves the asset's folder; only paths inside it are allowed (--allow-outside-paths lifts this)"
-                    ));
-                }
-                joined.push("..");
-            }
-            Component::CurDir => {}
-            _ => return Err(format!("URI '{uri}' is not a relative path")),
-        }
-    }
-    if !options.allow_outside_paths
-        && let (Ok(b), Ok(t)) = (base.canonicalize(), joined.canonicalize())
-        && !t.starts_with(&b)
-    {
-        return Err(format!("URI '{uri}' resolves outside the asset's folder (through a link)"));
-    }
-    Ok(joined)
+    crate::paths::resolve_inside(base, base, &decoded, &format!("URI '{uri}'"), options.allow_outside_paths)
 }
 
 /// Reads a file with a size limit checked from its metadata first.
