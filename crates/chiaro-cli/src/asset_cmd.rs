@@ -77,6 +77,13 @@ fn view_direction(a: &AssetArgs) -> Result<Vec3> {
         "bottom" => (0.0, -89.9),
         v => bail!("--view {v}: use front, back, left, right, top or bottom"),
     };
+    for (flag, v) in [("--azimuth", a.azimuth), ("--elevation", a.elevation)] {
+        if let Some(v) = v
+            && !v.is_finite()
+        {
+            bail!("{flag} {v}: must be a finite number of degrees");
+        }
+    }
     let az = (base_az + a.azimuth.unwrap_or(0.0)).to_radians();
     let el = (base_el + a.elevation.unwrap_or(0.0)).clamp(-89.9, 89.9).to_radians();
     Ok(Vec3::new(el.cos() * az.sin(), el.sin(), el.cos() * az.cos()))
@@ -131,6 +138,9 @@ pub fn asset_scene(args: &RenderArgs) -> Result<Scene> {
     if let (Some(cam), false) = (asset.cameras.first(), explicit_view) {
         scene.camera = *cam;
     } else {
+        if !(a.fov > 0.0 && a.fov < 180.0) {
+            bail!("--fov {}: the vertical field of view must be in (0, 180) degrees", a.fov);
+        }
         let fov = a.fov.clamp(1.0, 170.0).to_radians();
         // Fit the bounding sphere in the narrower of the two fields of view.
         let half = (fov * 0.5).tan().min((fov * 0.5).tan() * aspect).atan();

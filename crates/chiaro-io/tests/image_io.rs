@@ -254,10 +254,12 @@ fn missing_file_keeps_the_io_cause() {
     let m = e.to_string();
     assert!(m.starts_with("/nonexistent/dir/file.png: cannot read: "), "{m}");
     match &e {
-        ImageError::Io { source, .. } => assert_eq!(source.kind(), std::io::ErrorKind::NotFound),
+        ImageError::Io { cause, .. } => assert_eq!(cause.kind(), std::io::ErrorKind::NotFound),
         other => panic!("{other:?}"),
     }
-    assert!(std::error::Error::source(&e).is_some());
+    // The cause is in the message once, not repeated by an error chain.
+    assert!(std::error::Error::source(&e).is_none());
+    assert_eq!(m.matches("No such file").count(), 1, "{m}");
 }
 
 // ---- JPEG ----------------------------------------------------------------

@@ -22,7 +22,7 @@ const JPEG_MAGIC: &[u8] = &[0xFF, 0xD8, 0xFF];
 /// chunks are ignored: the stored values are returned as they are.
 pub fn read_image(path: &Path) -> Result<Rgba8Image, ImageError> {
     let bytes =
-        std::fs::read(path).map_err(|source| ImageError::Io { path: path.to_path_buf(), action: "read", source })?;
+        std::fs::read(path).map_err(|cause| ImageError::Io { path: path.to_path_buf(), action: "read", cause })?;
     decode(&bytes, path)
 }
 

@@ -55,18 +55,18 @@ impl Rgba8Image {
 
 /// What went wrong reading or writing an image. Every message names the file
 /// (or, for [`decode_image`], the name it was given) and says what is wrong;
-/// for [`ImageError::Io`] the message includes the io error, which is also
-/// kept as the [`std::error::Error::source`].
+/// for [`ImageError::Io`] the message includes the io error.
 #[derive(Debug, thiserror::Error)]
 pub enum ImageError {
     /// The file could not be read or written.
-    #[error("{}: cannot {action}: {source}", path.display())]
+    #[error("{}: cannot {action}: {cause}", path.display())]
     Io {
         path: PathBuf,
         /// "read", "write", ...
         action: &'static str,
-        #[source]
-        source: io::Error,
+        /// Kept in the message, not as `source()`, so an error chain printed
+        /// with `{:#}` names it once.
+        cause: io::Error,
     },
     /// Neither PNG nor JPEG.
     #[error("{}: not a PNG or JPEG file (it starts with {start})", path.display())]
@@ -153,5 +153,5 @@ pub(crate) fn check_len(
 
 /// Wraps an io error from writing `path`.
 pub(crate) fn write_error(path: &Path, source: io::Error) -> ImageError {
-    ImageError::Io { path: path.to_path_buf(), action: "write", source }
+    ImageError::Io { path: path.to_path_buf(), action: "write", cause: source }
 }
