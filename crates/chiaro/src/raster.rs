@@ -126,13 +126,7 @@ fn raster_spans(vis: &mut VisBuffer, x0: u32, y0: u32, t: &RasterTriangle, index
 /// colour pass's one-sample kernel and the shadow pass's depth-only kernel.
 #[inline(always)]
 pub fn for_each_span(t: &RasterTriangle, (x0, y0, w, h): (u32, u32, u32, u32), mut span: impl FnMut(u32, u32, u32)) {
-    let min_x = t.min_x.max(x0 as i32);
-    let max_x = t.max_x.min((x0 + w) as i32 - 1);
-    let min_y = t.min_y.max(y0 as i32);
-    let max_y = t.max_y.min((y0 + h) as i32 - 1);
-    if min_x > max_x || min_y > max_y {
-        return;
-    }
+    let Some((min_x, max_x, min_y, max_y)) = clip_bounds(t, (x0, y0, w, h)) else { return };
     let edges = [t.edge(0), t.edge(1), t.edge(2)];
     let half = SUBPIXEL_ONE / 2;
     let count = (max_x - min_x) as i64;
@@ -157,6 +151,17 @@ pub fn for_each_span(t: &RasterTriangle, (x0, y0, w, h): (u32, u32, u32, u32), m
     }
 }
 
+/// The triangle's pixel bounding box cut to the region (x0, y0, w, h):
+/// (min_x, max_x, min_y, max_y), inclusive, or `None` if they do not meet.
+#[inline(always)]
+fn clip_bounds(t: &RasterTriangle, (x0, y0, w, h): (u32, u32, u32, u32)) -> Option<(i32, i32, i32, i32)> {
+    let min_x = t.min_x.max(x0 as i32);
+    let max_x = t.max_x.min((x0 + w) as i32 - 1);
+    let min_y = t.min_y.max(y0 as i32);
+    let max_y = t.max_y.min((y0 + h) as i32 - 1);
+    (min_x <= max_x && min_y <= max_y).then_some((min_x, max_x, min_y, max_y))
+}
+
 /// ⌈n / d⌉ for d > 0.
 #[inline]
 fn div_ceil(n: i64, d: i64) -> i64 {
@@ -173,13 +178,7 @@ pub fn for_each_covered_sample(
     offsets: &[(i8, i8)],
     mut covered: impl FnMut(u32, u32, usize),
 ) {
-    let min_x = t.min_x.max(x0 as i32);
-    let max_x = t.max_x.min((x0 + w) as i32 - 1);
-    let min_y = t.min_y.max(y0 as i32);
-    let max_y = t.max_y.min((y0 + h) as i32 - 1);
-    if min_x > max_x || min_y > max_y {
-        return;
-    }
+    let Some((min_x, max_x, min_y, max_y)) = clip_bounds(t, (x0, y0, w, h)) else { return };
     let edges = [t.edge(0), t.edge(1), t.edge(2)];
     // Per-sample edge offsets: a sample at (dx, dy)/16 px from the centre.
     let mut sample_de = [[0i64; 3]; 16];
