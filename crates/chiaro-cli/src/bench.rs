@@ -126,7 +126,7 @@ pub fn heavy_scene(width: u32, height: u32) -> Scene {
 }
 
 fn time(scene: &Scene, threads: usize, frames: usize) -> Result<f64> {
-    let options = RenderOptions { threads, passes: PassSet::default() };
+    let options = RenderOptions { threads, passes: PassSet::default(), ..Default::default() };
     chiaro::render(scene, &options)?;
     let mut ms: Vec<f64> = (0..frames.max(1))
         .map(|_| {

@@ -88,7 +88,7 @@ pub fn run(out: &Path, threads: usize) -> Result<()> {
         chiaro_io::image::write_atomic(&path, |w| w.write_all(text.as_bytes()))
             .with_context(|| format!("writing {}", path.display()))?;
     }
-    let with_uv = RenderOptions { threads, passes: PassSet { uv: true, ..PassSet::default() } };
+    let with_uv = RenderOptions { threads, passes: PassSet { uv: true, ..PassSet::default() }, ..Default::default() };
 
     // Perspective-correct vs affine, side by side, with their uv passes.
     let scene_path = out.join("checker-floor.toml");
@@ -112,13 +112,13 @@ pub fn run(out: &Path, threads: usize) -> Result<()> {
     write_png_rgb8(&out.join("texture-perspective-vs-affine.png"), cw as u32, h as u32, &side)?;
 
     let scene = chiaro_io::load_scene(&out.join("primitives.toml"))?;
-    let frame = chiaro::render(&scene, &RenderOptions { threads, passes: PassSet::default() })?;
+    let frame = chiaro::render(&scene, &RenderOptions { threads, passes: PassSet::default(), ..Default::default() })?;
     write_png_rgb8(&out.join("primitives.png"), frame.width, frame.height, &frame.to_srgb8())?;
 
     // Shadows: the image, each light's depth map and the shadow mask, and the five filters.
     let mut scene = chiaro_io::load_scene(&out.join("shadows.toml"))?;
     let views = PassSet { shadow: true, light_depth: true, ..PassSet::default() };
-    let frame = chiaro::render(&scene, &RenderOptions { threads, passes: views })?;
+    let frame = chiaro::render(&scene, &RenderOptions { threads, passes: views, ..Default::default() })?;
     write_png_rgb8(&out.join("shadows.png"), frame.width, frame.height, &frame.to_srgb8())?;
     write_pass(&out.join("shadows-mask.png"), &frame_pass(&frame, PassKind::Shadow))?;
     for k in 0..frame.light_depth.len() {
@@ -129,7 +129,8 @@ pub fn run(out: &Path, threads: usize) -> Result<()> {
     }
     for kind in chiaro::ShadowType::ALL {
         scene.renderer.shadow_map.kind = kind;
-        let frame = chiaro::render(&scene, &RenderOptions { threads, passes: PassSet::default() })?;
+        let frame =
+            chiaro::render(&scene, &RenderOptions { threads, passes: PassSet::default(), ..Default::default() })?;
         let path = out.join(format!("shadows-{}.png", kind.name()));
         write_png_rgb8(&path, frame.width, frame.height, &frame.to_srgb8())?;
     }
@@ -140,7 +141,8 @@ pub fn run(out: &Path, threads: usize) -> Result<()> {
     for frame in 0..4 {
         let angle = frame as f32 * std::f32::consts::FRAC_PI_2 - 0.6;
         scene.lights[moving].position = glam::Vec3::new(3.0 * angle.sin(), 1.5, 3.0 * angle.cos());
-        let image = chiaro::render(&scene, &RenderOptions { threads, passes: PassSet::default() })?;
+        let image =
+            chiaro::render(&scene, &RenderOptions { threads, passes: PassSet::default(), ..Default::default() })?;
         let path = out.join(format!("stone-wall-{frame}.png"));
         write_png_rgb8(&path, image.width, image.height, &image.to_srgb8())?;
     }

@@ -246,7 +246,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     if args.asset.transparent {
         passes.object_id = true;
     }
-    let options = RenderOptions { threads: args.threads, passes };
+    let options = RenderOptions { threads: args.threads, passes, ..Default::default() };
     let start = Instant::now();
     let frame = chiaro::render(&scene, &options).with_context(|| format!("rendering {}", args.scene.display()))?;
     let elapsed = start.elapsed();

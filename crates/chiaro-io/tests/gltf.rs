@@ -102,7 +102,8 @@ fn peaks(materials: Vec<chiaro::Material>) -> Vec<Vec3> {
             visible: true,
         });
     }
-    let frame = chiaro::render(&scene, &RenderOptions { threads: 0, passes: PassSet::default() }).unwrap();
+    let frame = chiaro::render(&scene, &RenderOptions { threads: 0, passes: PassSet::default(), ..Default::default() })
+        .unwrap();
     (0..n)
         .map(|i| {
             let mut best = Vec3::ZERO;

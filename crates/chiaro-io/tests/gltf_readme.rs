@@ -37,7 +37,7 @@ fn render_asset(asset: &Asset, camera: Camera, width: u32, height: u32, passes: 
     scene.renderer.width = width;
     scene.renderer.height = height;
     asset.add_to_scene(&mut scene, "asset", Transform::default(), None);
-    let frame = chiaro::render(&scene, &RenderOptions { threads: 0, passes }).unwrap();
+    let frame = chiaro::render(&scene, &RenderOptions { threads: 0, passes, ..Default::default() }).unwrap();
     (scene, frame)
 }
 
@@ -335,7 +335,7 @@ fn render_quad(path: &Path, passes: PassSet, ambient: bool) -> (Asset, Frame) {
         scene.lights.push(Light::new(LightKind::Ambient, Vec3::ONE, 1.0, Vec3::ZERO));
     }
     a.add_to_scene(&mut scene, "quad", Transform::default(), None);
-    let frame = chiaro::render(&scene, &RenderOptions { threads: 0, passes }).unwrap();
+    let frame = chiaro::render(&scene, &RenderOptions { threads: 0, passes, ..Default::default() }).unwrap();
     (a, frame)
 }
 

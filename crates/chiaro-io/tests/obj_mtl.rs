@@ -56,7 +56,7 @@ fn render(d: &Path, material: Option<&str>) -> chiaro::render::Frame {
     std::fs::write(&path, scene_text(material)).unwrap();
     let scene = chiaro_io::load_scene(&path).unwrap();
     let passes = PassSet { normal: true, albedo: true, ..PassSet::default() };
-    chiaro::render(&scene, &RenderOptions { threads: 1, passes }).unwrap()
+    chiaro::render(&scene, &RenderOptions { threads: 1, passes, ..Default::default() }).unwrap()
 }
 
 fn at(v: &[Vec3], x: u32, y: u32) -> Vec3 {

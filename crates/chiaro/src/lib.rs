@@ -19,6 +19,7 @@ pub mod scene;
 pub mod setup;
 pub mod shade;
 pub mod shadow;
+pub mod simd;
 pub mod tangent;
 pub mod texture;
 pub mod tonemap;

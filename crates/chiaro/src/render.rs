@@ -10,6 +10,7 @@ use crate::raster::{VisBuffer, raster_tile, sample_offsets};
 use crate::scene::Scene;
 use crate::setup::{RasterTriangle, ShadeTriangle, Viewport, perspective_planes, setup_triangle};
 use crate::shade::lights::LightSetup;
+use crate::shade::packet::shade_tile_packets;
 use crate::shade::{PassSet, ShadeContext, shade_tile};
 
 /// Largest image side and pixel count accepted (about 8k x 8k): bounds memory.
@@ -30,6 +31,8 @@ pub enum RenderError {
     InvalidMesh { object: usize, name: String, problem: String },
     #[error("cannot start {0} render threads: {1}")]
     Threads(usize, String),
+    #[error(transparent)]
+    Simd(#[from] crate::simd::SimdError),
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -37,6 +40,13 @@ pub struct RenderOptions {
     /// Worker threads; 0 = one per core.
     pub threads: usize,
     pub passes: PassSet,
+    /// Instruction set of the packet shader (`Auto`: `CHIARO_SIMD`, else the best
+    /// the CPU has). Every path gives the same bytes.
+    pub simd: crate::simd::SimdPath,
+    /// Shade with the scalar reference shader instead of the packet kernels
+    /// (for tests and comparisons; slower, and its vector-free maths differs
+    /// from the packet kernels' by rounding).
+    pub reference_shading: bool,
 }
 
 /// Counts that describe a frame's work, for metadata and benchmarks.
@@ -191,8 +201,9 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Frame, RenderErr
     if options.threads > MAX_THREADS {
         return Err(RenderError::Threads(options.threads, format!("at most {MAX_THREADS} threads")));
     }
+    let isa = options.simd.resolve()?;
     let pool = thread_pool(options.threads)?;
-    Ok(pool.install(|| render_in_pool(scene, options)))
+    Ok(pool.install(|| render_in_pool(scene, options, isa)))
 }
 
 /// One rayon pool per thread count, kept for the process: a new pool per frame
@@ -215,7 +226,7 @@ fn thread_pool(threads: usize) -> Result<std::sync::Arc<rayon::ThreadPool>, Rend
     Ok(pool)
 }
 
-fn render_in_pool(scene: &Scene, options: &RenderOptions) -> Frame {
+fn render_in_pool(scene: &Scene, options: &RenderOptions, isa: crate::simd::Isa) -> Frame {
     let settings = &scene.renderer;
     let (width, height) = (settings.width, settings.height);
     let viewport = Viewport { width, height };
@@ -318,7 +329,11 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions) -> Frame {
             let th = TILE_SIZE.min(height - y0);
             let mut vis = VisBuffer::new(tw, th, offsets.len() as u32);
             raster_tile(&mut vis, x0, y0, &raster_tris, &bins.lists[tile], offsets);
-            let mut out = shade_tile(&ctx, &vis, x0, y0, options.passes);
+            let mut out = if options.reference_shading {
+                shade_tile(&ctx, &vis, x0, y0, options.passes)
+            } else {
+                shade_tile_packets(&ctx, &vis, x0, y0, options.passes, &bins.lists[tile], isa)
+            };
             if let Some(layers) = &layered {
                 let list = &layers[tile];
                 crate::alpha::composite_tile(

@@ -42,7 +42,7 @@ fn scene_with(mesh: Mesh) -> Scene {
 
 fn render_passes(scene: &Scene) -> Frame {
     let passes = PassSet { uv: true, depth: true, object_id: true, ..Default::default() };
-    render(scene, &RenderOptions { threads: 2, passes }).unwrap()
+    render(scene, &RenderOptions { threads: 2, passes, ..Default::default() }).unwrap()
 }
 
 /// Sutherland-Hodgman against the near plane in WORLD space (the camera sits at

@@ -49,7 +49,7 @@ fn busy_scene() -> Scene {
 
 fn frame(scene: &Scene, threads: usize) -> Frame {
     let passes = PassSet { depth: true, uv: true, normal: true, object_id: true, albedo: true, ..Default::default() };
-    render(scene, &RenderOptions { threads, passes }).unwrap()
+    render(scene, &RenderOptions { threads, passes, ..Default::default() }).unwrap()
 }
 
 fn bits3(v: &[Vec3]) -> Vec<[u32; 3]> {

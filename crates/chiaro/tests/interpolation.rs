@@ -115,7 +115,7 @@ fn plane_uv(p: DVec3) -> (f64, f64) {
 }
 
 fn render_uv(scene: &chiaro::Scene) -> (Vec<Vec2>, chiaro::render::RenderStats) {
-    let opts = RenderOptions { threads: 2, passes: PassSet { uv: true, ..Default::default() } };
+    let opts = RenderOptions { threads: 2, passes: PassSet { uv: true, ..Default::default() }, ..Default::default() };
     let frame = render(scene, &opts).unwrap();
     (frame.uv.unwrap(), frame.stats)
 }

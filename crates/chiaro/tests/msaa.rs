@@ -108,7 +108,7 @@ fn partly_covered_pixels_never_extrapolate_attributes() {
         };
         add_object(&mut scene, plane_mesh(30.0, 40.0), mat, t);
         let passes = chiaro::PassSet { uv: true, depth: true, ..Default::default() };
-        let frame = render(&scene, &RenderOptions { threads: 1, passes }).unwrap();
+        let frame = render(&scene, &RenderOptions { threads: 1, passes, ..Default::default() }).unwrap();
         let mut edge_pixels = 0;
         for (uv, depth) in frame.uv.unwrap().iter().zip(frame.depth.unwrap()) {
             if uv.is_nan() {

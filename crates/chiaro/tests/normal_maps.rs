@@ -38,7 +38,7 @@ fn constant_map(rgb: [u8; 3]) -> TextureMap {
 
 fn render(scene: &Scene) -> Frame {
     let passes = PassSet { normal: true, uv: true, ..PassSet::default() };
-    chiaro::render(scene, &RenderOptions { threads: 2, passes }).unwrap()
+    chiaro::render(scene, &RenderOptions { threads: 2, passes, ..Default::default() }).unwrap()
 }
 
 fn lambert_scene(mesh: Mesh, m: Material) -> Scene {

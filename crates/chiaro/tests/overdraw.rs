@@ -43,7 +43,7 @@ fn quads(count: usize, only_front: bool, samples: u32) -> Scene {
 fn back_to_front_layers_show_only_the_front_quad() {
     for samples in [1, 4] {
         let passes = PassSet { object_id: true, uv: true, ..Default::default() };
-        let opts = RenderOptions { threads: 2, passes };
+        let opts = RenderOptions { threads: 2, passes, ..Default::default() };
         let all = render(&quads(8, false, samples), &opts).unwrap();
         let front = render(&quads(8, true, samples), &opts).unwrap();
         assert!(all.object_id.as_ref().unwrap().iter().all(|&i| i == 7), "front quad (object 7) everywhere");

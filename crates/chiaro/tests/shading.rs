@@ -12,7 +12,7 @@ use glam::{DVec3, Vec3};
 
 fn render_ids(scene: &Scene) -> Frame {
     let passes = PassSet { object_id: true, ..Default::default() };
-    render(scene, &RenderOptions { threads: 2, passes }).unwrap()
+    render(scene, &RenderOptions { threads: 2, passes, ..Default::default() }).unwrap()
 }
 
 /// A white Lambert 10x10 plane on z = 0 facing +z, seen head-on from `camera_z`.

@@ -82,7 +82,7 @@ fn scene(receiver: Receiver, boxes: &[Vec3], light: chiaro::Light, camera: Camer
 
 fn render(s: &Scene, threads: usize) -> Frame {
     let passes = PassSet { shadow: true, object_id: true, light_depth: true, ..Default::default() };
-    chiaro::render(s, &RenderOptions { threads, passes }).unwrap()
+    chiaro::render(s, &RenderOptions { threads, passes, ..Default::default() }).unwrap()
 }
 
 fn box_corners(centre: Vec3) -> Vec<DVec3> {

@@ -7,6 +7,7 @@ pub mod detail;
 pub mod interpolate;
 pub mod lights;
 pub mod normal_map;
+pub mod packet;
 pub mod standard;
 
 use glam::{Vec2, Vec3};

@@ -29,7 +29,7 @@ pub fn vogel(i: usize, n: usize, phi: f32) -> (f32, f32) {
 
 /// The unrotated Vogel disk of `n` taps (n ≤ 16), computed once per size, so a
 /// pixel's taps cost one `sin_cos` for its rotation instead of one per tap.
-fn vogel_disk(n: usize) -> &'static [(f32, f32)] {
+pub(crate) fn vogel_disk(n: usize) -> &'static [(f32, f32)] {
     use std::sync::OnceLock;
     static DISKS: [OnceLock<[(f32, f32); 16]>; 17] = [const { OnceLock::new() }; 17];
     let n = n.min(16);

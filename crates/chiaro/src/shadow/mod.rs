@@ -12,6 +12,7 @@ pub mod depth_pass;
 pub mod filter;
 pub mod fit;
 pub mod lookup;
+pub mod lookup_simd;
 pub mod map;
 pub mod settings;
 pub mod vsm;

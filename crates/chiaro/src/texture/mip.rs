@@ -89,7 +89,7 @@ impl MipLevel {
 /// Wrapped indices of texels i and i+1, with one division at most (the
 /// bilinear kernel's hot path: `rem_euclid` per index is measurable).
 #[inline]
-fn wrap_pair(i: i64, size: u32, wrap: Wrap) -> (usize, usize) {
+pub(super) fn wrap_pair(i: i64, size: u32, wrap: Wrap) -> (usize, usize) {
     let n = size as i64;
     match wrap {
         Wrap::Repeat => {

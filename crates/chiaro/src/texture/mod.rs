@@ -10,6 +10,7 @@
 
 mod gradient;
 mod mip;
+pub mod sample_simd;
 mod sampler;
 mod transform;
 

@@ -1,0 +1,751 @@
+//! The packet shader: the shade stage in SIMD packets from the visibility buffer.
+//!
+//! Per tile, every distinct (triangle, pixel) pair of the visibility buffer is
+//! an item; items are grouped by triangle (a counting sort on the tile's bin
+//! list), and each triangle's items are shaded N at a time in structure-of-
+//! arrays lanes with a mask for the last, partial packet. Everything constant
+//! over a triangle is hoisted out of the lane loop ([`Uniforms`]): its
+//! interpolation planes in f32 relative to the tile, its vertex attributes,
+//! material, face flip, geometric normal (the shadow receiver plane), the uv
+//! transforms. The kernel's feature branches (map, normal map, lights,
+//! shadows) are decided once per triangle, as llvmpipe compiles one shader per
+//! state and ispc separates uniform from varying values.
+//!
+//! Materials the packet kernel does not cover (`standard`, bump maps) are
+//! shaded by the scalar reference ([`ShadeContext::shade`]) item by item, and
+//! so are cube / PCSS / VSM shadow lookups lane by lane: those give the same
+//! bits on every path by construction. Results are resolved per pixel in the
+//! scalar `shade_tile`'s order, so MSAA weights and passes are unchanged.
+
+// Lane loops index several parallel arrays by lane on purpose.
+#![allow(clippy::needless_range_loop)]
+
+use glam::{Mat3, Vec2, Vec3, Vec4};
+
+use super::interpolate::Bary;
+use super::lights::DirectLight;
+use super::normal_map::NormalMapType;
+use super::{Fragment, PassSet, ShadeContext, TileOutput, detail};
+use crate::raster::{NO_TRIANGLE, VisBuffer, sample_offsets};
+use crate::scene::{Material, MaterialKind, Side};
+use crate::shadow::lookup_simd::packet_filter;
+use crate::simd::Isa;
+use crate::simd::math::pow;
+use crate::simd::vector::{F, M, V3};
+use crate::tangent::TangentSource;
+use crate::texture::sample_simd::{PacketMap, UvPacket};
+
+/// Shades and resolves a rasterized tile with the packet kernels of `isa`;
+/// `list` is the tile's bin list (ascending triangle ids). Same result as
+/// [`super::shade_tile`] up to the vector maths' rounding, and the same
+/// bytes on every ISA and packet width.
+pub fn shade_tile_packets(
+    ctx: &ShadeContext,
+    vis: &VisBuffer,
+    x0: u32,
+    y0: u32,
+    passes: PassSet,
+    list: &[u32],
+    isa: Isa,
+) -> TileOutput {
+    match isa {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `Isa::Avx2` / `Isa::Avx512` are only produced by
+        // `SimdPath::resolve`, which checks the CPU supports them.
+        Isa::Avx2 => unsafe { tile_avx2(ctx, vis, x0, y0, passes, list) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as above.
+        Isa::Avx512 => unsafe { tile_avx512(ctx, vis, x0, y0, passes, list) },
+        _ => shade_tile_lanes::<4>(ctx, vis, x0, y0, passes, list),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+unsafe fn tile_avx2(
+    ctx: &ShadeContext,
+    vis: &VisBuffer,
+    x0: u32,
+    y0: u32,
+    passes: PassSet,
+    list: &[u32],
+) -> TileOutput {
+    shade_tile_lanes::<8>(ctx, vis, x0, y0, passes, list)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+unsafe fn tile_avx512(
+    ctx: &ShadeContext,
+    vis: &VisBuffer,
+    x0: u32,
+    y0: u32,
+    passes: PassSet,
+    list: &[u32],
+) -> TileOutput {
+    shade_tile_lanes::<16>(ctx, vis, x0, y0, passes, list)
+}
+
+/// One (triangle, pixel) pair: the triangle's covered samples in that pixel
+/// and the sum of their offsets (1/16 px), for centroid shading.
+#[derive(Clone, Copy, Debug)]
+struct Item {
+    tri: u32,
+    x: u16,
+    y: u16,
+    covered: u16,
+    sum: (i16, i16),
+}
+
+impl Item {
+    /// The shading point in pixel space, exactly as the scalar `shade_tile` computes it.
+    #[inline]
+    fn point(&self, samples: u32, x0: u32, y0: u32) -> (f64, f64) {
+        let px = (x0 + self.x as u32) as f64 + 0.5;
+        let py = (y0 + self.y as u32) as f64 + 0.5;
+        if self.covered as u32 == samples {
+            (px, py)
+        } else {
+            let n = self.covered as f64 * 16.0;
+            (px + self.sum.0 as f64 / n, py + self.sum.1 as f64 / n)
+        }
+    }
+
+    /// The same point relative to the tile origin, in f32.
+    #[inline]
+    fn local(&self, samples: u32) -> (f32, f32) {
+        let (lx, ly) = (self.x as f32 + 0.5, self.y as f32 + 0.5);
+        if self.covered as u32 == samples {
+            (lx, ly)
+        } else {
+            let n = self.covered as f32 * 16.0;
+            (lx + self.sum.0 as f32 / n, ly + self.sum.1 as f32 / n)
+        }
+    }
+}
+
+/// The per-item results the resolve needs.
+#[derive(Clone, Copy, Debug)]
+struct Shaded {
+    color: Vec3,
+    albedo: Vec3,
+    normal: Vec3,
+    uv: Vec2,
+    depth: f32,
+}
+
+impl From<Fragment> for Shaded {
+    fn from(f: Fragment) -> Self {
+        Shaded { color: f.color, albedo: f.albedo, normal: f.normal, uv: f.uv, depth: f.depth }
+    }
+}
+
+/// Per-thread buffers reused from tile to tile.
+#[derive(Default)]
+struct Scratch {
+    items: Vec<Item>,
+    first: Vec<u32>,
+    slot: Vec<u32>,
+    counts: Vec<u32>,
+    next: Vec<u32>,
+    order: Vec<u32>,
+    shaded: Vec<Shaded>,
+}
+
+thread_local! {
+    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::default());
+}
+
+/// [`shade_tile_packets`] at a fixed packet width, compiled for whatever
+/// target features the caller has (public so tests can vary the width).
+#[inline(always)]
+pub fn shade_tile_lanes<const N: usize>(
+    ctx: &ShadeContext,
+    vis: &VisBuffer,
+    x0: u32,
+    y0: u32,
+    passes: PassSet,
+    list: &[u32],
+) -> TileOutput {
+    SCRATCH.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut scratch) => tile_with::<N>(ctx, vis, x0, y0, passes, list, &mut scratch),
+        Err(_) => tile_with::<N>(ctx, vis, x0, y0, passes, list, &mut Scratch::default()),
+    })
+}
+
+#[inline(always)]
+fn tile_with<const N: usize>(
+    ctx: &ShadeContext,
+    vis: &VisBuffer,
+    x0: u32,
+    y0: u32,
+    passes: PassSet,
+    list: &[u32],
+    scratch: &mut Scratch,
+) -> TileOutput {
+    let Scratch { items, first, slot, counts, next, order, shaded } = scratch;
+    let pixels = (vis.width * vis.height) as usize;
+    let samples = vis.samples as usize;
+    let offsets = sample_offsets(vis.samples);
+    let total = offsets.iter().fold((0i16, 0i16), |(a, b), &(x, y)| (a + x as i16, b + y as i16));
+    // 1. Items per pixel, in sample order (as the scalar resolve visits them).
+    items.clear();
+    first.clear();
+    for p in 0..pixels {
+        first.push(items.len() as u32);
+        let (x, y) = ((p as u32 % vis.width) as u16, (p as u32 / vis.width) as u16);
+        let ids = &vis.id[p * samples..(p + 1) * samples];
+        let id0 = ids[0];
+        if ids.iter().all(|&id| id == id0) {
+            items.push(Item { tri: id0, x, y, covered: samples as u16, sum: total });
+            continue;
+        }
+        let start = items.len();
+        for (s, &id) in ids.iter().enumerate() {
+            let (ox, oy) = offsets[s];
+            match items[start..].iter_mut().find(|d| d.tri == id) {
+                Some(d) => {
+                    d.covered += 1;
+                    d.sum.0 += ox as i16;
+                    d.sum.1 += oy as i16;
+                }
+                None => items.push(Item { tri: id, x, y, covered: 1, sum: (ox as i16, oy as i16) }),
+            }
+        }
+    }
+    first.push(items.len() as u32);
+
+    // 2. Group items by triangle: counting sort on the position in the bin list.
+    // Slot list.len() holds background items, list.len() + 1 any id not in the
+    // list (none are expected; they are shaded one by one).
+    let (background_slot, unlisted_slot) = (list.len(), list.len() + 1);
+    let slots = list.len() + 2;
+    slot.clear();
+    counts.clear();
+    counts.resize(slots + 1, 0);
+    let mut last = (NO_TRIANGLE, background_slot as u32);
+    for it in items.iter() {
+        if it.tri != last.0 {
+            let s = if it.tri == NO_TRIANGLE {
+                background_slot
+            } else {
+                list.binary_search(&it.tri).unwrap_or(unlisted_slot)
+            };
+            last = (it.tri, s as u32);
+        }
+        slot.push(last.1);
+        counts[last.1 as usize + 1] += 1;
+    }
+    for s in 0..slots {
+        counts[s + 1] += counts[s];
+    }
+    order.clear();
+    order.resize(items.len(), 0);
+    next.clear();
+    next.extend_from_slice(counts);
+    for (i, &s) in slot.iter().enumerate() {
+        order[next[s as usize] as usize] = i as u32;
+        next[s as usize] += 1;
+    }
+
+    // 3. Shade each triangle's items in packets.
+    let empty =
+        Shaded { color: Vec3::ZERO, albedo: Vec3::ZERO, normal: Vec3::NAN, uv: Vec2::NAN, depth: f32::INFINITY };
+    shaded.clear();
+    shaded.resize(items.len(), empty);
+    let constant_background = ctx.environment.is_none() || ctx.background_rays.is_none();
+    for s in 0..slots {
+        let group = &order[counts[s] as usize..counts[s + 1] as usize];
+        if group.is_empty() {
+            continue;
+        }
+        if s == background_slot {
+            for &i in group {
+                let it = &items[i as usize];
+                shaded[i as usize].color = if constant_background {
+                    ctx.background
+                } else {
+                    let (px, py) = it.point(vis.samples, x0, y0);
+                    ctx.background_at(px, py)
+                };
+            }
+            continue;
+        }
+        let tri = items[group[0] as usize].tri;
+        let uniforms = if s == unlisted_slot { None } else { Uniforms::new(ctx, tri, x0, y0) };
+        let Some(u) = uniforms else {
+            for &i in group {
+                let it = &items[i as usize];
+                let (px, py) = it.point(vis.samples, x0, y0);
+                shaded[i as usize] = ctx.shade(it.tri, px, py).into();
+            }
+            continue;
+        };
+        for chunk in group.chunks(N) {
+            let mask = M::<N>::first(chunk.len());
+            let mut lx = [0.5f32; N];
+            let mut ly = [0.5f32; N];
+            for (k, &i) in chunk.iter().enumerate() {
+                (lx[k], ly[k]) = items[i as usize].local(vis.samples);
+            }
+            let out = shade_packet::<N>(ctx, &u, F(lx), F(ly), (x0, y0), mask);
+            for (k, &i) in chunk.iter().enumerate() {
+                shaded[i as usize] = Shaded {
+                    color: out.color.lane(k),
+                    albedo: out.albedo.lane(k),
+                    normal: out.normal.lane(k),
+                    uv: Vec2::new(out.u.0[k], out.v.0[k]),
+                    depth: out.depth.0[k],
+                };
+            }
+        }
+    }
+
+    // 4. Resolve, in the scalar shade_tile's order and arithmetic.
+    let mut out = TileOutput { color: Vec::with_capacity(pixels), ..Default::default() };
+    let reserve = |on: bool| if on { pixels } else { 0 };
+    out.depth.reserve(reserve(passes.depth));
+    out.uv.reserve(reserve(passes.uv));
+    out.normal.reserve(reserve(passes.normal));
+    out.object_id.reserve(reserve(passes.object_id));
+    out.albedo.reserve(reserve(passes.albedo));
+    let inv_samples = 1.0 / vis.samples as f32;
+    for p in 0..pixels {
+        let range = first[p] as usize..first[p + 1] as usize;
+        let mut color = Vec3::ZERO;
+        let mut albedo = Vec3::ZERO;
+        let mut dominant: Option<(u16, usize)> = None;
+        for i in range {
+            let it = &items[i];
+            let weight = it.covered as f32 * inv_samples;
+            let s = &shaded[i];
+            color += s.color * weight;
+            if it.tri == NO_TRIANGLE {
+                continue;
+            }
+            albedo += s.albedo * weight;
+            if dominant.is_none_or(|(c, _)| it.covered > c) {
+                dominant = Some((it.covered, i));
+            }
+        }
+        out.color.push(color);
+        if passes.albedo {
+            out.albedo.push(albedo);
+        }
+        let f = dominant.map(|(_, i)| &shaded[i]);
+        if passes.depth {
+            out.depth.push(f.map_or(f32::INFINITY, |f| f.depth));
+        }
+        if passes.uv {
+            out.uv.push(f.map_or(Vec2::NAN, |f| f.uv));
+        }
+        if passes.normal {
+            out.normal.push(f.map_or(Vec3::NAN, |f| f.normal));
+        }
+        if passes.object_id {
+            out.object_id.push(dominant.map_or(u32::MAX, |(_, i)| ctx.triangles[items[i].tri as usize].object));
+        }
+        if passes.shadow {
+            match dominant {
+                Some((_, i)) => {
+                    let (px, py) = items[i].point(vis.samples, x0, y0);
+                    ctx.shadow_values(items[i].tri, px, py, &mut out.shadow);
+                }
+                None => out.shadow.extend(ctx.shadows.channels.iter().map(|_| 1.0)),
+            }
+        }
+    }
+    out
+}
+
+/// How the packet kernel perturbs the normal.
+#[derive(Clone, Copy, Debug)]
+enum Detail<'a> {
+    None,
+    /// Tangent-space normal map; `mesh_tangents` when all three vertices have one.
+    Tangent {
+        map: PacketMap<'a>,
+        mesh_tangents: Option<[Vec4; 3]>,
+        scale: Vec2,
+    },
+    /// Object-space normal map with the object's normal matrix.
+    Object {
+        map: PacketMap<'a>,
+        normal_matrix: Mat3,
+    },
+    /// Bump maps: the scalar detail hook, lane by lane.
+    Scalar,
+}
+
+/// Everything constant over one triangle, hoisted out of the lane loop.
+struct Uniforms<'a> {
+    /// e_i = a[i]·lx + b[i]·ly + c[i] in tile-local pixels, scaled so S ≈ 1.
+    a: [f32; 3],
+    b: [f32; 3],
+    c: [f32; 3],
+    sx: f32,
+    sy: f32,
+    world: [Vec3; 3],
+    normal: [Vec3; 3],
+    uv: [Vec2; 3],
+    color: Option<[Vec4; 3]>,
+    vertices: [usize; 3],
+    material: &'a Material,
+    object: &'a crate::scene::Object,
+    map: Option<PacketMap<'a>>,
+    emissive_map: Option<PacketMap<'a>>,
+    detail: Detail<'a>,
+    flip: bool,
+    /// The triangle's unit geometric normal, when it receives shadows.
+    receiver: Option<Vec3>,
+    phong: bool,
+    lit: bool,
+}
+
+impl<'a> Uniforms<'a> {
+    /// The triangle's uniforms, or `None` when its material needs the scalar path.
+    fn new(ctx: &ShadeContext<'a>, index: u32, x0: u32, y0: u32) -> Option<Uniforms<'a>> {
+        let tri = &ctx.triangles[index as usize];
+        let object = &ctx.objects[tri.object as usize];
+        let material = &ctx.materials[object.material];
+        if material.kind == MaterialKind::Standard {
+            return None;
+        }
+        let vertices = tri.vertices.map(|v| v as usize);
+        let vb = ctx.vertices;
+        // Planes relative to the tile origin, normalised by S at the tile centre
+        // (b_i = e_i / S does not change), then rounded to f32.
+        let (ox, oy) = (x0 as f64, y0 as f64);
+        let p = &tri.planes;
+        let s_c: f64 = (0..3).map(|i| p[i][0] * (ox + 32.0) + p[i][1] * (oy + 32.0) + p[i][2]).sum();
+        let k = if s_c.is_finite() && s_c != 0.0 { 1.0 / s_c.abs() } else { 1.0 };
+        let a = [0, 1, 2].map(|i| (p[i][0] * k) as f32);
+        let b = [0, 1, 2].map(|i| (p[i][1] * k) as f32);
+        let c = [0, 1, 2].map(|i| ((p[i][0] * ox + p[i][1] * oy + p[i][2]) * k) as f32);
+        let sx = ((p[0][0] + p[1][0] + p[2][0]) * k) as f32;
+        let sy = ((p[0][1] + p[1][1] + p[2][1]) * k) as f32;
+        if !(a.iter().chain(&b).chain(&c).all(|v| v.is_finite()) && sx.is_finite() && sy.is_finite()) {
+            return None;
+        }
+        let detail = if let Some(map) = &material.normal_map {
+            let map = PacketMap::new(map);
+            match material.normal_map_type {
+                NormalMapType::Object => Detail::Object {
+                    map,
+                    normal_matrix: Mat3::from_mat4(object.transform.matrix()).inverse().transpose(),
+                },
+                NormalMapType::Tangent => {
+                    let t = vertices.map(|v| vb.tangent[v]);
+                    let mesh_tangents =
+                        (material.tangents != TangentSource::Derivative && t.iter().all(|t| t.w != 0.0)).then_some(t);
+                    Detail::Tangent { map, mesh_tangents, scale: material.normal_scale }
+                }
+            }
+        } else if material.bump_map.is_some() {
+            Detail::Scalar
+        } else {
+            Detail::None
+        };
+        let receives = object.receive_shadow && !ctx.shadows.channels.is_empty();
+        let receiver = receives.then(|| {
+            let w = vertices.map(|v| vb.world[v]);
+            (w[1] - w[0]).cross(w[2] - w[0]).normalize_or_zero()
+        });
+        Some(Uniforms {
+            a,
+            b,
+            c,
+            sx,
+            sy,
+            world: vertices.map(|v| vb.world[v]),
+            normal: vertices.map(|v| vb.normal[v]),
+            uv: vertices.map(|v| vb.uv[v]),
+            color: (!vb.color.is_empty()).then(|| vertices.map(|v| vb.color[v])),
+            vertices,
+            material,
+            object,
+            map: material.map.as_ref().map(PacketMap::new),
+            emissive_map: material.emissive_map.as_ref().map(PacketMap::new),
+            detail,
+            flip: match material.side {
+                Side::Front => false,
+                Side::Back => true,
+                Side::Double => !tri.front_facing,
+            },
+            receiver,
+            phong: material.kind == MaterialKind::Phong,
+            lit: material.kind != MaterialKind::Basic,
+        })
+    }
+}
+
+/// A packet's results.
+struct Out<const N: usize> {
+    color: V3<N>,
+    albedo: V3<N>,
+    normal: V3<N>,
+    u: F<N>,
+    v: F<N>,
+    depth: F<N>,
+}
+
+#[inline(always)]
+fn lerp3f<const N: usize>(w: &[F<N>; 3], v: [f32; 3]) -> F<N> {
+    w[0] * v[0] + w[1] * v[1] + w[2] * v[2]
+}
+
+/// The kernel: one packet of one triangle's items at points (lx, ly)
+/// relative to the tile origin `(x0, y0)`.
+#[inline(always)]
+fn shade_packet<const N: usize>(
+    ctx: &ShadeContext,
+    u: &Uniforms,
+    lx: F<N>,
+    ly: F<N>,
+    (x0, y0): (u32, u32),
+    mask: M<N>,
+) -> Out<N> {
+    // Barycentrics and exact derivatives (interpolate.rs), in f32.
+    let e = [0, 1, 2].map(|i| lx * u.a[i] + ly * u.b[i] + F::splat(u.c[i]));
+    let s = e[0] + e[1] + e[2];
+    let inv = F::ONE / s;
+    let w = e.map(|e| e * inv);
+    let dx = [0, 1, 2].map(|i| (F::splat(u.a[i]) - w[i] * u.sx) * inv);
+    let dy = [0, 1, 2].map(|i| (F::splat(u.b[i]) - w[i] * u.sy) * inv);
+    let position = V3::lerp3(&w, u.world);
+    let uvs_u = u.uv.map(|t| t.x);
+    let uvs_v = u.uv.map(|t| t.y);
+    let uv = UvPacket {
+        u: lerp3f(&w, uvs_u),
+        v: lerp3f(&w, uvs_v),
+        dudx: lerp3f(&dx, uvs_u),
+        dvdx: lerp3f(&dx, uvs_v),
+        dudy: lerp3f(&dy, uvs_u),
+        dvdy: lerp3f(&dy, uvs_v),
+    };
+    let mut normal = V3::lerp3(&w, u.normal).normalize_or_zero();
+    match &u.detail {
+        Detail::None => {}
+        Detail::Tangent { map, mesh_tangents, scale } => {
+            let rgb = map.sample(&uv, mask);
+            let decoded = V3::new(rgb[0] * 2.0 - F::ONE, rgb[1] * 2.0 - F::ONE, rgb[2] * 2.0 - F::ONE);
+            // The mesh frame (normal_map::mesh_frame) where the tangent is usable...
+            let (mut t, mut b, mut z, mut ok) = (V3::ZERO, V3::ZERO, normal, M::NONE);
+            if let Some(tan) = mesh_tangents {
+                let tw = lerp3f(&w, tan.map(|t| t.w));
+                let tv = V3::lerp3(&w, tan.map(|t| t.truncate()));
+                let n = normal.normalize_or_zero();
+                let tt = tv - n.scale(n.dot(tv));
+                let rcp = F::ONE / tt.length();
+                let good = rcp.is_finite() & rcp.gt(F::ZERO) & !tw.eq(F::ZERO);
+                t = tt.scale(rcp);
+                b = n.cross(t).scale(tw.signum());
+                z = n.select(good, normal);
+                ok = good;
+            }
+            // ... else the derivative frame (normal_map::derivative_frame).
+            if !(ok | !mask).all() {
+                let dp_dx = V3::lerp3(&dx, u.world);
+                let dp_dy = V3::lerp3(&dy, u.world);
+                let q1perp = dp_dy.cross(normal);
+                let q0perp = normal.cross(dp_dx);
+                let det = dp_dx.dot(q1perp);
+                let sign = det.signum();
+                let dt = (q1perp.scale(uv.dudx) + q0perp.scale(uv.dudy)).scale(sign);
+                let db = (q1perp.scale(uv.dvdx) + q0perp.scale(uv.dvdy)).scale(sign);
+                let m = dt.dot(dt).max(db.dot(db));
+                let sc = F::ONE / m.sqrt();
+                let good = !det.eq(F::ZERO) & det.is_finite() & !m.eq(F::ZERO) & m.is_finite();
+                let use_derivative = !ok & good;
+                t = dt.scale(sc).select(use_derivative, t);
+                b = db.scale(sc).select(use_derivative, b);
+                ok = ok | good;
+            }
+            // apply_tangent: normalise the decoded normal, scale x/y, into the frame.
+            let mut m = decoded.normalize_or(V3::new(F::ZERO, F::ZERO, F::ONE));
+            m.x *= F::splat(scale.x);
+            m.y *= F::splat(scale.y);
+            let perturbed = (t.scale(m.x) + b.scale(m.y) + z.scale(m.z)).normalize_or(z);
+            normal = perturbed.select(ok, normal);
+        }
+        Detail::Object { map, normal_matrix } => {
+            let rgb = map.sample(&uv, mask);
+            let d = V3::new(rgb[0] * 2.0 - F::ONE, rgb[1] * 2.0 - F::ONE, rgb[2] * 2.0 - F::ONE);
+            let (cx, cy, cz) = (normal_matrix.x_axis, normal_matrix.y_axis, normal_matrix.z_axis);
+            let mapped = V3::new(
+                d.x * cx.x + d.y * cy.x + d.z * cz.x,
+                d.x * cx.y + d.y * cy.y + d.z * cz.y,
+                d.x * cx.z + d.y * cy.z + d.z * cz.z,
+            );
+            normal = mapped.normalize_or(normal);
+        }
+        Detail::Scalar => {
+            let vb = ctx.vertices;
+            for i in 0..N {
+                if !mask.lane(i) {
+                    continue;
+                }
+                let bary = Bary {
+                    w: [w[0].0[i], w[1].0[i], w[2].0[i]],
+                    dx: [dx[0].0[i], dx[1].0[i], dx[2].0[i]],
+                    dy: [dy[0].0[i], dy[1].0[i], dy[2].0[i]],
+                };
+                let point = detail::SurfacePoint {
+                    bary: &bary,
+                    vertices: u.vertices,
+                    buffer: vb,
+                    normal: normal.lane(i),
+                    uv: Vec2::new(uv.u.0[i], uv.v.0[i]),
+                    duv_dx: Vec2::new(uv.dudx.0[i], uv.dvdx.0[i]),
+                    duv_dy: Vec2::new(uv.dudy.0[i], uv.dvdy.0[i]),
+                };
+                normal.set_lane(i, detail::shading_normal(u.material, u.object, &point));
+            }
+        }
+    }
+    if u.flip {
+        normal = -normal;
+    }
+    let view_dir = if ctx.orthographic {
+        V3::splat(-ctx.camera_forward)
+    } else {
+        (V3::splat(ctx.camera_position) - position).normalize_or_zero()
+    };
+    let m = u.material;
+    let mut diffuse = V3::splat(m.color);
+    if let Some(map) = &u.map {
+        let texel = map.sample(&uv, mask);
+        diffuse = diffuse.mul_elem(V3::new(texel[0], texel[1], texel[2]));
+    }
+    if let Some(c) = &u.color {
+        let rgb = V3::lerp3(&w, c.map(|c| c.truncate()));
+        diffuse = diffuse.mul_elem(rgb);
+    }
+    let mut emissive = V3::splat(m.emissive);
+    if let Some(map) = &u.emissive_map {
+        let texel = map.sample(&uv, mask);
+        emissive = emissive.mul_elem(V3::new(texel[0], texel[1], texel[2]));
+    }
+    let color = if !u.lit {
+        diffuse
+    } else {
+        let lambert = diffuse.scale(F::splat(1.0 / std::f32::consts::PI));
+        let mut direct_diffuse = V3::ZERO;
+        let mut direct_specular = V3::ZERO;
+        let shininess = F::splat(m.shininess.max(1e-4));
+        let spec_norm = F::splat((1.0 / std::f32::consts::PI) * (m.shininess.max(1e-4) * 0.5 + 1.0));
+        for (k, (_, light)) in ctx.lights.direct.iter().enumerate() {
+            let (to_light, radiance, valid) = incident(light, position);
+            let dot_nl = normal.dot(to_light).clamp(0.0, 1.0);
+            let active = valid & dot_nl.gt(F::ZERO) & mask;
+            if !active.any() {
+                continue;
+            }
+            let mut visibility = F::ONE;
+            if let (Some(gn), Some(maps)) = (u.receiver, ctx.shadows.direct[k].as_ref()) {
+                let kind = ctx.shadows.kind;
+                if packet_filter(maps, kind) {
+                    // GL window position (bottom-left origin), as ShadowSet::visibility.
+                    let fx = lx + F::splat(x0 as f32);
+                    let fy = F::splat(ctx.shadows.image_height as f32) - (ly + F::splat(y0 as f32));
+                    visibility = maps.visibility_packet(position, V3::splat(gn), kind, fx, fy, active);
+                } else {
+                    for i in 0..N {
+                        if active.lane(i) {
+                            let (px, py) = (x0 as f64 + lx.0[i] as f64, y0 as f64 + ly.0[i] as f64);
+                            visibility.0[i] = ctx.shadows.visibility(k, position.lane(i), gn, px, py);
+                        }
+                    }
+                }
+            }
+            let irradiance = radiance.scale(dot_nl * visibility);
+            direct_diffuse = (direct_diffuse + irradiance.mul_elem(lambert)).select(active, direct_diffuse);
+            if u.phong {
+                let spec = blinn_phong(to_light, view_dir, normal, m.specular, shininess, spec_norm);
+                direct_specular = (direct_specular + irradiance.mul_elem(spec)).select(active, direct_specular);
+            }
+        }
+        // Ambient and hemisphere light (LightSetup::indirect_irradiance).
+        let mut irradiance = V3::splat(ctx.lights.ambient);
+        for h in &ctx.lights.hemispheres {
+            let weight = normal.dot(V3::splat(h.up)) * 0.5 + F::splat(0.5);
+            let one_minus = F::ONE - weight;
+            irradiance += V3::splat(h.ground).scale(one_minus) + V3::splat(h.sky).scale(weight);
+        }
+        let indirect = irradiance.mul_elem(lambert);
+        direct_diffuse + direct_specular + indirect + emissive
+    };
+    let depth = (position - V3::splat(ctx.camera_position)).dot(V3::splat(ctx.camera_forward));
+    Out { color, albedo: diffuse, normal, u: uv.u, v: uv.v, depth }
+}
+
+/// [`DirectLight::incident`] per lane: unit direction to the light, its
+/// radiance, and which lanes it reaches (spot cones).
+#[inline(always)]
+fn incident<const N: usize>(light: &DirectLight, p: V3<N>) -> (V3<N>, V3<N>, M<N>) {
+    match *light {
+        DirectLight::Directional { to_light, color } => (V3::splat(to_light), V3::splat(color), M::ALL),
+        DirectLight::Point { position, color, distance, decay } => {
+            let v = V3::splat(position) - p;
+            let d = v.length();
+            let inv = d.max(F::splat(1e-20));
+            let l = V3::new(v.x / inv, v.y / inv, v.z / inv);
+            (l, V3::splat(color).scale(attenuation(d, distance, decay)), M::ALL)
+        }
+        DirectLight::Spot { position, direction, cone_cos, penumbra_cos, color, distance, decay } => {
+            let v = V3::splat(position) - p;
+            let d = v.length();
+            let inv = d.max(F::splat(1e-20));
+            let l = V3::new(v.x / inv, v.y / inv, v.z / inv);
+            let x = l.dot(V3::splat(direction));
+            let spot = if penumbra_cos <= cone_cos {
+                x.ge(F::splat(cone_cos)).select(F::ONE, F::ZERO)
+            } else {
+                let t = ((x - F::splat(cone_cos)) / F::splat(penumbra_cos - cone_cos)).clamp(0.0, 1.0);
+                t * t * (F::splat(3.0) - t * 2.0)
+            };
+            let valid = spot.gt(F::ZERO);
+            (l, V3::splat(color).scale(spot * attenuation(d, distance, decay)), valid)
+        }
+    }
+}
+
+/// three.js's distance attenuation (lights::distance_attenuation); decay 2,
+/// 1 and 0 are exact, other exponents use the vector `pow`.
+#[inline(always)]
+fn attenuation<const N: usize>(d: F<N>, cutoff: f32, decay: f32) -> F<N> {
+    let p = if decay == 2.0 {
+        d * d
+    } else if decay == 1.0 {
+        d
+    } else if decay == 0.0 {
+        F::ONE
+    } else {
+        pow(d, F::splat(decay))
+    };
+    let mut falloff = F::ONE / p.max(F::splat(0.01));
+    if cutoff > 0.0 {
+        let r = d / F::splat(cutoff);
+        let f = (F::ONE - r * r * r * r).clamp(0.0, 1.0);
+        falloff *= f * f;
+    }
+    falloff
+}
+
+/// three.js's BlinnPhong specular (lights::brdf_blinn_phong); `norm` is
+/// (1/π)(shininess/2 + 1).
+#[inline(always)]
+fn blinn_phong<const N: usize>(l: V3<N>, v: V3<N>, n: V3<N>, specular: Vec3, shininess: F<N>, norm: F<N>) -> V3<N> {
+    let h = (l + v).normalize_or_zero();
+    let dot_nh = n.dot(h).clamp(0.0, 1.0);
+    let dot_vh = v.dot(h).clamp(0.0, 1.0);
+    let fresnel = crate::simd::math::exp2((dot_vh * -5.55473 - F::splat(6.98316)) * dot_vh);
+    let one_minus = F::ONE - fresnel;
+    let f = V3::new(
+        F::splat(specular.x) * one_minus + fresnel,
+        F::splat(specular.y) * one_minus + fresnel,
+        F::splat(specular.z) * one_minus + fresnel,
+    );
+    let d = norm * pow(dot_nh, shininess);
+    f.scale(d * 0.25)
+}

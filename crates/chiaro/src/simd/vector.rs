@@ -1,0 +1,485 @@
+//! `F<N>`, `I<N>` and `M<N>`: N lanes of f32, i32 and lane masks, as plain
+//! arrays with one loop per operation. Inside a `#[target_feature]` function
+//! (see [`super::dispatch`]) LLVM turns each loop into one vector instruction
+//! of that ISA; on the baseline target it uses SSE. Every operation is an IEEE
+//! basic operation done lane by lane in the same order on every path, and Rust
+//! never contracts `a * b + c` into an FMA, so every path gives the same bits.
+
+// Lane loops index several parallel arrays by lane on purpose.
+#![allow(clippy::needless_range_loop)]
+
+use std::ops::{Add, AddAssign, BitAnd, BitOr, Div, Mul, MulAssign, Neg, Not, Sub, SubAssign};
+
+/// N lanes of f32.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(transparent)]
+pub struct F<const N: usize>(pub [f32; N]);
+
+/// N lanes of i32.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(transparent)]
+pub struct I<const N: usize>(pub [i32; N]);
+
+/// N lane flags, all bits set (true) or clear (false), so selects are bit blends.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(transparent)]
+pub struct M<const N: usize>(pub [u32; N]);
+
+macro_rules! lanewise {
+    ($a:expr, $b:expr, |$x:ident, $y:ident| $body:expr) => {{
+        let (a, b) = ($a, $b);
+        let mut r = a;
+        for i in 0..N {
+            let ($x, $y) = (a[i], b[i]);
+            r[i] = $body;
+        }
+        r
+    }};
+}
+
+macro_rules! binop {
+    ($ty:ident, $trait:ident, $f:ident, $assign:ident, $fa:ident, $op:tt) => {
+        impl<const N: usize> $trait for $ty<N> {
+            type Output = Self;
+            #[inline(always)]
+            fn $f(self, o: Self) -> Self {
+                $ty(lanewise!(self.0, o.0, |x, y| x $op y))
+            }
+        }
+        impl<const N: usize> $trait<f32> for $ty<N> {
+            type Output = Self;
+            #[inline(always)]
+            fn $f(self, o: f32) -> Self {
+                self $op $ty::splat(o)
+            }
+        }
+        impl<const N: usize> $assign for $ty<N> {
+            #[inline(always)]
+            fn $fa(&mut self, o: Self) {
+                *self = *self $op o;
+            }
+        }
+    };
+}
+
+binop!(F, Add, add, AddAssign, add_assign, +);
+binop!(F, Sub, sub, SubAssign, sub_assign, -);
+binop!(F, Mul, mul, MulAssign, mul_assign, *);
+
+impl<const N: usize> Div for F<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn div(self, o: Self) -> Self {
+        F(lanewise!(self.0, o.0, |x, y| x / y))
+    }
+}
+
+impl<const N: usize> Neg for F<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        self.map(|x| -x)
+    }
+}
+
+impl<const N: usize> F<N> {
+    pub const ZERO: Self = F([0.0; N]);
+    pub const ONE: Self = F([1.0; N]);
+
+    #[inline(always)]
+    pub fn splat(v: f32) -> Self {
+        F([v; N])
+    }
+
+    /// Lanes `first`, `first + 1`, ... (lane index + first).
+    #[inline(always)]
+    pub fn ramp(first: f32) -> Self {
+        let mut r = [0.0; N];
+        for (i, v) in r.iter_mut().enumerate() {
+            *v = first + i as f32;
+        }
+        F(r)
+    }
+
+    #[inline(always)]
+    pub fn map(self, f: impl Fn(f32) -> f32) -> Self {
+        let mut r = self.0;
+        for v in r.iter_mut() {
+            *v = f(*v);
+        }
+        F(r)
+    }
+
+    #[inline(always)]
+    fn cmp(self, o: Self, f: impl Fn(f32, f32) -> bool) -> M<N> {
+        let mut r = [0u32; N];
+        for i in 0..N {
+            r[i] = if f(self.0[i], o.0[i]) { u32::MAX } else { 0 };
+        }
+        M(r)
+    }
+
+    #[inline(always)]
+    pub fn lt(self, o: Self) -> M<N> {
+        self.cmp(o, |a, b| a < b)
+    }
+    #[inline(always)]
+    pub fn le(self, o: Self) -> M<N> {
+        self.cmp(o, |a, b| a <= b)
+    }
+    #[inline(always)]
+    pub fn gt(self, o: Self) -> M<N> {
+        self.cmp(o, |a, b| a > b)
+    }
+    #[inline(always)]
+    pub fn ge(self, o: Self) -> M<N> {
+        self.cmp(o, |a, b| a >= b)
+    }
+    #[inline(always)]
+    pub fn eq(self, o: Self) -> M<N> {
+        self.cmp(o, |a, b| a == b)
+    }
+    #[inline(always)]
+    pub fn is_nan(self) -> M<N> {
+        self.cmp(self, |a, _| a.is_nan())
+    }
+    #[inline(always)]
+    pub fn is_finite(self) -> M<N> {
+        self.cmp(self, |a, _| a.is_finite())
+    }
+
+    /// `f32::min` per lane (a NaN lane takes the other operand).
+    #[inline(always)]
+    pub fn min(self, o: Self) -> Self {
+        F(lanewise!(self.0, o.0, |x, y| x.min(y)))
+    }
+    /// `f32::max` per lane (a NaN lane takes the other operand).
+    #[inline(always)]
+    pub fn max(self, o: Self) -> Self {
+        F(lanewise!(self.0, o.0, |x, y| x.max(y)))
+    }
+    /// glam's / `f32::clamp` order: max with the low bound, then min with the high.
+    #[inline(always)]
+    pub fn clamp(self, lo: f32, hi: f32) -> Self {
+        self.max(F::splat(lo)).min(F::splat(hi))
+    }
+    #[inline(always)]
+    pub fn abs(self) -> Self {
+        self.map(f32::abs)
+    }
+    #[inline(always)]
+    pub fn floor(self) -> Self {
+        self.map(f32::floor)
+    }
+    #[inline(always)]
+    pub fn trunc(self) -> Self {
+        self.map(f32::trunc)
+    }
+    /// `f32::fract`: x − trunc(x).
+    #[inline(always)]
+    pub fn fract(self) -> Self {
+        self - self.trunc()
+    }
+    #[inline(always)]
+    pub fn ceil(self) -> Self {
+        self.map(f32::ceil)
+    }
+    #[inline(always)]
+    pub fn sqrt(self) -> Self {
+        self.map(f32::sqrt)
+    }
+    /// `f32 as i32` per lane (saturating, NaN → 0).
+    #[inline(always)]
+    pub fn to_i32(self) -> I<N> {
+        let mut r = [0i32; N];
+        for i in 0..N {
+            r[i] = self.0[i] as i32;
+        }
+        I(r)
+    }
+    #[inline(always)]
+    pub fn to_bits(self) -> I<N> {
+        let mut r = [0i32; N];
+        for i in 0..N {
+            r[i] = self.0[i].to_bits() as i32;
+        }
+        I(r)
+    }
+    /// glam's `lerp`: a·(1 − t) + b·t.
+    #[inline(always)]
+    pub fn lerp(self, b: Self, t: Self) -> Self {
+        self * (F::ONE - t) + b * t
+    }
+    /// The sign of each lane as ±1 (`f32::signum`; NaN stays NaN).
+    #[inline(always)]
+    pub fn signum(self) -> Self {
+        self.map(f32::signum)
+    }
+}
+
+impl<const N: usize> I<N> {
+    #[inline(always)]
+    pub fn splat(v: i32) -> Self {
+        I([v; N])
+    }
+    #[inline(always)]
+    pub fn to_f32(self) -> F<N> {
+        let mut r = [0f32; N];
+        for i in 0..N {
+            r[i] = self.0[i] as f32;
+        }
+        F(r)
+    }
+    #[inline(always)]
+    pub fn from_bits(self) -> F<N> {
+        let mut r = [0f32; N];
+        for i in 0..N {
+            r[i] = f32::from_bits(self.0[i] as u32);
+        }
+        F(r)
+    }
+    #[inline(always)]
+    pub fn min(self, o: Self) -> Self {
+        I(lanewise!(self.0, o.0, |x, y| x.min(y)))
+    }
+    #[inline(always)]
+    pub fn max(self, o: Self) -> Self {
+        I(lanewise!(self.0, o.0, |x, y| x.max(y)))
+    }
+    #[inline(always)]
+    pub fn clamp(self, lo: i32, hi: i32) -> Self {
+        self.max(I::splat(lo)).min(I::splat(hi))
+    }
+    #[inline(always)]
+    pub fn shift_left(self, s: u32) -> Self {
+        I(self.0.map(|x| x.wrapping_shl(s)))
+    }
+    #[inline(always)]
+    pub fn shift_right(self, s: u32) -> Self {
+        I(self.0.map(|x| x.wrapping_shr(s)))
+    }
+    #[inline(always)]
+    pub fn and(self, o: Self) -> Self {
+        I(lanewise!(self.0, o.0, |x, y| x & y))
+    }
+    #[inline(always)]
+    pub fn lt(self, o: Self) -> M<N> {
+        let mut r = [0u32; N];
+        for i in 0..N {
+            r[i] = if self.0[i] < o.0[i] { u32::MAX } else { 0 };
+        }
+        M(r)
+    }
+    #[inline(always)]
+    pub fn ge(self, o: Self) -> M<N> {
+        !self.lt(o)
+    }
+    #[inline(always)]
+    pub fn eq(self, o: Self) -> M<N> {
+        let mut r = [0u32; N];
+        for i in 0..N {
+            r[i] = if self.0[i] == o.0[i] { u32::MAX } else { 0 };
+        }
+        M(r)
+    }
+}
+
+impl<const N: usize> Add for I<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        I(lanewise!(self.0, o.0, |x, y| x.wrapping_add(y)))
+    }
+}
+impl<const N: usize> Sub for I<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(self, o: Self) -> Self {
+        I(lanewise!(self.0, o.0, |x, y| x.wrapping_sub(y)))
+    }
+}
+impl<const N: usize> Mul for I<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn mul(self, o: Self) -> Self {
+        I(lanewise!(self.0, o.0, |x, y| x.wrapping_mul(y)))
+    }
+}
+
+impl<const N: usize> M<N> {
+    pub const NONE: Self = M([0; N]);
+    pub const ALL: Self = M([u32::MAX; N]);
+
+    /// Lanes below `count` set.
+    #[inline(always)]
+    pub fn first(count: usize) -> Self {
+        let mut r = [0u32; N];
+        for (i, v) in r.iter_mut().enumerate() {
+            *v = if i < count { u32::MAX } else { 0 };
+        }
+        M(r)
+    }
+    #[inline(always)]
+    pub fn from_bool(b: bool) -> Self {
+        if b { Self::ALL } else { Self::NONE }
+    }
+    #[inline(always)]
+    pub fn any(self) -> bool {
+        self.0.iter().fold(0, |a, &b| a | b) != 0
+    }
+    #[inline(always)]
+    pub fn all(self) -> bool {
+        self.0.iter().fold(u32::MAX, |a, &b| a & b) == u32::MAX
+    }
+    #[inline(always)]
+    pub fn lane(self, i: usize) -> bool {
+        self.0[i] != 0
+    }
+    /// a where set, else b (a bit blend: exact for every value, NaN included).
+    #[inline(always)]
+    pub fn select(self, a: F<N>, b: F<N>) -> F<N> {
+        let mut r = [0f32; N];
+        for i in 0..N {
+            let m = self.0[i];
+            r[i] = f32::from_bits((a.0[i].to_bits() & m) | (b.0[i].to_bits() & !m));
+        }
+        F(r)
+    }
+    #[inline(always)]
+    pub fn select_i(self, a: I<N>, b: I<N>) -> I<N> {
+        let mut r = [0i32; N];
+        for i in 0..N {
+            let m = self.0[i] as i32;
+            r[i] = (a.0[i] & m) | (b.0[i] & !m);
+        }
+        I(r)
+    }
+}
+
+impl<const N: usize> BitAnd for M<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn bitand(self, o: Self) -> Self {
+        M(lanewise!(self.0, o.0, |x, y| x & y))
+    }
+}
+impl<const N: usize> BitOr for M<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn bitor(self, o: Self) -> Self {
+        M(lanewise!(self.0, o.0, |x, y| x | y))
+    }
+}
+impl<const N: usize> Not for M<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn not(self) -> Self {
+        M(self.0.map(|x| !x))
+    }
+}
+
+/// Three f32 lanes sets: a packet of 3-vectors (structure of arrays).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct V3<const N: usize> {
+    pub x: F<N>,
+    pub y: F<N>,
+    pub z: F<N>,
+}
+
+impl<const N: usize> V3<N> {
+    pub const ZERO: Self = V3 { x: F::ZERO, y: F::ZERO, z: F::ZERO };
+
+    #[inline(always)]
+    pub fn splat(v: glam::Vec3) -> Self {
+        V3 { x: F::splat(v.x), y: F::splat(v.y), z: F::splat(v.z) }
+    }
+    #[inline(always)]
+    pub fn new(x: F<N>, y: F<N>, z: F<N>) -> Self {
+        V3 { x, y, z }
+    }
+    /// glam's `Vec3::dot` order: (x·x') + (y·y') + (z·z').
+    #[inline(always)]
+    pub fn dot(self, o: Self) -> F<N> {
+        self.x * o.x + self.y * o.y + self.z * o.z
+    }
+    #[inline(always)]
+    pub fn cross(self, o: Self) -> Self {
+        V3 { x: self.y * o.z - o.y * self.z, y: self.z * o.x - o.z * self.x, z: self.x * o.y - o.x * self.y }
+    }
+    #[inline(always)]
+    pub fn scale(self, s: F<N>) -> Self {
+        V3 { x: self.x * s, y: self.y * s, z: self.z * s }
+    }
+    #[inline(always)]
+    pub fn mul_elem(self, o: Self) -> Self {
+        V3 { x: self.x * o.x, y: self.y * o.y, z: self.z * o.z }
+    }
+    #[inline(always)]
+    pub fn length(self) -> F<N> {
+        self.dot(self).sqrt()
+    }
+    /// glam's `normalize_or`: v · (1/|v|) where that reciprocal is finite and positive.
+    #[inline(always)]
+    pub fn normalize_or(self, fallback: Self) -> Self {
+        let rcp = F::ONE / self.length();
+        let ok = rcp.is_finite() & rcp.gt(F::ZERO);
+        self.scale(rcp).select(ok, fallback)
+    }
+    #[inline(always)]
+    pub fn normalize_or_zero(self) -> Self {
+        self.normalize_or(V3::ZERO)
+    }
+    /// self where `m` is set, else `other`.
+    #[inline(always)]
+    pub fn select(self, m: M<N>, other: Self) -> Self {
+        V3 { x: m.select(self.x, other.x), y: m.select(self.y, other.y), z: m.select(self.z, other.z) }
+    }
+    /// Σ w_i v_i in the order of `interpolate::lerp3`: v0·w0 + v1·w1 + v2·w2.
+    #[inline(always)]
+    pub fn lerp3(w: &[F<N>; 3], v: [glam::Vec3; 3]) -> Self {
+        V3 {
+            x: w[0] * v[0].x + w[1] * v[1].x + w[2] * v[2].x,
+            y: w[0] * v[0].y + w[1] * v[1].y + w[2] * v[2].y,
+            z: w[0] * v[0].z + w[1] * v[1].z + w[2] * v[2].z,
+        }
+    }
+    /// Lane `i` as a glam vector.
+    #[inline(always)]
+    pub fn lane(&self, i: usize) -> glam::Vec3 {
+        glam::Vec3::new(self.x.0[i], self.y.0[i], self.z.0[i])
+    }
+    #[inline(always)]
+    pub fn set_lane(&mut self, i: usize, v: glam::Vec3) {
+        self.x.0[i] = v.x;
+        self.y.0[i] = v.y;
+        self.z.0[i] = v.z;
+    }
+}
+
+impl<const N: usize> Add for V3<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        V3 { x: self.x + o.x, y: self.y + o.y, z: self.z + o.z }
+    }
+}
+impl<const N: usize> Sub for V3<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(self, o: Self) -> Self {
+        V3 { x: self.x - o.x, y: self.y - o.y, z: self.z - o.z }
+    }
+}
+impl<const N: usize> Neg for V3<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        V3 { x: -self.x, y: -self.y, z: -self.z }
+    }
+}
+impl<const N: usize> AddAssign for V3<N> {
+    #[inline(always)]
+    fn add_assign(&mut self, o: Self) {
+        *self = *self + o;
+    }
+}

@@ -1,0 +1,401 @@
+//! Packet texture sampling: the GL filters of [`Texture::sample`] for N lanes
+//! at once (structure of arrays). Coordinates, level of detail, packet_anisotropic
+//! probe placement, weights and blends are vector operations; the texel
+//! fetches are per lane (each lane may read another mip level). The level of
+//! detail uses the vector `log2`, so results differ from the scalar reference
+//! only by that polynomial's rounding (tests compare the two).
+
+// Lane loops index several parallel arrays by lane on purpose.
+#![allow(clippy::needless_range_loop)]
+
+use glam::{Affine2, Vec4};
+
+use super::mip::wrap_pair;
+use super::sampler::{MagFilter, MinFilter, Sampler, Wrap, wrap_index};
+use super::{Texture, TextureMap, UV_LIMIT};
+use crate::simd::math::log2;
+use crate::simd::vector::{F, I, M};
+
+/// uv and its screen derivatives for N lanes.
+#[derive(Clone, Copy, Debug)]
+pub struct UvPacket<const N: usize> {
+    pub u: F<N>,
+    pub v: F<N>,
+    pub dudx: F<N>,
+    pub dvdx: F<N>,
+    pub dudy: F<N>,
+    pub dvdy: F<N>,
+}
+
+/// RGBA for N lanes.
+pub type Rgba<const N: usize> = [F<N>; 4];
+
+/// A texture map prepared for packets: its uv transform as an affine matrix,
+/// computed once per triangle instead of once per pixel.
+#[derive(Clone, Copy, Debug)]
+pub struct PacketMap<'a> {
+    pub map: &'a TextureMap,
+    transform: Option<Affine2>,
+}
+
+impl<'a> PacketMap<'a> {
+    pub fn new(map: &'a TextureMap) -> Self {
+        let transform = (!map.transform.is_identity()).then(|| map.transform.matrix());
+        PacketMap { map, transform }
+    }
+
+    /// [`TextureMap::sample`] for the lanes of `mask` (others read as 0).
+    #[inline(always)]
+    pub fn sample<const N: usize>(&self, uv: &UvPacket<N>, mask: M<N>) -> Rgba<N> {
+        match self.transform {
+            None => self.map.texture.sample_packet(&self.map.sampler, uv, mask),
+            Some(a) => {
+                let (m, t) = (a.matrix2, a.translation);
+                let (ax, ay) = (m.x_axis, m.y_axis);
+                let p = UvPacket {
+                    u: uv.u * ax.x + uv.v * ay.x + F::splat(t.x),
+                    v: uv.u * ax.y + uv.v * ay.y + F::splat(t.y),
+                    dudx: uv.dudx * ax.x + uv.dvdx * ay.x,
+                    dvdx: uv.dudx * ax.y + uv.dvdx * ay.y,
+                    dudy: uv.dudy * ax.x + uv.dvdy * ay.x,
+                    dvdy: uv.dudy * ax.y + uv.dvdy * ay.y,
+                };
+                self.map.texture.sample_packet(&self.map.sampler, &p, mask)
+            }
+        }
+    }
+}
+
+/// NaN -> 0 and ±∞ -> ±2^24 (as the scalar `sanitize_uv`).
+#[inline(always)]
+fn sanitize<const N: usize>(x: F<N>) -> F<N> {
+    x.is_nan().select(F::ZERO, x.clamp(-UV_LIMIT, UV_LIMIT))
+}
+
+/// Texel indices into each lane's level: the four bilinear neighbours
+/// (x0 y0, x1 y0, x0 y1, x1 y1, rows counted from the top) and the weights.
+struct Bilinear<const N: usize> {
+    level: I<N>,
+    index: [I<N>; 4],
+    a: F<N>,
+    b: F<N>,
+}
+
+/// Wrapped indices i and i + 1 along one axis for each lane (`wrap_pair`):
+/// clamp and power-of-two repeat as vector operations, the rest per lane.
+#[inline(always)]
+fn wrap_pairs<const N: usize>(i: F<N>, size: I<N>, pow2: bool, wrap: Wrap) -> (I<N>, I<N>) {
+    // Far-out coordinates saturate (beyond ±2^30 texels, single precision has no fraction left).
+    let i = i.clamp(-1_073_741_824.0, 1_073_741_824.0).to_i32();
+    let last = size - I::splat(1);
+    match wrap {
+        Wrap::Clamp => (i.max(I::splat(0)).min(last), (i + I::splat(1)).max(I::splat(0)).min(last)),
+        Wrap::Repeat if pow2 => {
+            let a = i.and(last);
+            (a, (a + I::splat(1)).and(last))
+        }
+        _ => {
+            let (mut a, mut b) = ([0i32; N], [0i32; N]);
+            for k in 0..N {
+                let (x, y) = wrap_pair(i.0[k] as i64, size.0[k] as u32, wrap);
+                a[k] = x as i32;
+                b[k] = y as i32;
+            }
+            (I(a), I(b))
+        }
+    }
+}
+
+/// One wrapped index along an axis (`wrap_index`), for nearest filtering.
+#[inline(always)]
+fn wrap_one<const N: usize>(i: F<N>, size: I<N>, pow2: bool, wrap: Wrap) -> I<N> {
+    let i = i.clamp(-1_073_741_824.0, 1_073_741_824.0).to_i32();
+    let last = size - I::splat(1);
+    match wrap {
+        Wrap::Clamp => i.max(I::splat(0)).min(last),
+        Wrap::Repeat if pow2 => i.and(last),
+        _ => {
+            let mut a = [0i32; N];
+            for k in 0..N {
+                a[k] = wrap_index(i.0[k] as i64, size.0[k] as u32, wrap) as i32;
+            }
+            I(a)
+        }
+    }
+}
+
+/// A mask of N lanes as one of K lanes (N == K, checked by the caller).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn cast_mask<const N: usize, const K: usize>(m: M<N>) -> M<K> {
+    let mut r = [0u32; K];
+    r.copy_from_slice(&m.0);
+    M(r)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+unsafe fn sample_avx2(t: &Texture, s: &Sampler, uv: &UvPacket<8>, mask: M<8>) -> [Vec4; 8] {
+    t.sample_body(s, uv, mask)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+unsafe fn sample_avx512(t: &Texture, s: &Sampler, uv: &UvPacket<16>, mask: M<16>) -> [Vec4; 16] {
+    t.sample_body(s, uv, mask)
+}
+
+/// AoS lanes back to structure of arrays.
+#[inline(always)]
+fn to_soa<const N: usize>(t: &[Vec4; N]) -> Rgba<N> {
+    let mut out = [[0f32; N]; 4];
+    for (i, v) in t.iter().enumerate() {
+        for c in 0..4 {
+            out[c][i] = v[c];
+        }
+    }
+    out.map(F)
+}
+
+impl Texture {
+    /// [`Texture::sample`] for the lanes of `mask`; lanes outside it read 0.
+    #[inline(always)]
+    pub fn sample_packet<const N: usize>(&self, sampler: &Sampler, uv: &UvPacket<N>, mask: M<N>) -> Rgba<N> {
+        to_soa(&self.sample_packet_aos(sampler, uv, mask))
+    }
+
+    /// [`Texture::sample_packet`] with one RGBA texel per lane. Out of line
+    /// (inlined into every map slot of every kernel it multiplied compile
+    /// time), so the 8- and 16-lane forms are compiled for AVX2 / AVX-512
+    /// here and chosen by width, each only where the CPU has it.
+    #[inline]
+    pub fn sample_packet_aos<const N: usize>(&self, sampler: &Sampler, uv: &UvPacket<N>, mask: M<N>) -> [Vec4; N] {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use crate::simd::Isa;
+            if N == 8 && Isa::Avx2.supported() {
+                // SAFETY: N == 8, so the types have the same layout; AVX2 is present.
+                let r =
+                    unsafe { sample_avx2(self, sampler, &*(uv as *const _ as *const UvPacket<8>), cast_mask(mask)) };
+                return unsafe { std::mem::transmute_copy(&r) };
+            }
+            if N == 16 && Isa::Avx512.supported() {
+                // SAFETY: N == 16, as above; AVX-512 is present.
+                let r =
+                    unsafe { sample_avx512(self, sampler, &*(uv as *const _ as *const UvPacket<16>), cast_mask(mask)) };
+                return unsafe { std::mem::transmute_copy(&r) };
+            }
+        }
+        self.sample_lanes(sampler, uv, mask)
+    }
+
+    #[inline(never)]
+    fn sample_lanes<const N: usize>(&self, sampler: &Sampler, uv: &UvPacket<N>, mask: M<N>) -> [Vec4; N] {
+        self.sample_body(sampler, uv, mask)
+    }
+
+    #[inline(always)]
+    fn sample_body<const N: usize>(&self, sampler: &Sampler, uv: &UvPacket<N>, mask: M<N>) -> [Vec4; N] {
+        let (u, v) = (sanitize(uv.u), sanitize(uv.v));
+        let (w, h) = (self.size.x, self.size.y);
+        let (ax, ay) = (uv.dudx * w, uv.dvdx * h);
+        let (bx, by) = (uv.dudy * w, uv.dvdy * h);
+        let px = (ax * ax + ay * ay).sqrt();
+        let py = (bx * bx + by * by).sqrt();
+        let lambda = log2(px.max(py));
+        // λ ≤ 0 or NaN magnifies (GL 4.6 core §8.15).
+        let magnify = lambda.is_nan() | lambda.le(F::ZERO);
+        let linear = sampler.min_filter.is_linear_within_level();
+        if sampler.min_filter == MinFilter::LinearMipmapLinear
+            && sampler.mag_filter == MagFilter::Linear
+            && sampler.max_anisotropy() == 1
+        {
+            // Trilinear with linear magnification: λ = 0 is exactly bilinear level 0.
+            return self.packet_between_levels(magnify.select(F::ZERO, lambda), true, sampler, u, v, mask);
+        }
+        let mut out = [Vec4::ZERO; N];
+        let mag = magnify & mask;
+        if mag.any() {
+            let linear = sampler.mag_filter == MagFilter::Linear;
+            out = self.packet_filter_level(I::splat(0), linear, sampler, u, v, mag);
+        }
+        let minify = !magnify & mask;
+        if minify.any() {
+            let min = match sampler.min_filter {
+                MinFilter::Nearest | MinFilter::Linear => {
+                    self.packet_filter_level(I::splat(0), linear, sampler, u, v, minify)
+                }
+                MinFilter::NearestMipmapNearest | MinFilter::LinearMipmapNearest => {
+                    let last = (self.levels.len() - 1) as f32;
+                    let d = ((lambda + F::splat(0.5)).ceil() - F::ONE).min(F::splat(last));
+                    let d = lambda.le(F::splat(0.5)).select(F::ZERO, d).to_i32();
+                    self.packet_filter_level(d, linear, sampler, u, v, minify)
+                }
+                MinFilter::NearestMipmapLinear => self.packet_between_levels(lambda, false, sampler, u, v, minify),
+                MinFilter::LinearMipmapLinear => {
+                    if sampler.max_anisotropy() > 1 {
+                        self.packet_anisotropic(sampler, u, v, uv, px, py, minify)
+                    } else {
+                        self.packet_between_levels(lambda, true, sampler, u, v, minify)
+                    }
+                }
+            };
+            for i in 0..N {
+                if minify.lane(i) {
+                    out[i] = min[i];
+                }
+            }
+        }
+        out
+    }
+
+    /// `*_MIPMAP_LINEAR` per lane: levels floor(λ) and floor(λ)+1 blended by
+    /// fract(λ), the last level alone past it (as the scalar `between_levels`).
+    #[inline(always)]
+    fn packet_between_levels<const N: usize>(
+        &self,
+        lambda: F<N>,
+        linear: bool,
+        sampler: &Sampler,
+        u: F<N>,
+        v: F<N>,
+        mask: M<N>,
+    ) -> [Vec4; N] {
+        let last = (self.levels.len() - 1) as f32;
+        let lambda = lambda.max(F::ZERO);
+        let beyond = lambda.ge(F::splat(last));
+        let d = beyond.select(F::splat(last), lambda.floor());
+        let f = beyond.select(F::ZERO, lambda - d);
+        let di = d.to_i32();
+        let mut lower = self.packet_filter_level(di, linear, sampler, u, v, mask);
+        let blend = f.gt(F::ZERO) & mask;
+        if blend.any() {
+            let upper = self.packet_filter_level(di + I::splat(1), linear, sampler, u, v, blend);
+            for i in 0..N {
+                if blend.lane(i) {
+                    lower[i] = lower[i].lerp(upper[i], f.0[i]);
+                }
+            }
+        }
+        lower
+    }
+
+    /// Anisotropic probes (EXT_texture_filter_anisotropic), as the scalar
+    /// `anisotropic`: N = min(ceil(Pmax/Pmin), max) trilinear probes along the
+    /// major axis at λ = log2(Pmax/N). Lanes take as many probes as they need.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn packet_anisotropic<const N: usize>(
+        &self,
+        sampler: &Sampler,
+        u: F<N>,
+        v: F<N>,
+        uv: &UvPacket<N>,
+        px: F<N>,
+        py: F<N>,
+        mask: M<N>,
+    ) -> [Vec4; N] {
+        let max_aniso = sampler.max_anisotropy() as f32;
+        let x_major = px.ge(py);
+        let p_max = x_major.select(px, py);
+        let p_min = x_major.select(py, px);
+        let (mu, mv) = (x_major.select(uv.dudx, uv.dudy), x_major.select(uv.dvdx, uv.dvdy));
+        let ratio = (p_max / p_min).ceil();
+        let n = ratio.is_nan().select(F::splat(max_aniso), ratio.min(F::splat(max_aniso)));
+        let single = n.le(F::ONE);
+        let n = single.select(F::ONE, n);
+        let lambda = log2(p_max / n);
+        let inv_n = F::ONE / n;
+        let count = n.0.iter().zip(mask.0).filter(|&(_, m)| m != 0).map(|(&n, _)| n as usize).max().unwrap_or(0);
+        let mut sum = [Vec4::ZERO; N];
+        for i in 0..count {
+            let active = F::splat(i as f32).lt(n) & mask;
+            let t = (F::splat(i as f32 + 0.5)) * inv_n - F::splat(0.5);
+            let pu = single.select(u, sanitize(u + mu * t));
+            let pv = single.select(v, sanitize(v + mv * t));
+            let s = self.packet_between_levels(lambda, true, sampler, pu, pv, active);
+            for k in 0..N {
+                if active.lane(k) {
+                    sum[k] += s[k];
+                }
+            }
+        }
+        for k in 0..N {
+            sum[k] *= inv_n.0[k];
+        }
+        sum
+    }
+
+    /// Each lane's level size, clamped to the chain.
+    #[inline(always)]
+    fn level_sizes<const N: usize>(&self, level: I<N>) -> (I<N>, I<N>, I<N>) {
+        let last = self.levels.len() as i32 - 1;
+        let level = level.clamp(0, last);
+        let (mut w, mut h) = ([0i32; N], [0i32; N]);
+        for i in 0..N {
+            let l = &self.levels[level.0[i] as usize];
+            w[i] = l.width as i32;
+            h[i] = l.height as i32;
+        }
+        (level, I(w), I(h))
+    }
+
+    /// The bilinear footprint of each lane at its level (`MipLevel::bilinear`).
+    #[inline(always)]
+    fn bilinear_taps<const N: usize>(&self, level: I<N>, sampler: &Sampler, u: F<N>, v: F<N>) -> Bilinear<N> {
+        let (level, w, h) = self.level_sizes(level);
+        let pow2 =
+            self.size.x as u32 & (self.size.x as u32 - 1) == 0 && self.size.y as u32 & (self.size.y as u32 - 1) == 0;
+        let s = u * w.to_f32() - F::splat(0.5);
+        let t = v * h.to_f32() - F::splat(0.5);
+        let (s0, t0) = (s.floor(), t.floor());
+        let (a, b) = (s - s0, t - t0);
+        let (x0, x1) = wrap_pairs(s0, w, pow2, sampler.wrap_s);
+        let (y0, y1) = wrap_pairs(t0, h, pow2, sampler.wrap_t);
+        // Rows counted from the top: t' = H − 1 − t.
+        let last_row = h - I::splat(1);
+        let (r0, r1) = ((last_row - y0) * w, (last_row - y1) * w);
+        Bilinear { level, index: [r0 + x0, r0 + x1, r1 + x0, r1 + x1], a, b }
+    }
+
+    /// Nearest or bilinear filtering within level `level` of each lane.
+    #[inline(always)]
+    fn packet_filter_level<const N: usize>(
+        &self,
+        level: I<N>,
+        linear: bool,
+        sampler: &Sampler,
+        u: F<N>,
+        v: F<N>,
+        mask: M<N>,
+    ) -> [Vec4; N] {
+        let mut out = [Vec4::ZERO; N];
+        if !linear {
+            let (level, w, h) = self.level_sizes(level);
+            let pow2 = self.size.x as u32 & (self.size.x as u32 - 1) == 0
+                && self.size.y as u32 & (self.size.y as u32 - 1) == 0;
+            let x = wrap_one((u * w.to_f32()).floor(), w, pow2, sampler.wrap_s);
+            let y = wrap_one((v * h.to_f32()).floor(), h, pow2, sampler.wrap_t);
+            let index = (h - I::splat(1) - y) * w + x;
+            for i in 0..N {
+                if mask.lane(i) {
+                    out[i] = self.levels[level.0[i] as usize].texels()[index.0[i] as usize];
+                }
+            }
+            return out;
+        }
+        let taps = self.bilinear_taps(level, sampler, u, v);
+        for i in 0..N {
+            if !mask.lane(i) {
+                continue;
+            }
+            let texels = self.levels[taps.level.0[i] as usize].texels();
+            let [i00, i10, i01, i11] = taps.index.map(|k| k.0[i] as usize);
+            let (a, b) = (taps.a.0[i], taps.b.0[i]);
+            let lower = texels[i00].lerp(texels[i10], a);
+            let upper = texels[i01].lerp(texels[i11], a);
+            out[i] = lower.lerp(upper, b);
+        }
+        out
+    }
+}
