@@ -67,6 +67,10 @@ impl Casters {
     }
 }
 
+/// Map rows per parallel job of the depth pass (a quarter of a tile: enough
+/// jobs to balance two or more threads when casters fill only part of the map).
+const BAND_ROWS: u32 = 16;
+
 /// Interpolation planes are not needed for opaque casters' depth.
 const NO_PLANES: [[f64; 3]; 3] = [[0.0; 3]; 3];
 
@@ -132,51 +136,86 @@ pub fn render_depth(casters: &Casters, view: &ShadowView) -> ShadowMap {
     }
     let bins = bin_triangles(&triangles, size, size);
 
-    let to_linear = linear_depth(view);
-    let tiles: Vec<Vec<f32>> = (0..bins.tile_count())
-        .into_par_iter()
-        .map(|tile| {
-            let (x0, y0) = ((tile as u32 % bins.tiles_x) * TILE_SIZE, (tile as u32 / bins.tiles_x) * TILE_SIZE);
-            let (tw, th) = (TILE_SIZE.min(size - x0), TILE_SIZE.min(size - y0));
-            let mut depth = vec![f32::INFINITY; (tw * th) as usize];
-            for &index in &bins.lists[tile] {
+    // Each band of BAND_ROWS map rows is one job: its tiles' triangles are
+    // rasterized tile by tile into a reused buffer (window depth), converted to
+    // linear depth and written straight into the band. The map is filled with
+    // +inf in parallel first (no serial fill, no zeroing) and every texel is
+    // written by exactly one band, so the result does not depend on threads.
+    let to_linear = LinearDepth::new(view);
+    let tiles_x = bins.tiles_x as usize;
+    let stride = size as usize;
+    let mut depth = Vec::new();
+    depth.par_extend(rayon::iter::repeat_n(f32::INFINITY, stride * stride).with_min_len(1 << 16));
+    depth.par_chunks_mut(stride * BAND_ROWS as usize).enumerate().for_each(|(band_index, band)| {
+        let y0 = band_index as u32 * BAND_ROWS;
+        let th = band.len() / stride;
+        let mut buffer = [f32::INFINITY; (TILE_SIZE * BAND_ROWS) as usize];
+        for tx in 0..tiles_x {
+            let list = &bins.lists[(y0 / TILE_SIZE) as usize * tiles_x + tx];
+            if list.is_empty() {
+                continue;
+            }
+            let x0 = tx as u32 * TILE_SIZE;
+            let tw = TILE_SIZE.min(size - x0) as usize;
+            let tile = &mut buffer[..tw * th];
+            tile.fill(f32::INFINITY);
+            let region = (x0, y0, tw as u32, th as u32);
+            let mut drawn = false;
+            for &index in list {
+                let t = &triangles[index as usize];
+                if t.min_y > (y0 as usize + th - 1) as i32 || t.max_y < y0 as i32 {
+                    continue;
+                }
                 let cutout =
                     cutouts[index as usize].as_ref().map(|c| (c, &casters.cutout_materials[c.cutout as usize]));
-                raster_depth(&mut depth, (x0, y0, tw, th), &triangles[index as usize], cutout);
+                raster_depth(tile, region, t, cutout);
+                drawn = true;
             }
-            for d in &mut depth {
-                if d.is_finite() {
-                    *d = to_linear(*d);
+            if drawn {
+                let rows = band.chunks_exact_mut(stride).map(|row| &mut row[x0 as usize..x0 as usize + tw]);
+                for (row, src) in rows.zip(tile.chunks_exact(tw)) {
+                    to_linear.convert(src, row);
                 }
             }
-            depth
-        })
-        .collect();
-
-    let mut map = ShadowMap::empty(size);
-    for (tile, depth) in tiles.into_iter().enumerate() {
-        let (x0, y0) = ((tile as u32 % bins.tiles_x) * TILE_SIZE, (tile as u32 / bins.tiles_x) * TILE_SIZE);
-        let tw = TILE_SIZE.min(size - x0) as usize;
-        for (row, src) in depth.chunks_exact(tw).enumerate() {
-            let dst = (y0 as usize + row) * size as usize + x0 as usize;
-            map.depth[dst..dst + tw].copy_from_slice(src);
         }
-    }
-    map
+    });
+    ShadowMap { size, depth }
 }
 
 /// Window depth z in [0, 1] to linear depth along the view axis.
-fn linear_depth(view: &ShadowView) -> impl Fn(f32) -> f32 + use<> {
-    let (n, f) = (view.near as f64, view.far as f64);
-    let ortho = matches!(view.lens, ViewLens::Orthographic { .. });
-    move |z: f32| {
-        let z = z as f64;
-        if ortho {
-            (n + z * (f - n)) as f32
+#[derive(Clone, Copy)]
+struct LinearDepth {
+    near: f64,
+    far: f64,
+    ortho: bool,
+}
+
+impl LinearDepth {
+    fn new(view: &ShadowView) -> LinearDepth {
+        LinearDepth {
+            near: view.near as f64,
+            far: view.far as f64,
+            ortho: matches!(view.lens, ViewLens::Orthographic { .. }),
+        }
+    }
+
+    /// Converts a row of window depths (`+inf` where empty, kept) into `dst`.
+    /// One branch-free loop per lens, so both vectorise.
+    #[inline]
+    fn convert(self, src: &[f32], dst: &mut [f32]) {
+        let (n, f) = (self.near, self.far);
+        if self.ortho {
+            for (d, &z) in dst.iter_mut().zip(src) {
+                let linear = (n + z as f64 * (f - n)) as f32;
+                *d = if z.is_finite() { linear } else { z };
+            }
         } else {
             // Inverse of three.js `makePerspective`'s depth: ndc = (f+n)/(f-n) - 2fn/((f-n) d).
-            let ndc = 2.0 * z - 1.0;
-            (2.0 * f * n / ((f + n) - ndc * (f - n))) as f32
+            for (d, &z) in dst.iter_mut().zip(src) {
+                let ndc = 2.0 * z as f64 - 1.0;
+                let linear = (2.0 * f * n / ((f + n) - ndc * (f - n))) as f32;
+                *d = if z.is_finite() { linear } else { z };
+            }
         }
     }
 }
@@ -196,13 +235,41 @@ fn raster_depth(
         let row = ((py - y0) * tw) as usize;
         let zy = zb * (py as f64 + 0.5) + zc;
         let x = first as f64 + 0.5;
-        for (k, d) in depth[row + (first - x0) as usize..=row + (last - x0) as usize].iter_mut().enumerate() {
-            let z = (za * (x + k as f64) + zy).clamp(0.0, 1.0) as f32;
-            if z < *d && cutout.is_none_or(|(tri, c)| passes_alpha_test(tri, c, x + k as f64, py as f64 + 0.5)) {
-                *d = z;
+        let span = &mut depth[row + (first - x0) as usize..=row + (last - x0) as usize];
+        match cutout {
+            None => nearest_span(span, x, za, zy),
+            Some((tri, c)) => {
+                for (k, d) in span.iter_mut().enumerate() {
+                    let z = (za * (x + k as f64) + zy).clamp(0.0, 1.0) as f32;
+                    if z < *d && passes_alpha_test(tri, c, x + k as f64, py as f64 + 0.5) {
+                        *d = z;
+                    }
+                }
             }
         }
     });
+}
+
+/// Keeps the nearer of each texel's depth and the plane `za·x + zy` at the
+/// texel centres `x, x+1, ...`, in fixed chunks of 8 so the loop vectorises.
+/// `x + k` is exact in f64, so this is bit-identical to the per-texel form.
+#[inline(always)]
+fn nearest_span(span: &mut [f32], x: f64, za: f64, zy: f64) {
+    const LANES: usize = 8;
+    const OFFSET: [f64; LANES] = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0];
+    let mut chunks = span.chunks_exact_mut(LANES);
+    let mut xb = x;
+    for chunk in &mut chunks {
+        for j in 0..LANES {
+            let z = (za * (xb + OFFSET[j]) + zy).clamp(0.0, 1.0) as f32;
+            chunk[j] = if z < chunk[j] { z } else { chunk[j] };
+        }
+        xb += LANES as f64;
+    }
+    for (j, d) in chunks.into_remainder().iter_mut().enumerate() {
+        let z = (za * (xb + OFFSET[j]) + zy).clamp(0.0, 1.0) as f32;
+        *d = if z < *d { z } else { *d };
+    }
 }
 
 /// The alpha test at a texel centre: opacity × map alpha (filtered with the
