@@ -160,6 +160,26 @@ pub const MAX_CLIPPED: usize = 9;
 /// (Sutherland-Hodgman in homogeneous space, Blinn & Newell 1978).
 /// Returns the polygon's vertex count (0 = fully outside) written to `out`.
 pub fn clip_triangle(v: [Vec4; 3], out: &mut [ClipVertex; MAX_CLIPPED + 3]) -> usize {
+    let corners = [Vec3::X, Vec3::Y, Vec3::Z];
+    // Fast path for the common case, every vertex inside every plane. For finite
+    // coordinates `plane · p` is exactly the sum of its two non-zero terms
+    // (adding ±0 is exact and 8w is exact), so these are the same tests as
+    // below; anything else (a vertex outside a plane, inf, NaN) takes the full path.
+    if v.iter().all(|p| {
+        let g = GUARD_BAND * p.w;
+        p.is_finite()
+            && p.z + p.w >= 0.0
+            && p.w - p.z >= 0.0
+            && p.x + g >= 0.0
+            && g - p.x >= 0.0
+            && p.y + g >= 0.0
+            && g - p.y >= 0.0
+    }) {
+        for i in 0..3 {
+            out[i] = ClipVertex { clip: v[i], bary: corners[i] };
+        }
+        return 3;
+    }
     let mut outside_all = [true; 6];
     let mut inside_all = true;
     for p in &v {
@@ -175,7 +195,6 @@ pub fn clip_triangle(v: [Vec4; 3], out: &mut [ClipVertex; MAX_CLIPPED + 3]) -> u
     if outside_all.iter().any(|&o| o) {
         return 0;
     }
-    let corners = [Vec3::X, Vec3::Y, Vec3::Z];
     for i in 0..3 {
         out[i] = ClipVertex { clip: v[i], bary: corners[i] };
     }
