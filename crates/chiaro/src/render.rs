@@ -227,6 +227,7 @@ fn thread_pool(threads: usize) -> Result<std::sync::Arc<rayon::ThreadPool>, Rend
 }
 
 fn render_in_pool(scene: &Scene, options: &RenderOptions, isa: crate::simd::Isa) -> Frame {
+    let mut stages = Stages::new();
     let settings = &scene.renderer;
     let (width, height) = (settings.width, settings.height);
     let viewport = Viewport { width, height };
@@ -236,6 +237,7 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions, isa: crate::simd::Isa)
     // geometry
     let (vertices, draw) = transform_scene(&scene.objects, &scene.materials, view_proj);
 
+    stages.mark("geometry");
     // geometry (clip) + setup, in parallel over chunks, concatenated in order.
     const CHUNK: usize = 4096;
     let perspective = settings.perspective_correct;
@@ -275,6 +277,7 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions, isa: crate::simd::Isa)
             (raster, shade)
         })
         .collect();
+    stages.mark("setup");
     let mut raster_tris = Vec::new();
     let mut shade_tris = Vec::new();
     for (r, s) in set_up {
@@ -282,6 +285,7 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions, isa: crate::simd::Isa)
         shade_tris.extend(s);
     }
 
+    stages.mark("join");
     // bin
     let mut bins = bin_triangles(&raster_tris, width, height);
     let layered = crate::alpha::take_layered(
@@ -293,8 +297,10 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions, isa: crate::simd::Isa)
         camera.position,
     );
 
+    stages.mark("bin");
     // shadow pass: each casting light's depth maps
     let shadows = crate::shadow::ShadowSet::prepare(scene);
+    stages.mark("shadows");
 
     // raster + shade per tile
     let lights = LightSetup::new(&scene.lights);
@@ -351,6 +357,7 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions, isa: crate::simd::Isa)
             out
         })
         .collect();
+    stages.mark("tiles");
 
     // resolve: gather tiles into full images.
     let n = (width * height) as usize;
@@ -398,7 +405,36 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions, isa: crate::simd::Isa)
             copy_row(&mut frame.shadow, &out.shadow, dst * c, src * c, tw * c);
         }
     }
+    stages.mark("gather");
+    stages.print();
     frame
+}
+
+/// TEMPORARY (issue 8 measurements): per-stage wall times, printed when
+/// `CHIARO_STAGES` is set.
+struct Stages {
+    on: bool,
+    last: std::time::Instant,
+    marks: Vec<(&'static str, f64)>,
+}
+
+impl Stages {
+    fn new() -> Self {
+        Stages { on: std::env::var_os("CHIARO_STAGES").is_some(), last: std::time::Instant::now(), marks: Vec::new() }
+    }
+    fn mark(&mut self, name: &'static str) {
+        if self.on {
+            let now = std::time::Instant::now();
+            self.marks.push((name, (now - self.last).as_secs_f64() * 1e3));
+            self.last = now;
+        }
+    }
+    fn print(&self) {
+        if self.on {
+            let parts: Vec<String> = self.marks.iter().map(|(n, ms)| format!("{n} {ms:.1}")).collect();
+            eprintln!("stages: {}", parts.join(", "));
+        }
+    }
 }
 
 fn copy_row<T: Copy>(dst: &mut Option<Vec<T>>, src: &[T], d: usize, s: usize, len: usize) {
