@@ -76,7 +76,8 @@ pub fn take_layered(
     Some(layered)
 }
 
-/// Draws a tile's layered triangles over its shaded opaque output. `vis` holds
+/// Draws a tile's layered triangles over its shaded opaque output (in the
+/// frame's images, before the tile's sRGB encode). `vis` holds
 /// the opaque pass's depths (its ids are overwritten).
 #[allow(clippy::too_many_arguments)]
 pub fn composite_tile(
@@ -120,22 +121,24 @@ pub fn composite_tile(
                     AlphaMode::Blend => coverage * f.alpha.clamp(0.0, 1.0),
                     _ => 0.0,
                 };
-                out.color[p] = out.color[p].lerp(f.color, weight);
+                let color = out.color(p);
+                *color = color.lerp(f.color, weight);
                 if passes.albedo {
-                    out.albedo[p] = out.albedo[p].lerp(f.albedo, weight);
+                    let albedo = out.albedo(p);
+                    *albedo = albedo.lerp(f.albedo, weight);
                 }
                 if keep && coverage >= 0.5 {
                     if passes.depth {
-                        out.depth[p] = f.depth;
+                        *out.depth(p) = f.depth;
                     }
                     if passes.uv {
-                        out.uv[p] = f.uv;
+                        *out.uv(p) = f.uv;
                     }
                     if passes.normal {
-                        out.normal[p] = f.normal;
+                        *out.normal(p) = f.normal;
                     }
                     if passes.object_id {
-                        out.object_id[p] = t.object;
+                        *out.object_id(p) = t.object;
                     }
                 }
                 if !keep {

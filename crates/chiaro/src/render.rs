@@ -11,7 +11,7 @@ use crate::scene::Scene;
 use crate::setup::{RasterTriangle, ShadeTriangle, Viewport, perspective_planes, setup_triangle};
 use crate::shade::lights::LightSetup;
 use crate::shade::packet::shade_tile_packets;
-use crate::shade::{PassSet, ShadeContext, shade_tile};
+use crate::shade::{ImagePointers, PassSet, ShadeContext, TileOutput, shade_tile};
 
 /// Largest image side and pixel count accepted (about 8k x 8k): bounds memory.
 pub const MAX_IMAGE_SIDE: u32 = 16384;
@@ -78,22 +78,56 @@ pub struct Frame {
     /// Applied by [`Frame::to_srgb8`]; `color` stays linear.
     pub tone_mapping: crate::tonemap::ToneMapping,
     pub exposure: f32,
+    /// `color` as 8-bit sRGB, encoded by the tile tasks with the tone mapping
+    /// and exposure in `srgb8_encoding` (see [`Frame::srgb8`]).
+    srgb8: Vec<u8>,
+    srgb8_encoding: (crate::tonemap::ToneMapping, f32),
 }
 
 impl Frame {
-    /// The colour image as 8-bit sRGB RGB, three.js's output encoding.
+    /// The colour image as 8-bit sRGB RGB, three.js's output encoding, as
+    /// rendered: encoded by each tile's task from its pixels, with the frame's
+    /// tone mapping and exposure (no extra pass over the image). It does not
+    /// follow later changes to `color`; [`Frame::to_srgb8`] does.
+    pub fn srgb8(&self) -> std::borrow::Cow<'_, [u8]> {
+        if self.srgb8_current() { std::borrow::Cow::Borrowed(&self.srgb8) } else { self.to_srgb8().into() }
+    }
+
+    /// Whether the bytes encoded at render time are those of the current
+    /// tone mapping and exposure.
+    fn srgb8_current(&self) -> bool {
+        let (tone, exposure) = self.srgb8_encoding;
+        self.srgb8.len() == self.color.len() * 3
+            && tone == self.tone_mapping
+            && exposure.to_bits() == self.exposure.to_bits()
+    }
+
+    /// The colour image as 8-bit sRGB RGB, three.js's output encoding (tone
+    /// mapping and exposure first). The same bytes as [`Frame::srgb8`] for an
+    /// unchanged frame.
     pub fn to_srgb8(&self) -> Vec<u8> {
-        use crate::color::linear_to_srgb8 as encode;
-        let tone = self.tone_mapping != crate::tonemap::ToneMapping::None || self.exposure != 1.0;
         let mut out = vec![0u8; self.color.len() * 3];
         // Each pixel is encoded on its own, so chunks in parallel give the same bytes.
         out.par_chunks_mut(3 * 4096).zip(self.color.par_chunks(4096)).for_each(|(bytes, colors)| {
-            for (b, &c) in bytes.chunks_exact_mut(3).zip(colors) {
-                let c = if tone { self.tone_mapping.apply(c, self.exposure) } else { c };
-                b.copy_from_slice(&[encode(c.x), encode(c.y), encode(c.z)]);
-            }
+            encode_srgb8(colors, bytes, self.tone_mapping, self.exposure);
         });
         out
+    }
+}
+
+/// Encodes linear colours to 8-bit sRGB RGB (3 bytes each), tone mapping and
+/// exposure applied first: the one definition of the frame's 8-bit output.
+pub(crate) fn encode_srgb8(
+    colors: &[Vec3],
+    bytes: &mut [u8],
+    tone_mapping: crate::tonemap::ToneMapping,
+    exposure: f32,
+) {
+    use crate::color::linear_to_srgb8 as encode;
+    let tone = tone_mapping != crate::tonemap::ToneMapping::None || exposure != 1.0;
+    for (b, &c) in bytes.chunks_exact_mut(3).zip(colors) {
+        let c = if tone { tone_mapping.apply(c, exposure) } else { c };
+        b.copy_from_slice(&[encode(c.x), encode(c.y), encode(c.z)]);
     }
 }
 
@@ -324,57 +358,24 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions, isa: crate::simd::Isa)
         }),
         shadows: &shadows,
     };
-    let offsets = sample_offsets(settings.samples);
-    let tiles: Vec<_> = (0..bins.tile_count())
-        .into_par_iter()
-        .map(|tile| {
-            let tx = tile as u32 % bins.tiles_x;
-            let ty = tile as u32 / bins.tiles_x;
-            let (x0, y0) = (tx * TILE_SIZE, ty * TILE_SIZE);
-            let tw = TILE_SIZE.min(width - x0);
-            let th = TILE_SIZE.min(height - y0);
-            let mut vis = VisBuffer::new(tw, th, offsets.len() as u32);
-            raster_tile(&mut vis, x0, y0, &raster_tris, &bins.lists[tile], offsets);
-            let mut out = if options.reference_shading {
-                shade_tile(&ctx, &vis, x0, y0, options.passes)
-            } else {
-                shade_tile_packets(&ctx, &vis, x0, y0, options.passes, &bins.lists[tile], isa)
-            };
-            if let Some(layers) = &layered {
-                let list = &layers[tile];
-                crate::alpha::composite_tile(
-                    &ctx,
-                    &mut vis,
-                    &mut out,
-                    x0,
-                    y0,
-                    &raster_tris,
-                    list,
-                    offsets,
-                    options.passes,
-                );
-            }
-            out
-        })
-        .collect();
-    stages.mark("tiles");
-
-    // resolve: gather tiles into full images.
+    // The frame's images, zeroed by the allocator (fresh pages for large
+    // images, so their first touch happens in the tile tasks, in parallel).
     let n = (width * height) as usize;
     let passes = options.passes;
+    let channels = shadows.channels.len();
     let mut frame = Frame {
         width,
         height,
-        color: vec![Vec3::ZERO; n],
-        depth: passes.depth.then(|| vec![0.0; n]),
-        uv: passes.uv.then(|| vec![Vec2::ZERO; n]),
-        normal: passes.normal.then(|| vec![Vec3::ZERO; n]),
-        object_id: passes.object_id.then(|| vec![0; n]),
-        albedo: passes.albedo.then(|| vec![Vec3::ZERO; n]),
-        shadow: passes.shadow.then(|| vec![1.0; n * shadows.channels.len()]),
-        shadow_channels: shadows.channels.len(),
+        color: zeroed(n),
+        depth: passes.depth.then(|| zeroed(n)),
+        uv: passes.uv.then(|| zeroed(n)),
+        normal: passes.normal.then(|| zeroed(n)),
+        object_id: passes.object_id.then(|| zeroed(n)),
+        albedo: passes.albedo.then(|| zeroed(n)),
+        shadow: passes.shadow.then(|| zeroed(n * channels)),
+        shadow_channels: channels,
         light_depth: if passes.light_depth {
-            (0..shadows.channels.len()).map(|c| shadows.depth_image(c)).collect()
+            (0..channels).map(|c| shadows.depth_image(c)).collect()
         } else {
             Vec::new()
         },
@@ -385,27 +386,55 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions, isa: crate::simd::Isa)
         },
         tone_mapping: settings.tone_mapping,
         exposure: settings.exposure,
+        srgb8: zeroed(n * 3),
+        srgb8_encoding: (settings.tone_mapping, settings.exposure),
     };
-    for (tile, out) in tiles.into_iter().enumerate() {
+    fn base<T>(image: &mut Option<Vec<T>>) -> *mut T {
+        image.as_mut().map_or(std::ptr::null_mut(), |v| v.as_mut_ptr())
+    }
+    let images = ImagePointers {
+        width: width as usize,
+        height: height as usize,
+        color: frame.color.as_mut_ptr(),
+        depth: base(&mut frame.depth),
+        uv: base(&mut frame.uv),
+        normal: base(&mut frame.normal),
+        object_id: base(&mut frame.object_id),
+        albedo: base(&mut frame.albedo),
+        shadow: base(&mut frame.shadow),
+        shadow_channels: channels,
+        srgb8: frame.srgb8.as_mut_ptr(),
+    };
+
+    // raster + shade + resolve + encode per tile, each written in place into
+    // its rectangle of the frame's images.
+    let offsets = sample_offsets(settings.samples);
+    (0..bins.tile_count()).into_par_iter().for_each(|tile| {
         let tx = tile as u32 % bins.tiles_x;
         let ty = tile as u32 / bins.tiles_x;
         let (x0, y0) = (tx * TILE_SIZE, ty * TILE_SIZE);
-        let tw = TILE_SIZE.min(width - x0) as usize;
-        let th = TILE_SIZE.min(height - y0) as usize;
-        for row in 0..th {
-            let dst = (y0 as usize + row) * width as usize + x0 as usize;
-            let src = row * tw;
-            frame.color[dst..dst + tw].copy_from_slice(&out.color[src..src + tw]);
-            copy_row(&mut frame.depth, &out.depth, dst, src, tw);
-            copy_row(&mut frame.uv, &out.uv, dst, src, tw);
-            copy_row(&mut frame.normal, &out.normal, dst, src, tw);
-            copy_row(&mut frame.object_id, &out.object_id, dst, src, tw);
-            copy_row(&mut frame.albedo, &out.albedo, dst, src, tw);
-            let c = frame.shadow_channels;
-            copy_row(&mut frame.shadow, &out.shadow, dst * c, src * c, tw * c);
+        let tw = TILE_SIZE.min(width - x0);
+        let th = TILE_SIZE.min(height - y0);
+        // SAFETY: `images` points at the frame's images, each of `n` pixels
+        // (`n * channels` shadow values, `3 n` bytes), which are neither moved
+        // nor otherwise accessed until this loop ends; each tile index runs
+        // once and tiles are disjoint rectangles inside the frame, so no two
+        // views overlap.
+        let mut out = unsafe { TileOutput::from_raw(images, x0 as usize, y0 as usize, tw as usize, th as usize) };
+        let mut vis = VisBuffer::new(tw, th, offsets.len() as u32);
+        raster_tile(&mut vis, x0, y0, &raster_tris, &bins.lists[tile], offsets);
+        if options.reference_shading {
+            shade_tile(&ctx, &vis, x0, y0, passes, &mut out);
+        } else {
+            shade_tile_packets(&ctx, &vis, x0, y0, passes, &bins.lists[tile], isa, &mut out);
         }
-    }
-    stages.mark("gather");
+        if let Some(layers) = &layered {
+            let list = &layers[tile];
+            crate::alpha::composite_tile(&ctx, &mut vis, &mut out, x0, y0, &raster_tris, list, offsets, passes);
+        }
+        out.encode_srgb8(settings.tone_mapping, settings.exposure);
+    });
+    stages.mark("tiles");
     stages.print();
     frame
 }
@@ -437,8 +466,33 @@ impl Stages {
     }
 }
 
-fn copy_row<T: Copy>(dst: &mut Option<Vec<T>>, src: &[T], d: usize, s: usize, len: usize) {
-    if let Some(dst) = dst {
-        dst[d..d + len].copy_from_slice(&src[s..s + len]);
+/// Types for which all-zero bytes are a valid value.
+///
+/// # Safety
+/// Implement only for such types.
+unsafe trait Zeroable {}
+// SAFETY: plain floats and integers, and glam vectors of f32 (repr(C) or SIMD, no padding).
+unsafe impl Zeroable for u8 {}
+unsafe impl Zeroable for u32 {}
+unsafe impl Zeroable for f32 {}
+unsafe impl Zeroable for Vec2 {}
+unsafe impl Zeroable for Vec3 {}
+
+/// `n` zero values from the allocator's zeroed memory: for large images fresh
+/// pages that the OS zeroes on first touch, so nothing is written here.
+fn zeroed<T: Zeroable>(n: usize) -> Vec<T> {
+    if n == 0 || size_of::<T>() == 0 {
+        return Vec::new();
+    }
+    let layout = std::alloc::Layout::array::<T>(n).expect("image size is bounded");
+    // SAFETY: the layout has a non-zero size; the memory is zeroed, which is a
+    // valid `T` (`Zeroable`), and allocated by the global allocator with `T`'s
+    // layout for `n` elements, as `Vec::from_raw_parts` requires.
+    unsafe {
+        let ptr = std::alloc::alloc_zeroed(layout).cast::<T>();
+        if ptr.is_null() {
+            std::alloc::handle_alloc_error(layout);
+        }
+        Vec::from_raw_parts(ptr, n, n)
     }
 }

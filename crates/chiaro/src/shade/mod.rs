@@ -203,7 +203,8 @@ impl ShadeContext<'_> {
 impl ShadeContext<'_> {
     /// The `shadow` pass at a pixel: per shadow-casting light, the visibility
     /// of triangle `index` (1 where it does not receive shadows).
-    pub fn shadow_values(&self, index: u32, x: f64, y: f64, out: &mut Vec<f32>) {
+    /// `out` holds one value per channel.
+    pub fn shadow_values(&self, index: u32, x: f64, y: f64, out: &mut [f32]) {
         let tri = &self.triangles[index as usize];
         let [i0, i1, i2] = tri.vertices.map(|v| v as usize);
         let receives = self.objects[tri.object as usize].receive_shadow;
@@ -211,8 +212,8 @@ impl ShadeContext<'_> {
         let vb = self.vertices;
         let position = interpolate::lerp3(&b.w, [vb.world[i0], vb.world[i1], vb.world[i2]]);
         let n = geometric_normal(vb, [i0, i1, i2]);
-        for &k in &self.shadows.channels {
-            out.push(if receives { self.shadows.visibility(k, position, n, x, y) } else { 1.0 });
+        for (&k, out) in self.shadows.channels.iter().zip(out) {
+            *out = if receives { self.shadows.visibility(k, position, n, x, y) } else { 1.0 };
         }
     }
 }
@@ -237,31 +238,197 @@ pub struct PassSet {
     pub light_depth: bool,
 }
 
-/// A tile's resolved pixels (row-major); pass vectors are empty unless requested.
-#[derive(Default)]
-pub struct TileOutput {
-    pub color: Vec<Vec3>,
-    pub depth: Vec<f32>,
-    pub uv: Vec<Vec2>,
-    pub normal: Vec<Vec3>,
-    pub object_id: Vec<u32>,
-    pub albedo: Vec<Vec3>,
-    /// `channels` values per pixel, interleaved.
-    pub shadow: Vec<f32>,
+/// Where a tile's resolved pixels go: the tile's rectangle of the frame's images
+/// (colour, the requested passes and the 8-bit sRGB colour), written in place by
+/// the tile's task, so tiles need no buffers of their own and no gather.
+///
+/// Pixels are addressed tile-locally, row-major: `p = y * width + x`. A pass
+/// that was not requested has no image; writing it is a no-op, reading it panics.
+pub struct TileOutput<'a> {
+    /// The tile's size in pixels.
+    pub width: usize,
+    pub height: usize,
+    /// Pixels per row of the frame's images.
+    stride: usize,
+    /// Each image's pixel at the tile's top-left corner.
+    color: *mut Vec3,
+    depth: *mut f32,
+    uv: *mut Vec2,
+    normal: *mut Vec3,
+    object_id: *mut u32,
+    albedo: *mut Vec3,
+    /// `shadow_channels` values per pixel, interleaved.
+    shadow: *mut f32,
+    shadow_channels: usize,
+    /// Three bytes per pixel.
+    srgb8: *mut u8,
+    _images: std::marker::PhantomData<&'a mut [Vec3]>,
+}
+
+/// Base pointers of a frame's images, one per image (null when absent).
+#[derive(Clone, Copy)]
+pub(crate) struct ImagePointers {
+    pub width: usize,
+    pub height: usize,
+    pub color: *mut Vec3,
+    pub depth: *mut f32,
+    pub uv: *mut Vec2,
+    pub normal: *mut Vec3,
+    pub object_id: *mut u32,
+    pub albedo: *mut Vec3,
+    pub shadow: *mut f32,
+    pub shadow_channels: usize,
+    pub srgb8: *mut u8,
+}
+
+// SAFETY: addresses only; every access goes through `TileOutput::from_raw`,
+// whose contract keeps views of different threads disjoint.
+unsafe impl Send for ImagePointers {}
+unsafe impl Sync for ImagePointers {}
+
+impl<'a> TileOutput<'a> {
+    /// The view of the `width` x `height` rectangle at (x0, y0) of `images`.
+    ///
+    /// # Safety
+    /// Every non-null pointer of `images` must point to an image of
+    /// `images.width * images.height` pixels (times `shadow_channels` values,
+    /// or 3 bytes for `srgb8`) that stays valid for `'a`; the rectangle must
+    /// lie inside the image; and while this view lives, no other view or
+    /// reference may access the rectangle's pixels (views of disjoint tiles
+    /// may coexist on different threads).
+    pub(crate) unsafe fn from_raw(images: ImagePointers, x0: usize, y0: usize, width: usize, height: usize) -> Self {
+        assert!(x0 + width <= images.width && y0 + height <= images.height, "tile outside the frame");
+        let corner = y0 * images.width + x0;
+        /// `base + offset` elements, or null for an absent image.
+        fn at<T>(base: *mut T, offset: usize) -> *mut T {
+            // SAFETY: `offset` is the tile's corner pixel, inside the image
+            // (checked above, and the caller's contract on sizes).
+            if base.is_null() { base } else { unsafe { base.add(offset) } }
+        }
+        TileOutput {
+            width,
+            height,
+            stride: images.width,
+            color: at(images.color, corner),
+            depth: at(images.depth, corner),
+            uv: at(images.uv, corner),
+            normal: at(images.normal, corner),
+            object_id: at(images.object_id, corner),
+            albedo: at(images.albedo, corner),
+            shadow: at(images.shadow, corner * images.shadow_channels),
+            shadow_channels: images.shadow_channels,
+            srgb8: at(images.srgb8, corner * 3),
+            _images: std::marker::PhantomData,
+        }
+    }
+
+    /// The frame offset (in pixels from the tile's corner) of tile pixel `p`.
+    #[inline]
+    fn offset(&self, p: usize) -> usize {
+        assert!(p < self.width * self.height, "pixel {p} outside the tile");
+        (p / self.width) * self.stride + p % self.width
+    }
+
+    /// A mutable reference to pixel `p` of the image at `base`.
+    #[inline]
+    fn pixel<T>(&mut self, base: *mut T, p: usize) -> &mut T {
+        assert!(!base.is_null(), "pass not requested");
+        let offset = self.offset(p);
+        // SAFETY: `offset` is inside the tile's rectangle (checked), which this
+        // view accesses exclusively (`from_raw`'s contract), and `&mut self`
+        // keeps the reference unique.
+        unsafe { &mut *base.add(offset) }
+    }
+
+    #[inline]
+    pub fn color(&mut self, p: usize) -> &mut Vec3 {
+        self.pixel(self.color, p)
+    }
+
+    #[inline]
+    pub fn depth(&mut self, p: usize) -> &mut f32 {
+        self.pixel(self.depth, p)
+    }
+
+    #[inline]
+    pub fn uv(&mut self, p: usize) -> &mut Vec2 {
+        self.pixel(self.uv, p)
+    }
+
+    #[inline]
+    pub fn normal(&mut self, p: usize) -> &mut Vec3 {
+        self.pixel(self.normal, p)
+    }
+
+    #[inline]
+    pub fn object_id(&mut self, p: usize) -> &mut u32 {
+        self.pixel(self.object_id, p)
+    }
+
+    #[inline]
+    pub fn albedo(&mut self, p: usize) -> &mut Vec3 {
+        self.pixel(self.albedo, p)
+    }
+
+    /// The shadow pass's values of pixel `p`, one per shadow-casting light.
+    #[inline]
+    pub fn shadow(&mut self, p: usize) -> &mut [f32] {
+        assert!(!self.shadow.is_null(), "pass not requested");
+        let (offset, c) = (self.offset(p), self.shadow_channels);
+        // SAFETY: as in `pixel`, for the pixel's `c` values.
+        unsafe { std::slice::from_raw_parts_mut(self.shadow.add(offset * c), c) }
+    }
+
+    /// Writes what the resolve found for pixel `p` into every image it has.
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn put(&mut self, p: usize, color: Vec3, albedo: Vec3, depth: f32, uv: Vec2, normal: Vec3, id: u32) {
+        let offset = self.offset(p);
+        // SAFETY: as in `pixel`; null images are skipped.
+        unsafe {
+            self.color.add(offset).write(color);
+            if !self.albedo.is_null() {
+                self.albedo.add(offset).write(albedo);
+            }
+            if !self.depth.is_null() {
+                self.depth.add(offset).write(depth);
+            }
+            if !self.uv.is_null() {
+                self.uv.add(offset).write(uv);
+            }
+            if !self.normal.is_null() {
+                self.normal.add(offset).write(normal);
+            }
+            if !self.object_id.is_null() {
+                self.object_id.add(offset).write(id);
+            }
+        }
+    }
+
+    /// Encodes the tile's colour to 8-bit sRGB (tone mapping and exposure
+    /// first), exactly as [`crate::render::Frame::to_srgb8`] encodes a pixel.
+    pub fn encode_srgb8(&mut self, tone_mapping: crate::tonemap::ToneMapping, exposure: f32) {
+        if self.srgb8.is_null() {
+            return;
+        }
+        for y in 0..self.height {
+            let row = y * self.stride;
+            // SAFETY: row `y` of the tile's rectangle in both images (see `pixel`).
+            let (colors, bytes) = unsafe {
+                (
+                    std::slice::from_raw_parts(self.color.add(row), self.width),
+                    std::slice::from_raw_parts_mut(self.srgb8.add(row * 3), self.width * 3),
+                )
+            };
+            crate::render::encode_srgb8(colors, bytes, tone_mapping, exposure);
+        }
+    }
 }
 
 /// Shades and resolves a rasterized tile. Each distinct triangle in a pixel is
 /// shaded once at the pixel centre and weighted by the samples it covers (MSAA);
 /// passes other than colour and albedo take the triangle covering most samples.
-pub fn shade_tile(ctx: &ShadeContext, vis: &VisBuffer, x0: u32, y0: u32, passes: PassSet) -> TileOutput {
-    let n = (vis.width * vis.height) as usize;
-    let mut out = TileOutput { color: Vec::with_capacity(n), ..Default::default() };
-    let reserve = |on: bool| if on { n } else { 0 };
-    out.depth.reserve(reserve(passes.depth));
-    out.uv.reserve(reserve(passes.uv));
-    out.normal.reserve(reserve(passes.normal));
-    out.object_id.reserve(reserve(passes.object_id));
-    out.albedo.reserve(reserve(passes.albedo));
+pub fn shade_tile(ctx: &ShadeContext, vis: &VisBuffer, x0: u32, y0: u32, passes: PassSet, out: &mut TileOutput) {
     let inv_samples = 1.0 / vis.samples as f32;
     // Distinct triangles in a pixel with their sample counts and the sum of their
     // sample offsets, in sample order (hoisted: a per-pixel reset was a memset).
@@ -313,30 +480,26 @@ pub fn shade_tile(ctx: &ShadeContext, vis: &VisBuffer, x0: u32, y0: u32, passes:
                     dominant = Some((covered, id, f));
                 }
             }
-            out.color.push(color);
-            if passes.albedo {
-                out.albedo.push(albedo);
-            }
+            let p = (y * vis.width + x) as usize;
             let f = dominant.map(|(_, _, f)| f);
-            if passes.depth {
-                out.depth.push(f.map_or(f32::INFINITY, |f| f.depth));
-            }
-            if passes.uv {
-                out.uv.push(f.map_or(Vec2::NAN, |f| f.uv));
-            }
-            if passes.normal {
-                out.normal.push(f.map_or(Vec3::NAN, |f| f.normal));
-            }
-            if passes.object_id {
-                out.object_id.push(dominant.map_or(u32::MAX, |(_, id, _)| ctx.triangles[id as usize].object));
-            }
+            out.put(
+                p,
+                color,
+                albedo,
+                f.map_or(f32::INFINITY, |f| f.depth),
+                f.map_or(Vec2::NAN, |f| f.uv),
+                f.map_or(Vec3::NAN, |f| f.normal),
+                match dominant {
+                    Some((_, id, _)) if passes.object_id => ctx.triangles[id as usize].object,
+                    _ => u32::MAX,
+                },
+            );
             if passes.shadow {
                 match dominant {
-                    Some((_, id, _)) => ctx.shadow_values(id, px, py, &mut out.shadow),
-                    None => out.shadow.extend(ctx.shadows.channels.iter().map(|_| 1.0)),
+                    Some((_, id, _)) => ctx.shadow_values(id, px, py, out.shadow(p)),
+                    None => out.shadow(p).fill(1.0),
                 }
             }
         }
     }
-    out
 }

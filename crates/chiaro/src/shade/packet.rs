@@ -38,7 +38,8 @@ use crate::texture::sample_simd::{PacketMap, UvPacket};
 /// Shades and resolves a rasterized tile with the packet kernels of `isa`;
 /// `list` is the tile's bin list (ascending triangle ids). Same result as
 /// [`super::shade_tile`] up to the vector maths' rounding, and the same
-/// bytes on every ISA and packet width.
+/// bytes on every ISA and packet width. Writes the tile into `out`.
+#[allow(clippy::too_many_arguments)]
 pub fn shade_tile_packets(
     ctx: &ShadeContext,
     vis: &VisBuffer,
@@ -47,16 +48,17 @@ pub fn shade_tile_packets(
     passes: PassSet,
     list: &[u32],
     isa: Isa,
-) -> TileOutput {
+    out: &mut TileOutput,
+) {
     match isa {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: `Isa::Avx2` / `Isa::Avx512` are only produced by
         // `SimdPath::resolve`, which checks the CPU supports them.
-        Isa::Avx2 => unsafe { tile_avx2(ctx, vis, x0, y0, passes, list) },
+        Isa::Avx2 => unsafe { tile_avx2(ctx, vis, x0, y0, passes, list, out) },
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as above.
-        Isa::Avx512 => unsafe { tile_avx512(ctx, vis, x0, y0, passes, list) },
-        _ => shade_tile_lanes::<4>(ctx, vis, x0, y0, passes, list),
+        Isa::Avx512 => unsafe { tile_avx512(ctx, vis, x0, y0, passes, list, out) },
+        _ => shade_tile_lanes::<4>(ctx, vis, x0, y0, passes, list, out),
     }
 }
 
@@ -69,8 +71,9 @@ unsafe fn tile_avx2(
     y0: u32,
     passes: PassSet,
     list: &[u32],
-) -> TileOutput {
-    shade_tile_lanes::<8>(ctx, vis, x0, y0, passes, list)
+    out: &mut TileOutput,
+) {
+    shade_tile_lanes::<8>(ctx, vis, x0, y0, passes, list, out)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -82,8 +85,9 @@ unsafe fn tile_avx512(
     y0: u32,
     passes: PassSet,
     list: &[u32],
-) -> TileOutput {
-    shade_tile_lanes::<16>(ctx, vis, x0, y0, passes, list)
+    out: &mut TileOutput,
+) {
+    shade_tile_lanes::<16>(ctx, vis, x0, y0, passes, list, out)
 }
 
 /// One (triangle, pixel) pair: the triangle's covered samples in that pixel
@@ -166,14 +170,16 @@ pub fn shade_tile_lanes<const N: usize>(
     y0: u32,
     passes: PassSet,
     list: &[u32],
-) -> TileOutput {
+    out: &mut TileOutput,
+) {
     SCRATCH.with(|cell| match cell.try_borrow_mut() {
-        Ok(mut scratch) => tile_with::<N>(ctx, vis, x0, y0, passes, list, &mut scratch),
-        Err(_) => tile_with::<N>(ctx, vis, x0, y0, passes, list, &mut Scratch::default()),
+        Ok(mut scratch) => tile_with::<N>(ctx, vis, x0, y0, passes, list, &mut scratch, out),
+        Err(_) => tile_with::<N>(ctx, vis, x0, y0, passes, list, &mut Scratch::default(), out),
     })
 }
 
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn tile_with<const N: usize>(
     ctx: &ShadeContext,
     vis: &VisBuffer,
@@ -182,7 +188,8 @@ fn tile_with<const N: usize>(
     passes: PassSet,
     list: &[u32],
     scratch: &mut Scratch,
-) -> TileOutput {
+    out: &mut TileOutput,
+) {
     let Scratch { items, first, slot, counts, next, order, shaded } = scratch;
     let pixels = (vis.width * vis.height) as usize;
     let samples = vis.samples as usize;
@@ -301,14 +308,8 @@ fn tile_with<const N: usize>(
         }
     }
 
-    // 4. Resolve, in the scalar shade_tile's order and arithmetic.
-    let mut out = TileOutput { color: Vec::with_capacity(pixels), ..Default::default() };
-    let reserve = |on: bool| if on { pixels } else { 0 };
-    out.depth.reserve(reserve(passes.depth));
-    out.uv.reserve(reserve(passes.uv));
-    out.normal.reserve(reserve(passes.normal));
-    out.object_id.reserve(reserve(passes.object_id));
-    out.albedo.reserve(reserve(passes.albedo));
+    // 4. Resolve, in the scalar shade_tile's order and arithmetic, straight
+    // into the frame's images.
     let inv_samples = 1.0 / vis.samples as f32;
     for p in 0..pixels {
         let range = first[p] as usize..first[p + 1] as usize;
@@ -328,34 +329,29 @@ fn tile_with<const N: usize>(
                 dominant = Some((it.covered, i));
             }
         }
-        out.color.push(color);
-        if passes.albedo {
-            out.albedo.push(albedo);
-        }
         let f = dominant.map(|(_, i)| &shaded[i]);
-        if passes.depth {
-            out.depth.push(f.map_or(f32::INFINITY, |f| f.depth));
-        }
-        if passes.uv {
-            out.uv.push(f.map_or(Vec2::NAN, |f| f.uv));
-        }
-        if passes.normal {
-            out.normal.push(f.map_or(Vec3::NAN, |f| f.normal));
-        }
-        if passes.object_id {
-            out.object_id.push(dominant.map_or(u32::MAX, |(_, i)| ctx.triangles[items[i].tri as usize].object));
-        }
+        out.put(
+            p,
+            color,
+            albedo,
+            f.map_or(f32::INFINITY, |f| f.depth),
+            f.map_or(Vec2::NAN, |f| f.uv),
+            f.map_or(Vec3::NAN, |f| f.normal),
+            match dominant {
+                Some((_, i)) if passes.object_id => ctx.triangles[items[i].tri as usize].object,
+                _ => u32::MAX,
+            },
+        );
         if passes.shadow {
             match dominant {
                 Some((_, i)) => {
                     let (px, py) = items[i].point(vis.samples, x0, y0);
-                    ctx.shadow_values(items[i].tri, px, py, &mut out.shadow);
+                    ctx.shadow_values(items[i].tri, px, py, out.shadow(p));
                 }
-                None => out.shadow.extend(ctx.shadows.channels.iter().map(|_| 1.0)),
+                None => out.shadow(p).fill(1.0),
             }
         }
     }
-    out
 }
 
 /// How the packet kernel perturbs the normal.
