@@ -8,7 +8,7 @@ use crate::bin::{TILE_SIZE, bin_triangles};
 use crate::geometry::{ClipVertex, MAX_CLIPPED, clip_triangle, side_keeps, transform_scene};
 use crate::raster::{VisBuffer, raster_tile, sample_offsets};
 use crate::scene::Scene;
-use crate::setup::{RasterTriangle, ShadeTriangle, Viewport, perspective_planes, setup_triangle};
+use crate::setup::{RasterTriangle, ShadeTriangle, Snapped, Viewport, perspective_planes};
 use crate::shade::lights::LightSetup;
 use crate::shade::packet::shade_tile_packets;
 use crate::shade::{ImagePointers, PassSet, ShadeContext, TileOutput, shade_tile};
@@ -272,53 +272,51 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions, isa: crate::simd::Isa)
     let (vertices, draw) = transform_scene(&scene.objects, &scene.materials, view_proj);
 
     stages.mark("geometry");
-    // geometry (clip) + setup, in parallel over chunks, concatenated in order.
+    // geometry (clip) + setup, in parallel over chunks, then concatenated in
+    // order, in parallel, into one list. The lists are kept from frame to frame
+    // (`SetupBuffers`), so a frame like the last one writes no fresh pages.
     const CHUNK: usize = 4096;
     let perspective = settings.perspective_correct;
-    let set_up: Vec<(Vec<RasterTriangle>, Vec<ShadeTriangle>)> = draw
-        .par_chunks(CHUNK)
-        .map(|chunk| {
-            let mut raster = Vec::with_capacity(chunk.len());
-            let mut shade = Vec::with_capacity(chunk.len());
-            let mut poly = [ClipVertex { clip: glam::Vec4::ZERO, bary: Vec3::ZERO }; MAX_CLIPPED + 3];
-            for t in chunk {
-                let clip = t.vertices.map(|v| vertices.clip[v as usize]);
-                let n = clip_triangle(clip, &mut poly);
-                if n < 3 {
-                    continue;
-                }
-                let side = scene.materials[scene.objects[t.object as usize].material].side;
-                let planes = if perspective {
-                    match perspective_planes(clip, viewport) {
-                        Some(p) => Some(p),
-                        None => continue,
+    let mut buffers = SetupBuffers::take();
+    let chunks = draw.len().div_ceil(CHUNK);
+    buffers.chunks.truncate(chunks);
+    buffers.chunks.resize_with(chunks, Default::default);
+    draw.par_chunks(CHUNK).zip(buffers.chunks.par_iter_mut()).for_each(|(chunk, (raster, shade))| {
+        raster.clear();
+        shade.clear();
+        raster.reserve(chunk.len());
+        shade.reserve(chunk.len());
+        let mut poly = [ClipVertex { clip: glam::Vec4::ZERO, bary: Vec3::ZERO }; MAX_CLIPPED + 3];
+        for t in chunk {
+            let clip = t.vertices.map(|v| vertices.clip[v as usize]);
+            let n = clip_triangle(clip, &mut poly);
+            if n < 3 {
+                continue;
+            }
+            let side = scene.materials[scene.objects[t.object as usize].material].side;
+            // The original triangle's planes, computed once it has a sub-triangle
+            // that survives culling (about half the triangles do not); a
+            // triangle without planes is dropped whole, as before.
+            let mut planes: Option<Option<[[f64; 3]; 3]>> = None;
+            for k in 1..n - 1 {
+                let sub = [poly[0], poly[k], poly[k + 1]];
+                let Some(snapped) = Snapped::new(sub, viewport, |front| side_keeps(side, front)) else { continue };
+                let p = if perspective {
+                    match planes.get_or_insert_with(|| perspective_planes(clip, viewport)) {
+                        Some(p) => Some(&*p),
+                        None => break,
                     }
                 } else {
                     None
                 };
-                for k in 1..n - 1 {
-                    let sub = [poly[0], poly[k], poly[k + 1]];
-                    if let Some((r, s)) =
-                        setup_triangle(sub, planes.as_ref(), t.object, t.vertices, viewport, |front| {
-                            side_keeps(side, front)
-                        })
-                    {
-                        raster.push(r);
-                        shade.push(s);
-                    }
-                }
+                let (r, s) = snapped.finish(p, t.object, t.vertices);
+                raster.push(r);
+                shade.push(s);
             }
-            (raster, shade)
-        })
-        .collect();
+        }
+    });
     stages.mark("setup");
-    let mut raster_tris = Vec::new();
-    let mut shade_tris = Vec::new();
-    for (r, s) in set_up {
-        raster_tris.extend(r);
-        shade_tris.extend(s);
-    }
-
+    let (raster_tris, shade_tris) = buffers.concatenate();
     stages.mark("join");
     // bin
     let mut bins = bin_triangles(&raster_tris, width, height);
@@ -435,8 +433,75 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions, isa: crate::simd::Isa)
         out.encode_srgb8(settings.tone_mapping, settings.exposure);
     });
     stages.mark("tiles");
+    drop(layered);
+    drop(bins);
+    buffers.give_back(raster_tris, shade_tris);
     stages.print();
     frame
+}
+
+/// The setup stage's lists, kept between frames: fresh memory costs a page
+/// fault per 4 KiB on first touch (about 60 ms a frame for a million
+/// triangles), reused memory does not. One set is kept for the process; a
+/// render that finds it taken (renders at once on several threads) starts
+/// with empty lists.
+#[derive(Default)]
+struct SetupBuffers {
+    /// Per chunk of `DrawTriangle`s, its set-up triangles in order.
+    chunks: Vec<(Vec<RasterTriangle>, Vec<ShadeTriangle>)>,
+    raster: Vec<RasterTriangle>,
+    shade: Vec<ShadeTriangle>,
+}
+
+static SETUP_BUFFERS: std::sync::Mutex<Option<SetupBuffers>> = std::sync::Mutex::new(None);
+
+impl SetupBuffers {
+    fn take() -> SetupBuffers {
+        SETUP_BUFFERS.lock().unwrap_or_else(|e| e.into_inner()).take().unwrap_or_default()
+    }
+
+    /// Keeps the lists for the next frame.
+    fn give_back(mut self, raster: Vec<RasterTriangle>, shade: Vec<ShadeTriangle>) {
+        (self.raster, self.shade) = (raster, shade);
+        *SETUP_BUFFERS.lock().unwrap_or_else(|e| e.into_inner()) = Some(self);
+    }
+
+    /// The chunks' lists concatenated in chunk order, each chunk copied by its
+    /// own task into its place in the one list.
+    fn concatenate(&mut self) -> (Vec<RasterTriangle>, Vec<ShadeTriangle>) {
+        let total = self.chunks.iter().map(|(r, _)| r.len()).sum();
+        let (mut raster, mut shade) = (std::mem::take(&mut self.raster), std::mem::take(&mut self.shade));
+        raster.clear();
+        shade.clear();
+        raster.reserve(total);
+        shade.reserve(total);
+        {
+            let mut raster_rest = &mut raster.spare_capacity_mut()[..total];
+            let mut shade_rest = &mut shade.spare_capacity_mut()[..total];
+            let mut places = Vec::with_capacity(self.chunks.len());
+            for (r, s) in &self.chunks {
+                let (rd, rtail) = std::mem::take(&mut raster_rest).split_at_mut(r.len());
+                let (sd, stail) = std::mem::take(&mut shade_rest).split_at_mut(s.len());
+                (raster_rest, shade_rest) = (rtail, stail);
+                places.push((rd, sd));
+            }
+            places.into_par_iter().zip(self.chunks.par_iter()).for_each(|((rd, sd), (r, s))| {
+                for (d, t) in rd.iter_mut().zip(r) {
+                    d.write(*t);
+                }
+                for (d, t) in sd.iter_mut().zip(s) {
+                    d.write(*t);
+                }
+            });
+        }
+        // SAFETY: the chunks' lengths sum to `total`, and every one of the first
+        // `total` elements was written above (each chunk's slice in full).
+        unsafe {
+            raster.set_len(total);
+            shade.set_len(total);
+        }
+        (raster, shade)
+    }
 }
 
 /// TEMPORARY (issue 8 measurements): per-stage wall times, printed when

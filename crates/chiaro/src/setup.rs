@@ -137,51 +137,93 @@ pub fn setup_triangle(
     viewport: Viewport,
     keep: impl Fn(bool) -> bool,
 ) -> Option<(RasterTriangle, ShadeTriangle)> {
-    let mut sx = [0i64; 3];
-    let mut sy = [0i64; 3];
-    let mut screen = [DVec2::ZERO; 3];
-    let mut depth = [0f64; 3];
-    for k in 0..3 {
-        let (x, y, z) = viewport.to_pixels(sub[k].clip);
-        sx[k] = (x * SUBPIXEL_ONE as f64).round() as i64;
-        sy[k] = (y * SUBPIXEL_ONE as f64).round() as i64;
-        screen[k] = DVec2::new(sx[k] as f64, sy[k] as f64) / SUBPIXEL_ONE as f64;
-        depth[k] = z;
+    Snapped::new(sub, viewport, keep).map(|s| s.finish(original_planes, object, vertices))
+}
+
+/// The first half of [`setup_triangle`]: a sub-triangle snapped, oriented and
+/// kept (it has area, passes `keep` and touches the viewport), before any
+/// plane is computed, so callers can skip the original triangle's planes for
+/// triangles that are rejected anyway.
+#[derive(Clone, Copy, Debug)]
+pub struct Snapped {
+    x: [i64; 3],
+    y: [i64; 3],
+    bbox: [i32; 4],
+    screen: [DVec2; 3],
+    depth: [f64; 3],
+    bary: [Vec3; 3],
+    front_facing: bool,
+}
+
+impl Snapped {
+    /// `None` where [`setup_triangle`] returns `None`.
+    pub fn new(sub: [ClipVertex; 3], viewport: Viewport, keep: impl Fn(bool) -> bool) -> Option<Snapped> {
+        let mut sx = [0i64; 3];
+        let mut sy = [0i64; 3];
+        let mut screen = [DVec2::ZERO; 3];
+        let mut depth = [0f64; 3];
+        for k in 0..3 {
+            let (x, y, z) = viewport.to_pixels(sub[k].clip);
+            sx[k] = (x * SUBPIXEL_ONE as f64).round() as i64;
+            sy[k] = (y * SUBPIXEL_ONE as f64).round() as i64;
+            screen[k] = DVec2::new(sx[k] as f64, sy[k] as f64) / SUBPIXEL_ONE as f64;
+            depth[k] = z;
+        }
+        // Twice the signed area in pixel space (y down); negative = counter-clockwise
+        // on screen with y up, i.e. front-facing in OpenGL terms.
+        let area = (sx[1] - sx[0]) * (sy[2] - sy[0]) - (sy[1] - sy[0]) * (sx[2] - sx[0]);
+        if area == 0 {
+            return None;
+        }
+        let front_facing = area < 0;
+        if !keep(front_facing) {
+            return None;
+        }
+        let mut order = [0usize, 1, 2];
+        if area < 0 {
+            order = [0, 2, 1];
+        }
+        let x = order.map(|k| sx[k]);
+        let y = order.map(|k| sy[k]);
+        let min_x = (*x.iter().min().unwrap()).div_euclid(SUBPIXEL_ONE) as i32;
+        let min_y = (*y.iter().min().unwrap()).div_euclid(SUBPIXEL_ONE) as i32;
+        let max_x = (*x.iter().max().unwrap()).div_euclid(SUBPIXEL_ONE) as i32;
+        let max_y = (*y.iter().max().unwrap()).div_euclid(SUBPIXEL_ONE) as i32;
+        let min_x = min_x.max(0);
+        let min_y = min_y.max(0);
+        let max_x = max_x.min(viewport.width as i32 - 1);
+        let max_y = max_y.min(viewport.height as i32 - 1);
+        if min_x > max_x || min_y > max_y {
+            return None;
+        }
+        Some(Snapped {
+            x,
+            y,
+            bbox: [min_x, min_y, max_x, max_y],
+            screen,
+            depth,
+            bary: [sub[0].bary, sub[1].bary, sub[2].bary],
+            front_facing,
+        })
     }
-    // Twice the signed area in pixel space (y down); negative = counter-clockwise
-    // on screen with y up, i.e. front-facing in OpenGL terms.
-    let area = (sx[1] - sx[0]) * (sy[2] - sy[0]) - (sy[1] - sy[0]) * (sx[2] - sx[0]);
-    if area == 0 {
-        return None;
+
+    /// The second half of [`setup_triangle`]: depth plane and shading planes
+    /// (`original_planes`, or screen-linear ones when `None`).
+    pub fn finish(
+        self,
+        original_planes: Option<&[[f64; 3]; 3]>,
+        object: u32,
+        vertices: [u32; 3],
+    ) -> (RasterTriangle, ShadeTriangle) {
+        let Snapped { x, y, bbox: [min_x, min_y, max_x, max_y], screen, depth, bary, front_facing } = self;
+        let dp = plane_through(screen, depth);
+        let planes = match original_planes {
+            Some(p) => *p,
+            None => affine_planes(screen, bary),
+        };
+        (
+            RasterTriangle { x, y, min_x, min_y, max_x, max_y, depth_plane: dp },
+            ShadeTriangle { object, vertices, planes, front_facing },
+        )
     }
-    let front_facing = area < 0;
-    if !keep(front_facing) {
-        return None;
-    }
-    let mut order = [0usize, 1, 2];
-    if area < 0 {
-        order = [0, 2, 1];
-    }
-    let x = order.map(|k| sx[k]);
-    let y = order.map(|k| sy[k]);
-    let min_x = (*x.iter().min().unwrap()).div_euclid(SUBPIXEL_ONE) as i32;
-    let min_y = (*y.iter().min().unwrap()).div_euclid(SUBPIXEL_ONE) as i32;
-    let max_x = (*x.iter().max().unwrap()).div_euclid(SUBPIXEL_ONE) as i32;
-    let max_y = (*y.iter().max().unwrap()).div_euclid(SUBPIXEL_ONE) as i32;
-    let min_x = min_x.max(0);
-    let min_y = min_y.max(0);
-    let max_x = max_x.min(viewport.width as i32 - 1);
-    let max_y = max_y.min(viewport.height as i32 - 1);
-    if min_x > max_x || min_y > max_y {
-        return None;
-    }
-    let dp = plane_through(screen, depth);
-    let planes = match original_planes {
-        Some(p) => *p,
-        None => affine_planes(screen, [sub[0].bary, sub[1].bary, sub[2].bary]),
-    };
-    Some((
-        RasterTriangle { x, y, min_x, min_y, max_x, max_y, depth_plane: dp },
-        ShadeTriangle { object, vertices, planes, front_facing },
-    ))
 }
