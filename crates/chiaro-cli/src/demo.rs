@@ -96,12 +96,12 @@ pub fn run(out: &Path, threads: usize) -> Result<()> {
     let correct = chiaro::render(&scene, &with_uv)?;
     scene.renderer.perspective_correct = false;
     let affine = chiaro::render(&scene, &with_uv)?;
-    write_png_rgb8(&out.join("texture-perspective.png"), correct.width, correct.height, &correct.to_srgb8())?;
-    write_png_rgb8(&out.join("texture-affine.png"), affine.width, affine.height, &affine.to_srgb8())?;
+    write_png_rgb8(&out.join("texture-perspective.png"), correct.width, correct.height, &correct.srgb8())?;
+    write_png_rgb8(&out.join("texture-affine.png"), affine.width, affine.height, &affine.srgb8())?;
     write_pass(&out.join("uv-perspective.png"), &frame_pass(&correct, PassKind::Uv))?;
     write_pass(&out.join("uv-affine.png"), &frame_pass(&affine, PassKind::Uv))?;
     let (w, h) = (correct.width as usize, correct.height as usize);
-    let (a, b) = (correct.to_srgb8(), affine.to_srgb8());
+    let (a, b) = (correct.srgb8(), affine.srgb8());
     let gap = 8;
     let cw = 2 * w + gap;
     let mut side = vec![255u8; cw * h * 3];
@@ -113,13 +113,13 @@ pub fn run(out: &Path, threads: usize) -> Result<()> {
 
     let scene = chiaro_io::load_scene(&out.join("primitives.toml"))?;
     let frame = chiaro::render(&scene, &RenderOptions { threads, passes: PassSet::default(), ..Default::default() })?;
-    write_png_rgb8(&out.join("primitives.png"), frame.width, frame.height, &frame.to_srgb8())?;
+    write_png_rgb8(&out.join("primitives.png"), frame.width, frame.height, &frame.srgb8())?;
 
     // Shadows: the image, each light's depth map and the shadow mask, and the five filters.
     let mut scene = chiaro_io::load_scene(&out.join("shadows.toml"))?;
     let views = PassSet { shadow: true, light_depth: true, ..PassSet::default() };
     let frame = chiaro::render(&scene, &RenderOptions { threads, passes: views, ..Default::default() })?;
-    write_png_rgb8(&out.join("shadows.png"), frame.width, frame.height, &frame.to_srgb8())?;
+    write_png_rgb8(&out.join("shadows.png"), frame.width, frame.height, &frame.srgb8())?;
     write_pass(&out.join("shadows-mask.png"), &frame_pass(&frame, PassKind::Shadow))?;
     for k in 0..frame.light_depth.len() {
         write_pass(
@@ -132,7 +132,7 @@ pub fn run(out: &Path, threads: usize) -> Result<()> {
         let frame =
             chiaro::render(&scene, &RenderOptions { threads, passes: PassSet::default(), ..Default::default() })?;
         let path = out.join(format!("shadows-{}.png", kind.name()));
-        write_png_rgb8(&path, frame.width, frame.height, &frame.to_srgb8())?;
+        write_png_rgb8(&path, frame.width, frame.height, &frame.srgb8())?;
     }
 
     // The stone wall under a point light circling the cubes.
@@ -144,7 +144,7 @@ pub fn run(out: &Path, threads: usize) -> Result<()> {
         let image =
             chiaro::render(&scene, &RenderOptions { threads, passes: PassSet::default(), ..Default::default() })?;
         let path = out.join(format!("stone-wall-{frame}.png"));
-        write_png_rgb8(&path, image.width, image.height, &image.to_srgb8())?;
+        write_png_rgb8(&path, image.width, image.height, &image.srgb8())?;
     }
 
     eprintln!("demo images written to {}", out.display());

@@ -191,7 +191,7 @@ pub fn request_pass(frame: &Frame, a: &AovRequest) -> Result<Pass> {
 pub fn write_color(path: &Path, frame: &Frame) -> Result<()> {
     let is_png = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("png"));
     if is_png {
-        chiaro_io::image::write_png_rgb8(path, frame.width, frame.height, &frame.to_srgb8())?;
+        chiaro_io::image::write_png_rgb8(path, frame.width, frame.height, &frame.srgb8())?;
     } else {
         write_pass(path, &frame_pass(frame, PassKind::Color))?;
     }
@@ -204,7 +204,7 @@ fn write_transparent(path: &Path, frame: &Frame) -> Result<()> {
     if !is_png {
         bail!("--transparent needs a .png output");
     }
-    let rgb = frame.to_srgb8();
+    let rgb = frame.srgb8();
     let ids = frame.object_id.as_deref().unwrap_or_default();
     let rgba: Vec<u8> = rgb
         .chunks_exact(3)

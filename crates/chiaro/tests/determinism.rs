@@ -84,3 +84,25 @@ fn same_image_for_any_thread_count() {
         assert!(f.object_id == reference.object_id);
     }
 }
+
+/// The 8-bit colour each tile task encodes is `to_srgb8`'s full-image
+/// encoding, tone mapping and exposure included, for any thread count; and
+/// `srgb8` follows a later change of tone mapping.
+#[test]
+fn tile_encoded_srgb8_matches_to_srgb8() {
+    let mut scene = busy_scene();
+    for (tone, exposure) in [
+        (chiaro::tonemap::ToneMapping::None, 1.0),
+        (chiaro::tonemap::ToneMapping::Aces, 1.3),
+        (chiaro::tonemap::ToneMapping::None, 0.7),
+    ] {
+        scene.renderer.tone_mapping = tone;
+        scene.renderer.exposure = exposure;
+        for threads in [1, 3] {
+            let mut f = frame(&scene, threads);
+            assert!(*f.srgb8() == *f.to_srgb8(), "{tone:?} x{exposure}, {threads} threads");
+            f.tone_mapping = chiaro::tonemap::ToneMapping::Reinhard;
+            assert!(*f.srgb8() == *f.to_srgb8(), "after changing the tone mapping");
+        }
+    }
+}
