@@ -121,24 +121,24 @@ pub fn composite_tile(
                     AlphaMode::Blend => coverage * f.alpha.clamp(0.0, 1.0),
                     _ => 0.0,
                 };
-                let color = out.color(p);
+                let color = out.color(x as usize, y as usize);
                 *color = color.lerp(f.color, weight);
                 if passes.albedo {
-                    let albedo = out.albedo(p);
+                    let albedo = out.albedo(x as usize, y as usize);
                     *albedo = albedo.lerp(f.albedo, weight);
                 }
                 if keep && coverage >= 0.5 {
                     if passes.depth {
-                        *out.depth(p) = f.depth;
+                        *out.depth(x as usize, y as usize) = f.depth;
                     }
                     if passes.uv {
-                        *out.uv(p) = f.uv;
+                        *out.uv(x as usize, y as usize) = f.uv;
                     }
                     if passes.normal {
-                        *out.normal(p) = f.normal;
+                        *out.normal(x as usize, y as usize) = f.normal;
                     }
                     if passes.object_id {
-                        *out.object_id(p) = t.object;
+                        *out.object_id(x as usize, y as usize) = t.object;
                     }
                 }
                 if !keep {

@@ -442,9 +442,10 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions, isa: crate::simd::Isa)
 
 /// The setup stage's lists, kept between frames: fresh memory costs a page
 /// fault per 4 KiB on first touch (about 60 ms a frame for a million
-/// triangles), reused memory does not. One set is kept for the process; a
-/// render that finds it taken (renders at once on several threads) starts
-/// with empty lists.
+/// triangles), reused memory does not. One set is kept for the process (about
+/// 190 bytes per set-up triangle, twice: the chunk lists and the joined list;
+/// [`release_buffers`] frees it); a render that finds it taken (renders at
+/// once on several threads) starts with empty lists.
 #[derive(Default)]
 struct SetupBuffers {
     /// Per chunk of `DrawTriangle`s, its set-up triangles in order.
@@ -455,14 +456,24 @@ struct SetupBuffers {
 
 static SETUP_BUFFERS: std::sync::Mutex<Option<SetupBuffers>> = std::sync::Mutex::new(None);
 
+/// Frees the per-frame lists [`render`] keeps for the next frame (a long-lived
+/// process that rendered a heavy scene once and goes on with other work).
+pub fn release_buffers() {
+    drop(SETUP_BUFFERS.lock().unwrap_or_else(|e| e.into_inner()).take());
+}
+
 impl SetupBuffers {
     fn take() -> SetupBuffers {
         SETUP_BUFFERS.lock().unwrap_or_else(|e| e.into_inner()).take().unwrap_or_default()
     }
 
-    /// Keeps the lists for the next frame.
+    /// Keeps the lists for the next frame; lists far larger than this frame
+    /// needed (a big scene before a small one) are freed instead.
     fn give_back(mut self, raster: Vec<RasterTriangle>, shade: Vec<ShadeTriangle>) {
-        (self.raster, self.shade) = (raster, shade);
+        const SLACK: usize = 1 << 16;
+        if raster.capacity() <= 4 * raster.len() + SLACK {
+            (self.raster, self.shade) = (raster, shade);
+        }
         *SETUP_BUFFERS.lock().unwrap_or_else(|e| e.into_inner()) = Some(self);
     }
 

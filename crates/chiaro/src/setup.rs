@@ -157,6 +157,7 @@ pub struct Snapped {
 
 impl Snapped {
     /// `None` where [`setup_triangle`] returns `None`.
+    #[inline]
     pub fn new(sub: [ClipVertex; 3], viewport: Viewport, keep: impl Fn(bool) -> bool) -> Option<Snapped> {
         let mut sx = [0i64; 3];
         let mut sy = [0i64; 3];
@@ -209,6 +210,7 @@ impl Snapped {
 
     /// The second half of [`setup_triangle`]: depth plane and shading planes
     /// (`original_planes`, or screen-linear ones when `None`).
+    #[inline]
     pub fn finish(
         self,
         original_planes: Option<&[[f64; 3]; 3]>,

@@ -106,3 +106,24 @@ fn tile_encoded_srgb8_matches_to_srgb8() {
         }
     }
 }
+
+/// The scalar reference shader writes the same images through the same tile
+/// views: every pass filled, the same visibility as the packet shader, and
+/// the same bytes for any thread count.
+#[test]
+fn reference_shading_fills_every_pass() {
+    let scene = busy_scene();
+    let passes = PassSet { depth: true, uv: true, normal: true, object_id: true, albedo: true, ..Default::default() };
+    let reference = |threads| {
+        render(&scene, &RenderOptions { threads, passes, reference_shading: true, ..Default::default() }).unwrap()
+    };
+    let (one, three) = (reference(1), reference(3));
+    assert!(bits3(&one.color) == bits3(&three.color));
+    assert!(one.srgb8() == three.srgb8() && *one.srgb8() == *one.to_srgb8());
+    let packets = frame(&scene, 2);
+    assert!(one.object_id == packets.object_id, "reference and packet shaders see different triangles");
+    let (d1, d2) = (one.depth.as_ref().unwrap(), packets.depth.as_ref().unwrap());
+    for (a, b) in d1.iter().zip(d2) {
+        assert!(a == b || (a - b).abs() <= 1e-3 * a.abs().max(1.0), "depth {a} vs {b}");
+    }
+}

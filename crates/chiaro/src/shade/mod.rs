@@ -242,7 +242,7 @@ pub struct PassSet {
 /// (colour, the requested passes and the 8-bit sRGB colour), written in place by
 /// the tile's task, so tiles need no buffers of their own and no gather.
 ///
-/// Pixels are addressed tile-locally, row-major: `p = y * width + x`. A pass
+/// Pixels are addressed by tile-local (x, y). A pass
 /// that was not requested has no image; writing it is a no-op, reading it panics.
 pub struct TileOutput<'a> {
     /// The tile's size in pixels.
@@ -290,7 +290,7 @@ impl<'a> TileOutput<'a> {
     /// The view of the `width` x `height` rectangle at (x0, y0) of `images`.
     ///
     /// # Safety
-    /// Every non-null pointer of `images` must point to an image of
+    /// `images.color` is not null, and every non-null pointer of `images` must point to an image of
     /// `images.width * images.height` pixels (times `shadow_channels` values,
     /// or 3 bytes for `srgb8`) that stays valid for `'a`; the rectangle must
     /// lie inside the image; and while this view lives, no other view or
@@ -298,6 +298,7 @@ impl<'a> TileOutput<'a> {
     /// may coexist on different threads).
     pub(crate) unsafe fn from_raw(images: ImagePointers, x0: usize, y0: usize, width: usize, height: usize) -> Self {
         assert!(x0 + width <= images.width && y0 + height <= images.height, "tile outside the frame");
+        assert!(!images.color.is_null(), "a frame always has colour");
         let corner = y0 * images.width + x0;
         /// `base + offset` elements, or null for an absent image.
         fn at<T>(base: *mut T, offset: usize) -> *mut T {
@@ -322,18 +323,18 @@ impl<'a> TileOutput<'a> {
         }
     }
 
-    /// The frame offset (in pixels from the tile's corner) of tile pixel `p`.
+    /// The frame offset (in pixels from the tile's corner) of tile pixel (x, y).
     #[inline]
-    fn offset(&self, p: usize) -> usize {
-        assert!(p < self.width * self.height, "pixel {p} outside the tile");
-        (p / self.width) * self.stride + p % self.width
+    fn offset(&self, x: usize, y: usize) -> usize {
+        assert!(x < self.width && y < self.height, "pixel ({x}, {y}) outside the tile");
+        y * self.stride + x
     }
 
     /// A mutable reference to pixel `p` of the image at `base`.
     #[inline]
-    fn pixel<T>(&mut self, base: *mut T, p: usize) -> &mut T {
+    fn pixel<T>(&mut self, base: *mut T, x: usize, y: usize) -> &mut T {
         assert!(!base.is_null(), "pass not requested");
-        let offset = self.offset(p);
+        let offset = self.offset(x, y);
         // SAFETY: `offset` is inside the tile's rectangle (checked), which this
         // view accesses exclusively (`from_raw`'s contract), and `&mut self`
         // keeps the reference unique.
@@ -341,49 +342,58 @@ impl<'a> TileOutput<'a> {
     }
 
     #[inline]
-    pub fn color(&mut self, p: usize) -> &mut Vec3 {
-        self.pixel(self.color, p)
+    pub fn color(&mut self, x: usize, y: usize) -> &mut Vec3 {
+        self.pixel(self.color, x, y)
     }
 
     #[inline]
-    pub fn depth(&mut self, p: usize) -> &mut f32 {
-        self.pixel(self.depth, p)
+    pub fn depth(&mut self, x: usize, y: usize) -> &mut f32 {
+        self.pixel(self.depth, x, y)
     }
 
     #[inline]
-    pub fn uv(&mut self, p: usize) -> &mut Vec2 {
-        self.pixel(self.uv, p)
+    pub fn uv(&mut self, x: usize, y: usize) -> &mut Vec2 {
+        self.pixel(self.uv, x, y)
     }
 
     #[inline]
-    pub fn normal(&mut self, p: usize) -> &mut Vec3 {
-        self.pixel(self.normal, p)
+    pub fn normal(&mut self, x: usize, y: usize) -> &mut Vec3 {
+        self.pixel(self.normal, x, y)
     }
 
     #[inline]
-    pub fn object_id(&mut self, p: usize) -> &mut u32 {
-        self.pixel(self.object_id, p)
+    pub fn object_id(&mut self, x: usize, y: usize) -> &mut u32 {
+        self.pixel(self.object_id, x, y)
     }
 
     #[inline]
-    pub fn albedo(&mut self, p: usize) -> &mut Vec3 {
-        self.pixel(self.albedo, p)
+    pub fn albedo(&mut self, x: usize, y: usize) -> &mut Vec3 {
+        self.pixel(self.albedo, x, y)
     }
 
-    /// The shadow pass's values of pixel `p`, one per shadow-casting light.
+    /// The shadow pass's values of pixel (x, y), one per shadow-casting light.
     #[inline]
-    pub fn shadow(&mut self, p: usize) -> &mut [f32] {
+    pub fn shadow(&mut self, x: usize, y: usize) -> &mut [f32] {
         assert!(!self.shadow.is_null(), "pass not requested");
-        let (offset, c) = (self.offset(p), self.shadow_channels);
+        let (offset, c) = (self.offset(x, y), self.shadow_channels);
         // SAFETY: as in `pixel`, for the pixel's `c` values.
         unsafe { std::slice::from_raw_parts_mut(self.shadow.add(offset * c), c) }
     }
 
-    /// Writes what the resolve found for pixel `p` into every image it has.
+    /// Writes what the resolve found for pixel (x, y) into every image it has.
     #[inline]
     #[allow(clippy::too_many_arguments)]
-    pub(crate) fn put(&mut self, p: usize, color: Vec3, albedo: Vec3, depth: f32, uv: Vec2, normal: Vec3, id: u32) {
-        let offset = self.offset(p);
+    pub(crate) fn put(
+        &mut self,
+        (x, y): (usize, usize),
+        color: Vec3,
+        albedo: Vec3,
+        depth: f32,
+        uv: Vec2,
+        normal: Vec3,
+        id: u32,
+    ) {
+        let offset = self.offset(x, y);
         // SAFETY: as in `pixel`; null images are skipped.
         unsafe {
             self.color.add(offset).write(color);
@@ -480,7 +490,7 @@ pub fn shade_tile(ctx: &ShadeContext, vis: &VisBuffer, x0: u32, y0: u32, passes:
                     dominant = Some((covered, id, f));
                 }
             }
-            let p = (y * vis.width + x) as usize;
+            let p = (x as usize, y as usize);
             let f = dominant.map(|(_, _, f)| f);
             out.put(
                 p,
@@ -496,8 +506,8 @@ pub fn shade_tile(ctx: &ShadeContext, vis: &VisBuffer, x0: u32, y0: u32, passes:
             );
             if passes.shadow {
                 match dominant {
-                    Some((_, id, _)) => ctx.shadow_values(id, px, py, out.shadow(p)),
-                    None => out.shadow(p).fill(1.0),
+                    Some((_, id, _)) => ctx.shadow_values(id, px, py, out.shadow(p.0, p.1)),
+                    None => out.shadow(p.0, p.1).fill(1.0),
                 }
             }
         }

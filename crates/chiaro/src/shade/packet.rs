@@ -311,7 +311,12 @@ fn tile_with<const N: usize>(
     // 4. Resolve, in the scalar shade_tile's order and arithmetic, straight
     // into the frame's images.
     let inv_samples = 1.0 / vis.samples as f32;
+    let tile_width = vis.width as usize;
+    let mut next_xy = (0usize, 0usize);
     for p in 0..pixels {
+        // (x, y) of pixel p, stepped rather than divided.
+        let (x, y) = next_xy;
+        next_xy = if x + 1 == tile_width { (0, y + 1) } else { (x + 1, y) };
         let range = first[p] as usize..first[p + 1] as usize;
         let mut color = Vec3::ZERO;
         let mut albedo = Vec3::ZERO;
@@ -331,7 +336,7 @@ fn tile_with<const N: usize>(
         }
         let f = dominant.map(|(_, i)| &shaded[i]);
         out.put(
-            p,
+            (x, y),
             color,
             albedo,
             f.map_or(f32::INFINITY, |f| f.depth),
@@ -346,9 +351,9 @@ fn tile_with<const N: usize>(
             match dominant {
                 Some((_, i)) => {
                     let (px, py) = items[i].point(vis.samples, x0, y0);
-                    ctx.shadow_values(items[i].tri, px, py, out.shadow(p));
+                    ctx.shadow_values(items[i].tri, px, py, out.shadow(x, y));
                 }
-                None => out.shadow(p).fill(1.0),
+                None => out.shadow(x, y).fill(1.0),
             }
         }
     }
