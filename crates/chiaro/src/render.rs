@@ -261,7 +261,6 @@ fn thread_pool(threads: usize) -> Result<std::sync::Arc<rayon::ThreadPool>, Rend
 }
 
 fn render_in_pool(scene: &Scene, options: &RenderOptions, isa: crate::simd::Isa) -> Frame {
-    let mut stages = Stages::new();
     let settings = &scene.renderer;
     let (width, height) = (settings.width, settings.height);
     let viewport = Viewport { width, height };
@@ -271,7 +270,6 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions, isa: crate::simd::Isa)
     // geometry
     let (vertices, draw) = transform_scene(&scene.objects, &scene.materials, view_proj);
 
-    stages.mark("geometry");
     // geometry (clip) + setup, in parallel over chunks, then concatenated in
     // order, in parallel, into one list. The lists are kept from frame to frame
     // (`SetupBuffers`), so a frame like the last one writes no fresh pages.
@@ -315,9 +313,7 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions, isa: crate::simd::Isa)
             }
         }
     });
-    stages.mark("setup");
     let (raster_tris, shade_tris) = buffers.concatenate();
-    stages.mark("join");
     // bin
     let mut bins = bin_triangles(&raster_tris, width, height);
     let layered = crate::alpha::take_layered(
@@ -329,10 +325,8 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions, isa: crate::simd::Isa)
         camera.position,
     );
 
-    stages.mark("bin");
     // shadow pass: each casting light's depth maps
     let shadows = crate::shadow::ShadowSet::prepare(scene);
-    stages.mark("shadows");
 
     // raster + shade per tile
     let lights = LightSetup::new(&scene.lights);
@@ -432,11 +426,9 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions, isa: crate::simd::Isa)
         }
         out.encode_srgb8(settings.tone_mapping, settings.exposure);
     });
-    stages.mark("tiles");
     drop(layered);
     drop(bins);
     buffers.give_back(raster_tris, shade_tris);
-    stages.print();
     frame
 }
 
@@ -512,33 +504,6 @@ impl SetupBuffers {
             shade.set_len(total);
         }
         (raster, shade)
-    }
-}
-
-/// TEMPORARY (issue 8 measurements): per-stage wall times, printed when
-/// `CHIARO_STAGES` is set.
-struct Stages {
-    on: bool,
-    last: std::time::Instant,
-    marks: Vec<(&'static str, f64)>,
-}
-
-impl Stages {
-    fn new() -> Self {
-        Stages { on: std::env::var_os("CHIARO_STAGES").is_some(), last: std::time::Instant::now(), marks: Vec::new() }
-    }
-    fn mark(&mut self, name: &'static str) {
-        if self.on {
-            let now = std::time::Instant::now();
-            self.marks.push((name, (now - self.last).as_secs_f64() * 1e3));
-            self.last = now;
-        }
-    }
-    fn print(&self) {
-        if self.on {
-            let parts: Vec<String> = self.marks.iter().map(|(n, ms)| format!("{n} {ms:.1}")).collect();
-            eprintln!("stages: {}", parts.join(", "));
-        }
     }
 }
 
