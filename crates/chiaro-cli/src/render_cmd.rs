@@ -25,6 +25,11 @@ pub struct RenderArgs {
     /// Samples per pixel: 1, 4, 8 or 16 (MSAA).
     #[arg(long)]
     pub samples: Option<u32>,
+    /// Instruction set of the packet shader: auto (the CHIARO_SIMD environment
+    /// variable, else the best the CPU has), scalar, avx2 or avx512. Every
+    /// path writes the same bytes.
+    #[arg(long, value_name = "PATH", default_value = "auto")]
+    pub simd: chiaro::simd::SimdPath,
     /// Interpolate attributes affinely in screen space (the lecture's artifact).
     #[arg(long)]
     pub affine: bool,
@@ -246,7 +251,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     if args.asset.transparent {
         passes.object_id = true;
     }
-    let options = RenderOptions { threads: args.threads, passes, ..Default::default() };
+    let options = RenderOptions { threads: args.threads, passes, simd: args.simd, ..Default::default() };
     let start = Instant::now();
     let frame = chiaro::render(&scene, &options).with_context(|| format!("rendering {}", args.scene.display()))?;
     let elapsed = start.elapsed();

@@ -348,8 +348,10 @@ fn tile_with<const N: usize>(
         if passes.shadow {
             match dominant {
                 Some((_, i)) => {
-                    let (px, py) = items[i].point(vis.samples, x0, y0);
-                    ctx.shadow_values(items[i].tri, px, py, &mut out.shadow);
+                    // At the pixel centre, as the scalar shade_tile.
+                    let it = &items[i];
+                    let (px, py) = ((x0 + it.x as u32) as f64 + 0.5, (y0 + it.y as u32) as f64 + 0.5);
+                    ctx.shadow_values(it.tri, px, py, &mut out.shadow);
                 }
                 None => out.shadow.extend(ctx.shadows.channels.iter().map(|_| 1.0)),
             }

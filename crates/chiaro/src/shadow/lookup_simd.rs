@@ -244,3 +244,121 @@ impl LightMaps {
         lerp(top, bottom, fy)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::primitives::{BoxGeometry, PlaneGeometry};
+    use crate::scene::{Light, LightKind, Material, Object, Scene, Transform};
+    use crate::shadow::ShadowSet;
+    use glam::Vec3;
+    use std::sync::Arc;
+
+    /// A ground plane under a box, lit by a casting directional and spot light.
+    fn scene() -> Scene {
+        let mut scene = Scene::default();
+        scene.materials.push(Material::default());
+        let ground = PlaneGeometry { width: 10.0, height: 10.0, width_segments: 1, height_segments: 1 }.mesh();
+        let cube = BoxGeometry {
+            width: 1.0,
+            height: 1.0,
+            depth: 1.0,
+            width_segments: 1,
+            height_segments: 1,
+            depth_segments: 1,
+        }
+        .mesh();
+        for (mesh, t) in [
+            (ground, Transform { rotation: Vec3::new(-std::f32::consts::FRAC_PI_2, 0.0, 0.0), ..Transform::default() }),
+            (
+                cube,
+                Transform {
+                    position: Vec3::new(0.2, 0.8, -0.3),
+                    rotation: Vec3::new(0.3, 0.5, 0.0),
+                    ..Transform::default()
+                },
+            ),
+        ] {
+            scene.objects.push(Object {
+                name: String::new(),
+                mesh: Arc::new(mesh),
+                material: 0,
+                transform: t,
+                cast_shadow: true,
+                receive_shadow: true,
+                visible: true,
+            });
+        }
+        let mut sun =
+            Light::new(LightKind::Directional { target: Vec3::ZERO }, Vec3::ONE, 1.0, Vec3::new(2.0, 5.0, 1.0));
+        sun.cast_shadow = true;
+        sun.shadow.map_size = 128;
+        sun.shadow.radius = 2.0;
+        let mut spot = Light::new(
+            LightKind::Spot { target: Vec3::ZERO, angle: 0.7, penumbra: 0.2, distance: 20.0, decay: 2.0 },
+            Vec3::ONE,
+            10.0,
+            Vec3::new(-2.0, 4.0, 2.0),
+        );
+        spot.cast_shadow = true;
+        spot.shadow.map_size = 96;
+        scene.lights = vec![sun, spot];
+        scene.renderer.shadow_map.enabled = true;
+        scene
+    }
+
+    /// The packet lookup equals the scalar `LightMaps::visibility` on random
+    /// receivers of the ground and the box's faces, for every packet filter,
+    /// with partial masks; only a compare sitting exactly on an edge may flip.
+    #[test]
+    fn packets_match_the_scalar_lookup() {
+        let mut scene = scene();
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut unit = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        for kind in [ShadowType::Basic, ShadowType::Pcf, ShadowType::PcfSoft] {
+            scene.renderer.shadow_map.kind = kind;
+            let set = ShadowSet::prepare(&scene);
+            for k in 0..2 {
+                let maps = set.direct[k].as_ref().unwrap();
+                assert!(packet_filter(maps, kind));
+                let (mut total, mut differ, mut shadowed) = (0, 0, 0);
+                for round in 0..400 {
+                    let mut p = V3::<8>::ZERO;
+                    let (mut fx, mut fy) = ([0f32; 8], [0f32; 8]);
+                    // The ground (normal +Y) around the box, where its shadows fall.
+                    let n = Vec3::Y;
+                    for i in 0..8 {
+                        p.set_lane(i, Vec3::new(unit() * 6.0 - 3.0, 0.0, unit() * 6.0 - 3.0));
+                        fx[i] = (unit() * 1920.0).floor() + 0.5;
+                        fy[i] = (unit() * 1080.0).floor() + 0.5;
+                    }
+                    let mask = M::first(if round % 4 == 0 { 3 } else { 8 });
+                    let got = maps.visibility_packet(p, V3::splat(n), kind, F(fx), F(fy), mask);
+                    for i in 0..8 {
+                        if !mask.lane(i) {
+                            assert_eq!(got.0[i], 1.0);
+                            continue;
+                        }
+                        let want = maps.visibility(p.lane(i), n, kind, (fx[i], fy[i]));
+                        total += 1;
+                        if want < 0.5 {
+                            shadowed += 1;
+                        }
+                        // One PCF tap flipping moves the result by 1/taps at most.
+                        if (got.0[i] - want).abs() > 1e-4 {
+                            differ += 1;
+                            assert!((got.0[i] - want).abs() <= 1.0 / 16.0 + 1e-4 || kind == ShadowType::Basic);
+                        }
+                    }
+                }
+                assert!(shadowed > total / 50, "{kind:?} light {k}: only {shadowed} of {total} receivers in shadow");
+                assert!(differ * 200 < total, "{kind:?} light {k}: {differ} of {total} lookups differ");
+            }
+        }
+    }
+}

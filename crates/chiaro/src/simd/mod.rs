@@ -109,6 +109,8 @@ impl From<Isa> for SimdPath {
 pub enum SimdError {
     #[error("unknown SIMD path '{0}' (expected auto, scalar, avx2 or avx512)")]
     Unknown(String),
+    #[error("CHIARO_SIMD={0}: unknown SIMD path (expected auto, scalar, avx2 or avx512)")]
+    Environment(String),
     #[error("this CPU does not support the {0} path (available: {1})")]
     Unsupported(SimdPath, String),
 }
@@ -132,7 +134,7 @@ impl SimdPath {
     pub fn resolve(self) -> Result<Isa, SimdError> {
         let requested = match self {
             SimdPath::Auto => match std::env::var("CHIARO_SIMD") {
-                Ok(v) => v.parse::<SimdPath>()?,
+                Ok(v) => v.parse::<SimdPath>().map_err(|_| SimdError::Environment(v))?,
                 Err(_) => SimdPath::Auto,
             },
             p => p,

@@ -399,3 +399,149 @@ impl Texture {
         out
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::texture::{ColorSpace, UvTransform};
+    use glam::Vec2;
+
+    struct Rng(u64);
+    impl Rng {
+        fn unit(&mut self) -> f32 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 40) as f32 / (1u64 << 24) as f32
+        }
+    }
+
+    fn texture(w: u32, h: u32, space: ColorSpace, rng: &mut Rng) -> Texture {
+        let rgba: Vec<u8> = (0..w * h * 4).map(|_| (rng.unit() * 255.0) as u8).collect();
+        Texture::from_rgba8(w, h, &rgba, space).unwrap()
+    }
+
+    /// Every filter pair, wrap, colour space and anisotropy against the scalar
+    /// `Texture::sample`, lane by lane, with partial masks, on random uvs and
+    /// footprints from magnification to heavy minification and anisotropy.
+    #[test]
+    fn packets_match_the_scalar_sampler() {
+        let mut rng = Rng(0x1234_5678_9abc_def1);
+        let sizes = [(64, 64), (37, 20), (1, 1), (128, 16)];
+        let mut checked = 0;
+        for (w, h) in sizes {
+            for space in [ColorSpace::Srgb, ColorSpace::Linear] {
+                let tex = texture(w, h, space, &mut rng);
+                for wrap in [Wrap::Repeat, Wrap::Clamp, Wrap::Mirror] {
+                    for mag in [MagFilter::Nearest, MagFilter::Linear] {
+                        for min in [
+                            MinFilter::Nearest,
+                            MinFilter::Linear,
+                            MinFilter::NearestMipmapNearest,
+                            MinFilter::LinearMipmapNearest,
+                            MinFilter::NearestMipmapLinear,
+                            MinFilter::LinearMipmapLinear,
+                        ] {
+                            for anisotropy in [1, 4, 16] {
+                                let sampler = Sampler {
+                                    wrap_s: wrap,
+                                    wrap_t: wrap,
+                                    mag_filter: mag,
+                                    min_filter: min,
+                                    anisotropy,
+                                };
+                                checked += check(&tex, &sampler, &mut rng);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert!(checked > 100_000, "{checked}");
+    }
+
+    fn check(tex: &Texture, sampler: &Sampler, rng: &mut Rng) -> usize {
+        let mut n = 0;
+        for round in 0..24 {
+            let mut uv =
+                UvPacket { u: F::<8>::ZERO, v: F::ZERO, dudx: F::ZERO, dvdx: F::ZERO, dudy: F::ZERO, dvdy: F::ZERO };
+            for i in 0..8 {
+                // Footprints from 1/64 texel to 64 texels per pixel, some anisotropic.
+                let scale = (2.0f32).powf(rng.unit() * 12.0 - 6.0) / 64.0;
+                let stretch = if rng.unit() < 0.5 { 1.0 } else { 1.0 + rng.unit() * 20.0 };
+                let angle = rng.unit() * 6.283;
+                uv.u.0[i] = rng.unit() * 6.0 - 3.0;
+                uv.v.0[i] = rng.unit() * 6.0 - 3.0;
+                uv.dudx.0[i] = scale * stretch * angle.cos();
+                uv.dvdx.0[i] = scale * stretch * angle.sin();
+                uv.dudy.0[i] = -scale * angle.sin();
+                uv.dvdy.0[i] = scale * angle.cos();
+            }
+            let mask = M::first(if round % 3 == 0 { 5 } else { 8 });
+            let got = tex.sample_packet(sampler, &uv, mask);
+            for i in 0..8 {
+                let want = tex.sample(
+                    sampler,
+                    Vec2::new(uv.u.0[i], uv.v.0[i]),
+                    Vec2::new(uv.dudx.0[i], uv.dvdx.0[i]),
+                    Vec2::new(uv.dudy.0[i], uv.dvdy.0[i]),
+                );
+                for c in 0..4 {
+                    let g = got[c].0[i];
+                    if !mask.lane(i) {
+                        assert_eq!(g, 0.0, "masked lane {i} must read 0");
+                        continue;
+                    }
+                    // The vector log2 moves the level fraction by < 1e-6, and a
+                    // level or texel choice at an exact boundary may go the other way.
+                    let tol = 2e-4;
+                    if (g - want[c]).abs() > tol {
+                        let near_boundary = {
+                            // Recheck with the footprint nudged: a boundary case flips too.
+                            let e = 1.0 + 1e-5;
+                            let a = tex.sample(
+                                sampler,
+                                Vec2::new(uv.u.0[i], uv.v.0[i]),
+                                Vec2::new(uv.dudx.0[i] * e, uv.dvdx.0[i] * e),
+                                Vec2::new(uv.dudy.0[i] * e, uv.dvdy.0[i] * e),
+                            );
+                            (a[c] - want[c]).abs() > tol || (a[c] - g).abs() <= tol
+                        };
+                        assert!(near_boundary, "{sampler:?} lane {i} channel {c}: packet {g} vs scalar {}", want[c]);
+                    }
+                    n += 1;
+                }
+            }
+        }
+        n
+    }
+
+    #[test]
+    fn uv_transforms_are_applied_once_per_packet() {
+        let mut rng = Rng(99);
+        let mut map = TextureMap::new(std::sync::Arc::new(texture(32, 32, ColorSpace::Srgb, &mut rng)));
+        map.sampler = map.sampler.with_wrap(Wrap::Repeat);
+        map.transform = UvTransform {
+            offset: Vec2::new(0.3, -0.2),
+            repeat: Vec2::new(3.0, 2.0),
+            rotation: 0.7,
+            ..Default::default()
+        };
+        let packet = PacketMap::new(&map);
+        let uv = UvPacket {
+            u: F::<4>([0.1, 0.5, 0.9, 0.33]),
+            v: F([0.2, 0.7, 0.4, 0.05]),
+            dudx: F::splat(0.01),
+            dvdx: F::splat(0.0),
+            dudy: F::splat(0.0),
+            dvdy: F::splat(0.01),
+        };
+        let got = packet.sample(&uv, M::ALL);
+        for i in 0..4 {
+            let want = map.sample(Vec2::new(uv.u.0[i], uv.v.0[i]), Vec2::new(0.01, 0.0), Vec2::new(0.0, 0.01));
+            for c in 0..4 {
+                assert!((got[c].0[i] - want[c]).abs() < 1e-4, "lane {i}: {} vs {}", got[c].0[i], want[c]);
+            }
+        }
+    }
+}
