@@ -1,5 +1,6 @@
 //! `chiaro bench`: ms per frame and Mpixels/s of the example scenes and of the
-//! overdraw scene, for each thread count, as a Markdown table.
+//! overdraw scene, for each thread count, as a Markdown table; with `--peer
+//! llvmpipe`, the race scene against Mesa's llvmpipe (`crate::peer`).
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -26,6 +27,27 @@ pub struct BenchArgs {
     /// Timed frames per case (after one warm-up); the median is reported.
     #[arg(long, default_value_t = 5)]
     pub frames: usize,
+    /// Time one scene (default bench/race.toml) against a peer renderer:
+    /// `llvmpipe` (Mesa, through bench/llvmpipe/race.py; set up with
+    /// bench/llvmpipe/setup.sh). Uses the scene's own size.
+    #[arg(long, value_name = "PEER")]
+    pub peer: Option<String>,
+    /// One-shot process runs per thread count with --peer (the median is reported).
+    #[arg(long, default_value_t = 3)]
+    pub oneshots: usize,
+    /// Write the prepared scene (vertices, materials, textures, lights, shadow
+    /// camera) for a peer renderer into DIR and exit (docs/benchmarks.md).
+    #[arg(long, value_name = "DIR", hide = true)]
+    pub export_scene: Option<PathBuf>,
+}
+
+/// The first scene given, else the race scene.
+fn peer_scene(args: &BenchArgs) -> Result<PathBuf> {
+    match args.scenes.as_slice() {
+        [] => Ok(PathBuf::from("bench/race.toml")),
+        [one] => Ok(one.clone()),
+        _ => anyhow::bail!("--peer and --export-scene take one scene file"),
+    }
 }
 
 /// `layers` full-screen textured quads, drawn back to front (worst case for overdraw).
@@ -139,6 +161,18 @@ fn time(scene: &Scene, threads: usize, frames: usize) -> Result<f64> {
 }
 
 pub fn run(args: &BenchArgs) -> Result<()> {
+    if let Some(dir) = &args.export_scene {
+        let path = peer_scene(args)?;
+        let e = crate::peer::export_scene(&chiaro_io::load_scene(&path)?, dir)?;
+        println!("{}: {} vertices, {} triangles -> {}", path.display(), e.vertices, e.triangles, dir.display());
+        return Ok(());
+    }
+    if let Some(peer) = &args.peer {
+        if peer != "llvmpipe" {
+            anyhow::bail!("unknown peer {peer:?} (known: llvmpipe)");
+        }
+        return crate::peer::run(&peer_scene(args)?, &args.threads, args.frames, args.oneshots);
+    }
     let mut cases: Vec<(String, Scene)> = Vec::new();
     let scenes = if args.scenes.is_empty() {
         let dir = std::env::temp_dir().join(format!("chiaro-bench-{}", std::process::id()));
@@ -180,14 +214,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     cases
         .push(("heavy: torus knot, 1M triangles, standard + environment".into(), heavy_scene(args.width, args.height)));
 
-    let cpu = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("model name"))
-                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown CPU".into());
+    let cpu = cpu_name();
     println!(
         "{}x{}, median of {} frames, {cpu}, {} cores\n",
         args.width,
@@ -206,4 +233,16 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The CPU's model name from /proc/cpuinfo.
+pub fn cpu_name() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into())
 }
