@@ -375,7 +375,7 @@ pub fn run(scene_path: &Path, threads: &[usize], frames: usize, oneshots: usize)
     let mut chiaro_png = None;
     let peer_png = work.join("llvmpipe.png");
     for &t in threads {
-        let options = RenderOptions { threads: t, passes: chiaro::PassSet::default() };
+        let options = RenderOptions { threads: t, passes: chiaro::PassSet::default(), ..Default::default() };
         let first = chiaro::render(&scene, &options)?;
         chiaro_png.get_or_insert_with(|| first.to_srgb8());
         let ms = median(
