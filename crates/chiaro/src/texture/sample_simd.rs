@@ -469,7 +469,7 @@ mod tests {
                 // Footprints from 1/64 texel to 64 texels per pixel, some anisotropic.
                 let scale = (2.0f32).powf(rng.unit() * 12.0 - 6.0) / 64.0;
                 let stretch = if rng.unit() < 0.5 { 1.0 } else { 1.0 + rng.unit() * 20.0 };
-                let angle = rng.unit() * 6.283;
+                let angle = rng.unit() * std::f32::consts::TAU;
                 uv.u.0[i] = rng.unit() * 6.0 - 3.0;
                 uv.v.0[i] = rng.unit() * 6.0 - 3.0;
                 uv.dudx.0[i] = scale * stretch * angle.cos();
