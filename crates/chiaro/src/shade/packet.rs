@@ -167,10 +167,12 @@ pub fn shade_tile_lanes<const N: usize>(
     passes: PassSet,
     list: &[u32],
 ) -> TileOutput {
-    SCRATCH.with(|cell| match cell.try_borrow_mut() {
-        Ok(mut scratch) => tile_with::<N>(ctx, vis, x0, y0, passes, list, &mut scratch),
-        Err(_) => tile_with::<N>(ctx, vis, x0, y0, passes, list, &mut Scratch::default()),
-    })
+    // Taken out and put back rather than used inside `with`: a closure body
+    // would be compiled without the caller's target features.
+    let mut scratch = SCRATCH.with(|cell| cell.take());
+    let out = tile_with::<N>(ctx, vis, x0, y0, passes, list, &mut scratch);
+    SCRATCH.with(|cell| cell.replace(scratch));
+    out
 }
 
 #[inline(always)]

@@ -16,7 +16,7 @@ use super::camera::ViewLens;
 use super::lookup::MAX_SLOPE;
 use super::settings::ShadowType;
 use crate::simd::math::sin_cos;
-use crate::simd::vector::{F, M, V3};
+use crate::simd::vector::{F, I, M, V3};
 
 /// Whether [`LightMaps::visibility_packet`] handles this light and filter in
 /// vector form (else the caller runs the scalar lookup per lane).
@@ -42,6 +42,20 @@ fn vector<const N: usize>(m: &Mat4, p: V3<N>) -> V3<N> {
         p.z * z.y + (p.y * y.y + p.x * x.y),
         p.z * z.z + (p.y * y.z + p.x * x.z),
     )
+}
+
+/// Loads `depth[index]` per lane; every index must be below `depth.len()`.
+#[inline(always)]
+fn gather<const N: usize>(depth: &[f32], index: I<N>) -> F<N> {
+    let mut r = [0f32; N];
+    let len = depth.len();
+    for i in 0..N {
+        let k = index.0[i] as usize;
+        assert!(k < len);
+        // SAFETY: checked just above (a compare per lane keeps the loop a gather).
+        r[i] = unsafe { *depth.get_unchecked(k) };
+    }
+    F(r)
 }
 
 /// A packet of receivers prepared for one 2D view (the vector [`super::lookup::Probe`]).
@@ -228,19 +242,23 @@ impl LightMaps {
         let d10 = Self::receiver_at(pr, q00 + p1, lo, hi);
         let d01 = Self::receiver_at(pr, q00 + p2, lo, hi);
         let d11 = Self::receiver_at(pr, q00 + p1 + p2, lo, hi);
+        // The 2x2 texels, each clamped to the edge as `ShadowMap::quad` does;
+        // far-out or NaN positions convert to i32::MIN and clamp to texel 0.
         let map = &self.maps[0];
-        let mut s = [[f32::INFINITY; N]; 4];
+        let last = map.size as i32 - 1;
         let (xi, yi) = (x0.to_i32(), y0.to_i32());
-        for i in 0..N {
-            if mask.lane(i) {
-                let q = map.quad(xi.0[i], yi.0[i]);
-                for k in 0..4 {
-                    s[k][i] = q[k];
-                }
-            }
-        }
-        let top = lerp(lit(d00, F(s[0])), lit(d10, F(s[1])), fx);
-        let bottom = lerp(lit(d01, F(s[2])), lit(d11, F(s[3])), fx);
+        let one = I::splat(1);
+        let (xa, xb) = (xi.clamp(0, last), (xi.max(I::splat(-1)) + one).clamp(0, last));
+        let (ya, yb) = (yi.clamp(0, last), (yi.max(I::splat(-1)) + one).clamp(0, last));
+        let row = I::splat(map.size as i32);
+        let (ra, rb) = (ya * row, yb * row);
+        let _ = mask;
+        let s00 = gather(&map.depth, ra + xa);
+        let s10 = gather(&map.depth, ra + xb);
+        let s01 = gather(&map.depth, rb + xa);
+        let s11 = gather(&map.depth, rb + xb);
+        let top = lerp(lit(d00, s00), lit(d10, s10), fx);
+        let bottom = lerp(lit(d01, s01), lit(d11, s11), fx);
         lerp(top, bottom, fy)
     }
 }

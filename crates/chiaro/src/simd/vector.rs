@@ -188,12 +188,35 @@ impl<const N: usize> F<N> {
     pub fn sqrt(self) -> Self {
         self.map(f32::sqrt)
     }
-    /// `f32 as i32` per lane (saturating, NaN → 0).
+    /// Truncation to i32 per lane with the x86 semantics on every path: NaN
+    /// and values outside the i32 range give `i32::MIN` (`cvttps2dq`'s
+    /// "integer indefinite"; Rust's saturating `as` costs several more
+    /// instructions per vector). Callers clamp where the range matters.
     #[inline(always)]
     pub fn to_i32(self) -> I<N> {
         let mut r = [0i32; N];
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::{__m128i, _mm_cvttps_epi32, _mm_loadu_ps, _mm_storeu_si128};
+            let mut i = 0;
+            while i + 4 <= N {
+                // SAFETY: SSE2 is part of x86-64; the loads and stores stay inside the arrays.
+                unsafe {
+                    let v = _mm_cvttps_epi32(_mm_loadu_ps(self.0.as_ptr().add(i)));
+                    _mm_storeu_si128(r.as_mut_ptr().add(i) as *mut __m128i, v);
+                }
+                i += 4;
+            }
+            while i < N {
+                let x = self.0[i];
+                r[i] = if x >= -2_147_483_648.0 && x < 2_147_483_648.0 { x as i32 } else { i32::MIN };
+                i += 1;
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
         for i in 0..N {
-            r[i] = self.0[i] as i32;
+            let x = self.0[i];
+            r[i] = if x >= -2_147_483_648.0 && x < 2_147_483_648.0 { x as i32 } else { i32::MIN };
         }
         I(r)
     }
