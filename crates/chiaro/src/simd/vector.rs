@@ -209,14 +209,14 @@ impl<const N: usize> F<N> {
             }
             while i < N {
                 let x = self.0[i];
-                r[i] = if x >= -2_147_483_648.0 && x < 2_147_483_648.0 { x as i32 } else { i32::MIN };
+                r[i] = if (-2_147_483_648.0..2_147_483_648.0).contains(&x) { x as i32 } else { i32::MIN };
                 i += 1;
             }
         }
         #[cfg(not(target_arch = "x86_64"))]
         for i in 0..N {
             let x = self.0[i];
-            r[i] = if x >= -2_147_483_648.0 && x < 2_147_483_648.0 { x as i32 } else { i32::MIN };
+            r[i] = if (-2_147_483_648.0..2_147_483_648.0).contains(&x) { x as i32 } else { i32::MIN };
         }
         I(r)
     }
