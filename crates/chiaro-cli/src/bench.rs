@@ -215,8 +215,9 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         .push(("heavy: torus knot, 1M triangles, standard + environment".into(), heavy_scene(args.width, args.height)));
 
     let cpu = cpu_name();
+    let isa = chiaro::simd::SimdPath::Auto.resolve()?;
     println!(
-        "{}x{}, median of {} frames, {cpu}, {} cores\n",
+        "{}x{}, median of {} frames, {cpu}, {} cores, {isa} packet shader\n",
         args.width,
         args.height,
         args.frames,
