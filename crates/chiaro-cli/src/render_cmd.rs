@@ -26,8 +26,8 @@ pub struct RenderArgs {
     #[arg(long)]
     pub samples: Option<u32>,
     /// Instruction set of the packet shader: auto (the CHIARO_SIMD environment
-    /// variable, else the best the CPU has), scalar, avx2 or avx512. Every
-    /// path writes the same bytes.
+    /// variable, else AVX2 where the CPU has it, else scalar), scalar, avx2 or
+    /// avx512. Every path writes the same bytes.
     #[arg(long, value_name = "PATH", default_value = "auto")]
     pub simd: chiaro::simd::SimdPath,
     /// Interpolate attributes affinely in screen space (the lecture's artifact).

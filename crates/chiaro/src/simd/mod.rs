@@ -18,8 +18,8 @@ use std::str::FromStr;
 /// Which instruction set the packet kernels run on.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum SimdPath {
-    /// The best the CPU supports, unless the `CHIARO_SIMD` environment
-    /// variable names a path.
+    /// AVX2 where the CPU has it, else scalar ([`Isa::best`]), unless the
+    /// `CHIARO_SIMD` environment variable names a path.
     #[default]
     Auto,
     /// The build's baseline target (4 lanes).
@@ -71,9 +71,13 @@ impl Isa {
         [Isa::Scalar, Isa::Avx2, Isa::Avx512].into_iter().filter(|i| i.supported()).collect()
     }
 
-    /// The widest supported path.
+    /// The path `auto` takes: AVX2 where the CPU has it, else scalar. AVX-512
+    /// is chosen only when asked for: on the machines measured
+    /// (docs/benchmarks.md) its 16-lane packets were slower than AVX2's 8,
+    /// since more packets are partial on small triangles and the per-lane
+    /// texel fetches do not get wider.
     pub fn best() -> Isa {
-        *Isa::available().last().unwrap_or(&Isa::Scalar)
+        if Isa::Avx2.supported() { Isa::Avx2 } else { Isa::Scalar }
     }
 }
 

@@ -267,8 +267,22 @@ impl Texture {
         let d = beyond.select(F::splat(last), lambda.floor());
         let f = beyond.select(F::ZERO, lambda - d);
         let di = d.to_i32();
-        let mut lower = self.packet_filter_level(di, linear, sampler, u, v, mask);
         let blend = f.gt(F::ZERO) & mask;
+        if linear && blend.any() {
+            // Both levels' footprints in vector form, then one pass per lane.
+            let lo = self.bilinear_taps(di, sampler, u, v);
+            let hi = self.bilinear_taps(di + I::splat(1), sampler, u, v);
+            let mut out = [Vec4::ZERO; N];
+            for i in 0..N {
+                if !mask.lane(i) {
+                    continue;
+                }
+                let lower = self.bilinear_lane(&lo, i);
+                out[i] = if blend.lane(i) { lower.lerp(self.bilinear_lane(&hi, i), f.0[i]) } else { lower };
+            }
+            return out;
+        }
+        let mut lower = self.packet_filter_level(di, linear, sampler, u, v, mask);
         if blend.any() {
             let upper = self.packet_filter_level(di + I::splat(1), linear, sampler, u, v, blend);
             for i in 0..N {
@@ -386,17 +400,23 @@ impl Texture {
         }
         let taps = self.bilinear_taps(level, sampler, u, v);
         for i in 0..N {
-            if !mask.lane(i) {
-                continue;
+            if mask.lane(i) {
+                out[i] = self.bilinear_lane(&taps, i);
             }
-            let texels = self.levels[taps.level.0[i] as usize].texels();
-            let [i00, i10, i01, i11] = taps.index.map(|k| k.0[i] as usize);
-            let (a, b) = (taps.a.0[i], taps.b.0[i]);
-            let lower = texels[i00].lerp(texels[i10], a);
-            let upper = texels[i01].lerp(texels[i11], a);
-            out[i] = lower.lerp(upper, b);
         }
         out
+    }
+
+    /// Lane `i` of a bilinear footprint: its four texels blended
+    /// (`MipLevel::bilinear`'s arithmetic).
+    #[inline(always)]
+    fn bilinear_lane<const N: usize>(&self, taps: &Bilinear<N>, i: usize) -> Vec4 {
+        let texels = self.levels[taps.level.0[i] as usize].texels();
+        let [i00, i10, i01, i11] = taps.index.map(|k| k.0[i] as usize);
+        let (a, b) = (taps.a.0[i], taps.b.0[i]);
+        let lower = texels[i00].lerp(texels[i10], a);
+        let upper = texels[i01].lerp(texels[i11], a);
+        lower.lerp(upper, b)
     }
 }
 
