@@ -40,8 +40,8 @@ pub struct RenderOptions {
     /// Worker threads; 0 = one per core.
     pub threads: usize,
     pub passes: PassSet,
-    /// Instruction set of the packet shader (`Auto`: `CHIARO_SIMD`, else the best
-    /// the CPU has). Every path gives the same bytes.
+    /// Instruction set of the packet shader (`Auto`: `CHIARO_SIMD`, else
+    /// [`crate::simd::Isa::best`]). Every path gives the same bytes.
     pub simd: crate::simd::SimdPath,
     /// Shade with the scalar reference shader instead of the packet kernels
     /// (for tests and comparisons; slower, and its vector-free maths differs
