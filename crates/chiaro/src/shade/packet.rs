@@ -172,10 +172,11 @@ pub fn shade_tile_lanes<const N: usize>(
     list: &[u32],
     out: &mut TileOutput,
 ) {
-    SCRATCH.with(|cell| match cell.try_borrow_mut() {
-        Ok(mut scratch) => tile_with::<N>(ctx, vis, x0, y0, passes, list, &mut scratch, out),
-        Err(_) => tile_with::<N>(ctx, vis, x0, y0, passes, list, &mut Scratch::default(), out),
-    })
+    // Taken out and put back rather than used inside `with`: a closure body
+    // would be compiled without the caller's target features.
+    let mut scratch = SCRATCH.with(|cell| cell.take());
+    tile_with::<N>(ctx, vis, x0, y0, passes, list, &mut scratch, out);
+    SCRATCH.with(|cell| cell.replace(scratch));
 }
 
 #[inline(always)]
@@ -350,8 +351,10 @@ fn tile_with<const N: usize>(
         if passes.shadow {
             match dominant {
                 Some((_, i)) => {
-                    let (px, py) = items[i].point(vis.samples, x0, y0);
-                    ctx.shadow_values(items[i].tri, px, py, out.shadow(x, y));
+                    // At the pixel centre, as the scalar shade_tile.
+                    let it = &items[i];
+                    let (px, py) = ((x0 + it.x as u32) as f64 + 0.5, (y0 + it.y as u32) as f64 + 0.5);
+                    ctx.shadow_values(it.tri, px, py, out.shadow(x, y));
                 }
                 None => out.shadow(x, y).fill(1.0),
             }
