@@ -153,7 +153,9 @@ struct Scratch {
     counts: Vec<u32>,
     next: Vec<u32>,
     order: Vec<u32>,
+    /// Attributes per item, only when a pass needs them.
     shaded: Vec<Shaded>,
+    colors: Vec<Vec3>,
 }
 
 thread_local! {
@@ -191,7 +193,7 @@ fn tile_with<const N: usize>(
     scratch: &mut Scratch,
     out: &mut TileOutput,
 ) {
-    let Scratch { items, first, slot, counts, next, order, shaded } = scratch;
+    let Scratch { items, first, slot, counts, next, order, shaded, colors } = scratch;
     let pixels = (vis.width * vis.height) as usize;
     let samples = vis.samples as usize;
     let offsets = sample_offsets(vis.samples);
@@ -259,8 +261,15 @@ fn tile_with<const N: usize>(
     // 3. Shade each triangle's items in packets.
     let empty =
         Shaded { color: Vec3::ZERO, albedo: Vec3::ZERO, normal: Vec3::NAN, uv: Vec2::NAN, depth: f32::INFINITY };
+    // Colour for every item; the other attributes only when a pass reads them
+    // (48 bytes an item otherwise written and read for nothing).
+    let attrs = passes.albedo || passes.depth || passes.uv || passes.normal;
+    colors.clear();
+    colors.resize(items.len(), Vec3::ZERO);
     shaded.clear();
-    shaded.resize(items.len(), empty);
+    if attrs {
+        shaded.resize(items.len(), empty);
+    }
     let constant_background = ctx.environment.is_none() || ctx.background_rays.is_none();
     for s in 0..slots {
         let group = &order[counts[s] as usize..counts[s + 1] as usize];
@@ -270,7 +279,7 @@ fn tile_with<const N: usize>(
         if s == background_slot {
             for &i in group {
                 let it = &items[i as usize];
-                shaded[i as usize].color = if constant_background {
+                colors[i as usize] = if constant_background {
                     ctx.background
                 } else {
                     let (px, py) = it.point(vis.samples, x0, y0);
@@ -285,7 +294,11 @@ fn tile_with<const N: usize>(
             for &i in group {
                 let it = &items[i as usize];
                 let (px, py) = it.point(vis.samples, x0, y0);
-                shaded[i as usize] = ctx.shade(it.tri, px, py).into();
+                let f = ctx.shade(it.tri, px, py);
+                colors[i as usize] = f.color;
+                if attrs {
+                    shaded[i as usize] = f.into();
+                }
             }
             continue;
         };
@@ -298,6 +311,10 @@ fn tile_with<const N: usize>(
             }
             let out = shade_packet::<N>(ctx, &u, F(lx), F(ly), (x0, y0), mask);
             for (k, &i) in chunk.iter().enumerate() {
+                colors[i as usize] = out.color.lane(k);
+                if !attrs {
+                    continue;
+                }
                 shaded[i as usize] = Shaded {
                     color: out.color.lane(k),
                     albedo: out.albedo.lane(k),
@@ -325,17 +342,18 @@ fn tile_with<const N: usize>(
         for i in range {
             let it = &items[i];
             let weight = it.covered as f32 * inv_samples;
-            let s = &shaded[i];
-            color += s.color * weight;
+            color += colors[i] * weight;
             if it.tri == NO_TRIANGLE {
                 continue;
             }
-            albedo += s.albedo * weight;
+            if attrs {
+                albedo += shaded[i].albedo * weight;
+            }
             if dominant.is_none_or(|(c, _)| it.covered > c) {
                 dominant = Some((it.covered, i));
             }
         }
-        let f = dominant.map(|(_, i)| &shaded[i]);
+        let f = if attrs { dominant.map(|(_, i)| &shaded[i]) } else { None };
         out.put(
             (x, y),
             color,
