@@ -131,7 +131,6 @@ impl Item {
 /// The per-item results the resolve needs.
 #[derive(Clone, Copy, Debug)]
 struct Shaded {
-    color: Vec3,
     albedo: Vec3,
     normal: Vec3,
     uv: Vec2,
@@ -140,7 +139,7 @@ struct Shaded {
 
 impl From<Fragment> for Shaded {
     fn from(f: Fragment) -> Self {
-        Shaded { color: f.color, albedo: f.albedo, normal: f.normal, uv: f.uv, depth: f.depth }
+        Shaded { albedo: f.albedo, normal: f.normal, uv: f.uv, depth: f.depth }
     }
 }
 
@@ -259,8 +258,7 @@ fn tile_with<const N: usize>(
     }
 
     // 3. Shade each triangle's items in packets.
-    let empty =
-        Shaded { color: Vec3::ZERO, albedo: Vec3::ZERO, normal: Vec3::NAN, uv: Vec2::NAN, depth: f32::INFINITY };
+    let empty = Shaded { albedo: Vec3::ZERO, normal: Vec3::NAN, uv: Vec2::NAN, depth: f32::INFINITY };
     // Colour for every item; the other attributes only when a pass reads them
     // (48 bytes an item otherwise written and read for nothing).
     let attrs = passes.albedo || passes.depth || passes.uv || passes.normal;
@@ -316,7 +314,6 @@ fn tile_with<const N: usize>(
                     continue;
                 }
                 shaded[i as usize] = Shaded {
-                    color: out.color.lane(k),
                     albedo: out.albedo.lane(k),
                     normal: out.normal.lane(k),
                     uv: Vec2::new(out.u.0[k], out.v.0[k]),
