@@ -52,11 +52,14 @@ impl Isa {
     pub fn supported(self) -> bool {
         match self {
             Isa::Scalar => true,
+            // Every feature the kernels are compiled with (`#[target_feature]`
+            // in shade/packet.rs and texture/sample_simd.rs) must be present.
             #[cfg(target_arch = "x86_64")]
-            Isa::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
+            Isa::Avx2 => avx2_family(),
             #[cfg(target_arch = "x86_64")]
             Isa::Avx512 => {
-                std::arch::is_x86_feature_detected!("avx512f")
+                avx2_family()
+                    && std::arch::is_x86_feature_detected!("avx512f")
                     && std::arch::is_x86_feature_detected!("avx512bw")
                     && std::arch::is_x86_feature_detected!("avx512dq")
                     && std::arch::is_x86_feature_detected!("avx512vl")
@@ -79,6 +82,24 @@ impl Isa {
     pub fn best() -> Isa {
         if Isa::Avx2.supported() { Isa::Avx2 } else { Isa::Scalar }
     }
+}
+
+/// AVX2 and the features compiled in beside it: FMA, BMI1/2, LZCNT, POPCNT.
+#[cfg(target_arch = "x86_64")]
+fn avx2_family() -> bool {
+    // Asked once per texture packet: cache the answer.
+    static HAS: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *HAS.get_or_init(detect_avx2_family)
+}
+
+#[cfg(target_arch = "x86_64")]
+fn detect_avx2_family() -> bool {
+    std::arch::is_x86_feature_detected!("avx2")
+        && std::arch::is_x86_feature_detected!("fma")
+        && std::arch::is_x86_feature_detected!("bmi1")
+        && std::arch::is_x86_feature_detected!("bmi2")
+        && std::arch::is_x86_feature_detected!("lzcnt")
+        && std::arch::is_x86_feature_detected!("popcnt")
 }
 
 impl fmt::Display for SimdPath {
