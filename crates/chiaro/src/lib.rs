@@ -24,6 +24,9 @@ pub mod tangent;
 pub mod texture;
 pub mod tonemap;
 
+#[cfg(test)]
+pub(crate) mod test_rng;
+
 pub use camera::{Camera, Projection};
 pub use mesh::Mesh;
 pub use render::{Frame, RenderError, RenderOptions, render};

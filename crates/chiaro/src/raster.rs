@@ -385,13 +385,7 @@ mod tests {
     use crate::setup::{Viewport, setup_triangle};
     use glam::{Vec3, Vec4};
 
-    /// A tiny deterministic generator (xorshift), so the test needs no crate.
-    fn next(state: &mut u64) -> f32 {
-        *state ^= *state << 13;
-        *state ^= *state >> 7;
-        *state ^= *state << 17;
-        (*state >> 40) as f32 / (1u64 << 24) as f32
-    }
+    use crate::test_rng::unit as next;
 
     /// A random triangle in a `size`² viewport: vertices spread over 1.3× the
     /// screen, small ones (a few pixels) half the time.

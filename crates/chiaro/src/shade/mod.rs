@@ -75,12 +75,7 @@ impl ShadeContext<'_> {
         let receives = object.receive_shadow && !self.shadows.channels.is_empty();
         let geometric_normal = if receives { geometric_normal(vb, [i0, i1, i2]) } else { Vec3::ZERO };
         // three.js: BackSide negates the normal; DoubleSide flips it on back faces.
-        let flip = match material.side {
-            Side::Front => false,
-            Side::Back => true,
-            Side::Double => !tri.front_facing,
-        };
-        if flip {
+        if flips_normal(material.side, tri.front_facing) {
             normal = -normal;
         }
         let view_dir = if self.orthographic {
@@ -218,9 +213,19 @@ impl ShadeContext<'_> {
     }
 }
 
+/// three.js: BackSide negates the normal; DoubleSide flips it on back faces.
+#[inline]
+pub(crate) fn flips_normal(side: Side, front_facing: bool) -> bool {
+    match side {
+        Side::Front => false,
+        Side::Back => true,
+        Side::Double => !front_facing,
+    }
+}
+
 /// Unit normal of a triangle's plane in world space (either orientation).
 #[inline]
-fn geometric_normal(vb: &VertexBuffer, [i0, i1, i2]: [usize; 3]) -> Vec3 {
+pub(crate) fn geometric_normal(vb: &VertexBuffer, [i0, i1, i2]: [usize; 3]) -> Vec3 {
     (vb.world[i1] - vb.world[i0]).cross(vb.world[i2] - vb.world[i0]).normalize_or_zero()
 }
 

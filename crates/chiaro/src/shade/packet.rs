@@ -27,7 +27,7 @@ use super::lights::DirectLight;
 use super::normal_map::NormalMapType;
 use super::{Fragment, PassSet, ShadeContext, TileOutput, detail};
 use crate::raster::{NO_TRIANGLE, VisBuffer, sample_offsets};
-use crate::scene::{Material, MaterialKind, Side};
+use crate::scene::{Material, MaterialKind};
 use crate::shadow::lookup_simd::packet_filter;
 use crate::simd::Isa;
 use crate::simd::math::pow;
@@ -118,13 +118,8 @@ impl Item {
     /// The same point relative to the tile origin, in f32.
     #[inline]
     fn local(&self, samples: u32) -> (f32, f32) {
-        let (lx, ly) = (self.x as f32 + 0.5, self.y as f32 + 0.5);
-        if self.covered as u32 == samples {
-            (lx, ly)
-        } else {
-            let n = self.covered as f32 * 16.0;
-            (lx + self.sum.0 as f32 / n, ly + self.sum.1 as f32 / n)
-        }
+        let (x, y) = self.point(samples, 0, 0);
+        (x as f32, y as f32)
     }
 }
 
@@ -162,9 +157,9 @@ thread_local! {
 }
 
 /// [`shade_tile_packets`] at a fixed packet width, compiled for whatever
-/// target features the caller has (public so tests can vary the width).
+/// target features the caller has.
 #[inline(always)]
-pub fn shade_tile_lanes<const N: usize>(
+fn shade_tile_lanes<const N: usize>(
     ctx: &ShadeContext,
     vis: &VisBuffer,
     x0: u32,
@@ -196,13 +191,14 @@ fn tile_with<const N: usize>(
     let pixels = (vis.width * vis.height) as usize;
     let samples = vis.samples as usize;
     let offsets = sample_offsets(vis.samples);
+    let tile_width = vis.width as usize;
     let total = offsets.iter().fold((0i16, 0i16), |(a, b), &(x, y)| (a + x as i16, b + y as i16));
     // 1. Items per pixel, in sample order (as the scalar resolve visits them).
     items.clear();
     first.clear();
     for p in 0..pixels {
         first.push(items.len() as u32);
-        let (x, y) = ((p as u32 % vis.width) as u16, (p as u32 / vis.width) as u16);
+        let (x, y) = ((p % tile_width) as u16, (p / tile_width) as u16);
         let ids = &vis.id[p * samples..(p + 1) * samples];
         let id0 = ids[0];
         if ids.iter().all(|&id| id == id0) {
@@ -326,7 +322,6 @@ fn tile_with<const N: usize>(
     // 4. Resolve, in the scalar shade_tile's order and arithmetic, straight
     // into the frame's images.
     let inv_samples = 1.0 / vis.samples as f32;
-    let tile_width = vis.width as usize;
     let mut next_xy = (0usize, 0usize);
     for p in 0..pixels {
         // (x, y) of pixel p, stepped rather than divided.
@@ -436,7 +431,8 @@ impl<'a> Uniforms<'a> {
         // (b_i = e_i / S does not change), then rounded to f32.
         let (ox, oy) = (x0 as f64, y0 as f64);
         let p = &tri.planes;
-        let s_c: f64 = (0..3).map(|i| p[i][0] * (ox + 32.0) + p[i][1] * (oy + 32.0) + p[i][2]).sum();
+        let half = (crate::bin::TILE_SIZE / 2) as f64;
+        let s_c: f64 = (0..3).map(|i| p[i][0] * (ox + half) + p[i][1] * (oy + half) + p[i][2]).sum();
         let k = if s_c.is_finite() && s_c != 0.0 { 1.0 / s_c.abs() } else { 1.0 };
         let a = [0, 1, 2].map(|i| (p[i][0] * k) as f32);
         let b = [0, 1, 2].map(|i| (p[i][1] * k) as f32);
@@ -466,10 +462,7 @@ impl<'a> Uniforms<'a> {
             Detail::None
         };
         let receives = object.receive_shadow && !ctx.shadows.channels.is_empty();
-        let receiver = receives.then(|| {
-            let w = vertices.map(|v| vb.world[v]);
-            (w[1] - w[0]).cross(w[2] - w[0]).normalize_or_zero()
-        });
+        let receiver = receives.then(|| super::geometric_normal(vb, vertices));
         Some(Uniforms {
             a,
             b,
@@ -486,11 +479,7 @@ impl<'a> Uniforms<'a> {
             map: material.map.as_ref().map(PacketMap::new),
             emissive_map: material.emissive_map.as_ref().map(PacketMap::new),
             detail,
-            flip: match material.side {
-                Side::Front => false,
-                Side::Back => true,
-                Side::Double => !tri.front_facing,
-            },
+            flip: super::flips_normal(material.side, tri.front_facing),
             receiver,
             phong: material.kind == MaterialKind::Phong,
             lit: material.kind != MaterialKind::Basic,
@@ -546,8 +535,7 @@ fn shade_packet<const N: usize>(
     match &u.detail {
         Detail::None => {}
         Detail::Tangent { map, mesh_tangents, scale } => {
-            let rgb = map.sample(&uv, mask);
-            let decoded = V3::new(rgb[0] * 2.0 - F::ONE, rgb[1] * 2.0 - F::ONE, rgb[2] * 2.0 - F::ONE);
+            let decoded = decode_normal(map.sample(&uv, mask));
             // The mesh frame (normal_map::mesh_frame) where the tangent is usable...
             let (mut t, mut b, mut z, mut ok) = (V3::ZERO, V3::ZERO, normal, M::NONE);
             if let Some(tan) = mesh_tangents {
@@ -588,8 +576,7 @@ fn shade_packet<const N: usize>(
             normal = perturbed.select(ok, normal);
         }
         Detail::Object { map, normal_matrix } => {
-            let rgb = map.sample(&uv, mask);
-            let d = V3::new(rgb[0] * 2.0 - F::ONE, rgb[1] * 2.0 - F::ONE, rgb[2] * 2.0 - F::ONE);
+            let d = decode_normal(map.sample(&uv, mask));
             let (cx, cy, cz) = (normal_matrix.x_axis, normal_matrix.y_axis, normal_matrix.z_axis);
             let mapped = V3::new(
                 d.x * cx.x + d.y * cy.x + d.z * cz.x,
@@ -651,8 +638,9 @@ fn shade_packet<const N: usize>(
         let lambert = diffuse.scale(F::splat(1.0 / std::f32::consts::PI));
         let mut direct_diffuse = V3::ZERO;
         let mut direct_specular = V3::ZERO;
-        let shininess = F::splat(m.shininess.max(1e-4));
-        let spec_norm = F::splat((1.0 / std::f32::consts::PI) * (m.shininess.max(1e-4) * 0.5 + 1.0));
+        let exponent = m.shininess.max(1e-4);
+        let shininess = F::splat(exponent);
+        let spec_norm = F::splat((1.0 / std::f32::consts::PI) * (exponent * 0.5 + 1.0));
         for (k, (_, light)) in ctx.lights.direct.iter().enumerate() {
             let (to_light, radiance, valid) = incident(light, position);
             let dot_nl = normal.dot(to_light).clamp(0.0, 1.0);
@@ -705,17 +693,11 @@ fn incident<const N: usize>(light: &DirectLight, p: V3<N>) -> (V3<N>, V3<N>, M<N
     match *light {
         DirectLight::Directional { to_light, color } => (V3::splat(to_light), V3::splat(color), M::ALL),
         DirectLight::Point { position, color, distance, decay } => {
-            let v = V3::splat(position) - p;
-            let d = v.length();
-            let inv = d.max(F::splat(1e-20));
-            let l = V3::new(v.x / inv, v.y / inv, v.z / inv);
+            let (l, d) = towards(position, p);
             (l, V3::splat(color).scale(attenuation(d, distance, decay)), M::ALL)
         }
         DirectLight::Spot { position, direction, cone_cos, penumbra_cos, color, distance, decay } => {
-            let v = V3::splat(position) - p;
-            let d = v.length();
-            let inv = d.max(F::splat(1e-20));
-            let l = V3::new(v.x / inv, v.y / inv, v.z / inv);
+            let (l, d) = towards(position, p);
             let x = l.dot(V3::splat(direction));
             let spot = if penumbra_cos <= cone_cos {
                 x.ge(F::splat(cone_cos)).select(F::ONE, F::ZERO)
@@ -727,6 +709,22 @@ fn incident<const N: usize>(light: &DirectLight, p: V3<N>) -> (V3<N>, V3<N>, M<N
             (l, V3::splat(color).scale(spot * attenuation(d, distance, decay)), valid)
         }
     }
+}
+
+/// Unit direction from `p` to a light at `position`, and the distance
+/// (`v / max(|v|, 1e-20)`, as `DirectLight::incident`).
+#[inline(always)]
+fn towards<const N: usize>(position: Vec3, p: V3<N>) -> (V3<N>, F<N>) {
+    let v = V3::splat(position) - p;
+    let d = v.length();
+    let r = d.max(F::splat(1e-20));
+    (V3::new(v.x / r, v.y / r, v.z / r), d)
+}
+
+/// A normal-map texel decoded to a vector (`normal_map::decode`: rgb·2 − 1).
+#[inline(always)]
+fn decode_normal<const N: usize>(rgb: crate::texture::sample_simd::Rgba<N>) -> V3<N> {
+    V3::new(rgb[0] * 2.0 - F::ONE, rgb[1] * 2.0 - F::ONE, rgb[2] * 2.0 - F::ONE)
 }
 
 /// three.js's distance attenuation (lights::distance_attenuation); decay 2,

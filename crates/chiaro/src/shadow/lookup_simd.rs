@@ -332,12 +332,7 @@ mod tests {
     fn packets_match_the_scalar_lookup() {
         let mut scene = scene();
         let mut state = 0x9E37_79B9_7F4A_7C15u64;
-        let mut unit = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut unit = move || crate::test_rng::unit(&mut state);
         for kind in [ShadowType::Basic, ShadowType::Pcf, ShadowType::PcfSoft] {
             scene.renderer.shadow_map.kind = kind;
             let set = ShadowSet::prepare(&scene);

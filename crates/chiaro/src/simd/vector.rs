@@ -91,16 +91,6 @@ impl<const N: usize> F<N> {
         F([v; N])
     }
 
-    /// Lanes `first`, `first + 1`, ... (lane index + first).
-    #[inline(always)]
-    pub fn ramp(first: f32) -> Self {
-        let mut r = [0.0; N];
-        for (i, v) in r.iter_mut().enumerate() {
-            *v = first + i as f32;
-        }
-        F(r)
-    }
-
     #[inline(always)]
     pub fn map(self, f: impl Fn(f32) -> f32) -> Self {
         let mut r = self.0;
@@ -286,18 +276,6 @@ impl<const N: usize> I<N> {
         I(lanewise!(self.0, o.0, |x, y| x & y))
     }
     #[inline(always)]
-    pub fn lt(self, o: Self) -> M<N> {
-        let mut r = [0u32; N];
-        for i in 0..N {
-            r[i] = if self.0[i] < o.0[i] { u32::MAX } else { 0 };
-        }
-        M(r)
-    }
-    #[inline(always)]
-    pub fn ge(self, o: Self) -> M<N> {
-        !self.lt(o)
-    }
-    #[inline(always)]
     pub fn eq(self, o: Self) -> M<N> {
         let mut r = [0u32; N];
         for i in 0..N {
@@ -343,10 +321,6 @@ impl<const N: usize> M<N> {
         M(r)
     }
     #[inline(always)]
-    pub fn from_bool(b: bool) -> Self {
-        if b { Self::ALL } else { Self::NONE }
-    }
-    #[inline(always)]
     pub fn any(self) -> bool {
         self.0.iter().fold(0, |a, &b| a | b) != 0
     }
@@ -367,15 +341,6 @@ impl<const N: usize> M<N> {
             r[i] = f32::from_bits((a.0[i].to_bits() & m) | (b.0[i].to_bits() & !m));
         }
         F(r)
-    }
-    #[inline(always)]
-    pub fn select_i(self, a: I<N>, b: I<N>) -> I<N> {
-        let mut r = [0i32; N];
-        for i in 0..N {
-            let m = self.0[i] as i32;
-            r[i] = (a.0[i] & m) | (b.0[i] & !m);
-        }
-        I(r)
     }
 }
 

@@ -340,6 +340,13 @@ impl Texture {
         sum
     }
 
+    /// Whether both sides are powers of two, so every level's are and repeat
+    /// wraps by a mask.
+    #[inline(always)]
+    fn power_of_two(&self) -> bool {
+        (self.size.x as u32).is_power_of_two() && (self.size.y as u32).is_power_of_two()
+    }
+
     /// Each lane's level size, clamped to the chain.
     #[inline(always)]
     fn level_sizes<const N: usize>(&self, level: I<N>) -> (I<N>, I<N>, I<N>) {
@@ -358,8 +365,7 @@ impl Texture {
     #[inline(always)]
     fn bilinear_taps<const N: usize>(&self, level: I<N>, sampler: &Sampler, u: F<N>, v: F<N>) -> Bilinear<N> {
         let (level, w, h) = self.level_sizes(level);
-        let pow2 =
-            self.size.x as u32 & (self.size.x as u32 - 1) == 0 && self.size.y as u32 & (self.size.y as u32 - 1) == 0;
+        let pow2 = self.power_of_two();
         let s = u * w.to_f32() - F::splat(0.5);
         let t = v * h.to_f32() - F::splat(0.5);
         let (s0, t0) = (s.floor(), t.floor());
@@ -386,8 +392,7 @@ impl Texture {
         let mut out = [Vec4::ZERO; N];
         if !linear {
             let (level, w, h) = self.level_sizes(level);
-            let pow2 = self.size.x as u32 & (self.size.x as u32 - 1) == 0
-                && self.size.y as u32 & (self.size.y as u32 - 1) == 0;
+            let pow2 = self.power_of_two();
             let x = wrap_one((u * w.to_f32()).floor(), w, pow2, sampler.wrap_s);
             let y = wrap_one((v * h.to_f32()).floor(), h, pow2, sampler.wrap_t);
             let index = (h - I::splat(1) - y) * w + x;
@@ -429,10 +434,7 @@ mod tests {
     struct Rng(u64);
     impl Rng {
         fn unit(&mut self) -> f32 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            (self.0 >> 40) as f32 / (1u64 << 24) as f32
+            crate::test_rng::unit(&mut self.0)
         }
     }
 
