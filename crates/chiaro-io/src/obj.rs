@@ -71,7 +71,7 @@ pub fn load_obj(path: &Path) -> Result<Mesh, ObjError> {
 }
 
 /// Area-weighted vertex normals for vertices whose normal is missing (zero).
-pub(crate) fn smooth_normals(mesh: &mut Mesh) {
+pub fn smooth_normals(mesh: &mut Mesh) {
     let mut sum = vec![Vec3::ZERO; mesh.positions.len()];
     for t in mesh.indices.chunks_exact(3) {
         let [a, b, c] = [t[0], t[1], t[2]].map(|i| mesh.positions[i as usize]);
