@@ -10,7 +10,7 @@ use anyhow::Result;
 use chiaro::primitives::PlaneGeometry;
 use chiaro::scene::{Material, MaterialKind, Object, Transform};
 use chiaro::texture::{ColorSpace, Sampler, Texture, TextureMap, UvTransform, Wrap};
-use chiaro::{Camera, PassSet, Projection, RenderOptions, Scene};
+use chiaro::{Camera, PassSet, Projection, Scene};
 use glam::Vec3;
 
 #[derive(clap::Args)]
@@ -148,12 +148,13 @@ pub fn heavy_scene(width: u32, height: u32) -> Scene {
 }
 
 fn time(scene: &Scene, threads: usize, frames: usize) -> Result<f64> {
-    let options = RenderOptions { threads, passes: PassSet::default(), ..Default::default() };
-    chiaro::render(scene, &options)?;
+    let renderer = chiaro::Renderer::builder().threads(threads).build()?;
+    let render = || renderer.render(scene, &scene.camera, PassSet::default());
+    render()?;
     let mut ms: Vec<f64> = (0..frames.max(1))
         .map(|_| {
             let start = Instant::now();
-            chiaro::render(scene, &options).map(|_| start.elapsed().as_secs_f64() * 1e3)
+            render().map(|_| start.elapsed().as_secs_f64() * 1e3)
         })
         .collect::<Result<_, _>>()?;
     ms.sort_by(f64::total_cmp);

@@ -7,7 +7,7 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use chiaro::{PassSet, RenderOptions};
+use chiaro::PassSet;
 use chiaro_io::image::{PassKind, write_pass, write_png_rgb8, write_png_rgba8};
 
 use crate::render_cmd::frame_pass;
@@ -88,14 +88,16 @@ pub fn run(out: &Path, threads: usize) -> Result<()> {
         chiaro_io::image::write_atomic(&path, |w| w.write_all(text.as_bytes()))
             .with_context(|| format!("writing {}", path.display()))?;
     }
-    let with_uv = RenderOptions { threads, passes: PassSet { uv: true, ..PassSet::default() }, ..Default::default() };
+    let renderer = chiaro::Renderer::builder().threads(threads).build()?;
+    let render = |scene: &chiaro::Scene, passes| renderer.render(scene, &scene.camera, passes);
+    let with_uv = PassSet { uv: true, ..PassSet::default() };
 
     // Perspective-correct vs affine, side by side, with their uv passes.
     let scene_path = out.join("checker-floor.toml");
     let mut scene = chiaro_io::load_scene(&scene_path)?;
-    let correct = chiaro::render(&scene, &with_uv)?;
+    let correct = render(&scene, with_uv)?;
     scene.renderer.perspective_correct = false;
-    let affine = chiaro::render(&scene, &with_uv)?;
+    let affine = render(&scene, with_uv)?;
     write_png_rgb8(&out.join("texture-perspective.png"), correct.width, correct.height, &correct.srgb8())?;
     write_png_rgb8(&out.join("texture-affine.png"), affine.width, affine.height, &affine.srgb8())?;
     write_pass(&out.join("uv-perspective.png"), &frame_pass(&correct, PassKind::Uv))?;
@@ -112,13 +114,13 @@ pub fn run(out: &Path, threads: usize) -> Result<()> {
     write_png_rgb8(&out.join("texture-perspective-vs-affine.png"), cw as u32, h as u32, &side)?;
 
     let scene = chiaro_io::load_scene(&out.join("primitives.toml"))?;
-    let frame = chiaro::render(&scene, &RenderOptions { threads, passes: PassSet::default(), ..Default::default() })?;
+    let frame = render(&scene, PassSet::default())?;
     write_png_rgb8(&out.join("primitives.png"), frame.width, frame.height, &frame.srgb8())?;
 
     // Shadows: the image, each light's depth map and the shadow mask, and the five filters.
     let mut scene = chiaro_io::load_scene(&out.join("shadows.toml"))?;
     let views = PassSet { shadow: true, light_depth: true, ..PassSet::default() };
-    let frame = chiaro::render(&scene, &RenderOptions { threads, passes: views, ..Default::default() })?;
+    let frame = render(&scene, views)?;
     write_png_rgb8(&out.join("shadows.png"), frame.width, frame.height, &frame.srgb8())?;
     write_pass(&out.join("shadows-mask.png"), &frame_pass(&frame, PassKind::Shadow))?;
     for k in 0..frame.light_depth.len() {
@@ -129,8 +131,7 @@ pub fn run(out: &Path, threads: usize) -> Result<()> {
     }
     for kind in chiaro::ShadowType::ALL {
         scene.renderer.shadow_map.kind = kind;
-        let frame =
-            chiaro::render(&scene, &RenderOptions { threads, passes: PassSet::default(), ..Default::default() })?;
+        let frame = render(&scene, PassSet::default())?;
         let path = out.join(format!("shadows-{}.png", kind.name()));
         write_png_rgb8(&path, frame.width, frame.height, &frame.srgb8())?;
     }
@@ -141,8 +142,7 @@ pub fn run(out: &Path, threads: usize) -> Result<()> {
     for frame in 0..4 {
         let angle = frame as f32 * std::f32::consts::FRAC_PI_2 - 0.6;
         scene.lights[moving].position = glam::Vec3::new(3.0 * angle.sin(), 1.5, 3.0 * angle.cos());
-        let image =
-            chiaro::render(&scene, &RenderOptions { threads, passes: PassSet::default(), ..Default::default() })?;
+        let image = render(&scene, PassSet::default())?;
         let path = out.join(format!("stone-wall-{frame}.png"));
         write_png_rgb8(&path, image.width, image.height, &image.srgb8())?;
     }

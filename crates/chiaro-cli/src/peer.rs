@@ -21,7 +21,7 @@ use chiaro::shade::lights::{DirectLight, LightSetup};
 use chiaro::shadow::ShadowSet;
 use chiaro::shadow::camera::ViewLens;
 use chiaro::texture::{MagFilter, MinFilter, Texture, TextureMap, Wrap};
-use chiaro::{MaterialKind, RenderOptions, Scene, Side};
+use chiaro::{MaterialKind, Scene, Side};
 use glam::{Mat4, Vec3};
 use serde_json::{Value, json};
 
@@ -172,10 +172,9 @@ pub fn export_scene(scene: &Scene, dir: &Path) -> Result<Exported> {
     if r.tone_mapping != chiaro::tonemap::ToneMapping::None || r.exposure != 1.0 {
         bail!("the peer benchmark draws without tone mapping");
     }
-    let aspect = r.width as f32 / r.height as f32;
     let cam = &scene.camera;
     let view = cam.view_matrix();
-    let projection = cam.projection_matrix(aspect);
+    let projection = cam.projection_matrix(r.width, r.height);
     let (vb, triangles) = chiaro::geometry::transform_scene(&scene.objects, &scene.materials, projection * view);
 
     // Objects: contiguous index ranges in scene order.
@@ -249,7 +248,7 @@ pub fn export_scene(scene: &Scene, dir: &Path) -> Result<Exported> {
 
     // Lights as the shade stage reads them, and each direct light's shadow camera.
     let lights = LightSetup::new(&scene.lights);
-    let shadows = ShadowSet::prepare(scene);
+    let shadows = ShadowSet::prepare(scene, &scene.camera);
     let mut directional = Vec::new();
     for (k, (_, light)) in lights.direct.iter().enumerate() {
         let DirectLight::Directional { to_light, color } = *light else {
@@ -375,14 +374,15 @@ pub fn run(scene_path: &Path, threads: &[usize], frames: usize, oneshots: usize)
     let mut chiaro_png = None;
     let peer_png = work.join("llvmpipe.png");
     for &t in threads {
-        let options = RenderOptions { threads: t, passes: chiaro::PassSet::default(), ..Default::default() };
-        let first = chiaro::render(&scene, &options)?;
+        let renderer = chiaro::Renderer::builder().threads(t).build()?;
+        let render = || renderer.render(&scene, &scene.camera, chiaro::PassSet::default());
+        let first = render()?;
         chiaro_png.get_or_insert_with(|| first.to_srgb8());
         let ms = median(
             (0..frames.max(1))
                 .map(|_| {
                     let start = Instant::now();
-                    chiaro::render(&scene, &options).map(|_| start.elapsed().as_secs_f64() * 1e3)
+                    render().map(|_| start.elapsed().as_secs_f64() * 1e3)
                 })
                 .collect::<Result<_, _>>()?,
         );

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use chiaro::{Frame, PassSet, RenderOptions, Scene};
+use chiaro::{Frame, PassSet, Scene};
 use chiaro_io::image::{Pass, PassData, PassKind, write_pass};
 
 #[derive(clap::Args)]
@@ -251,9 +251,11 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     if args.asset.transparent {
         passes.object_id = true;
     }
-    let options = RenderOptions { threads: args.threads, passes, simd: args.simd, ..Default::default() };
+    let renderer = chiaro::Renderer::builder().threads(args.threads).simd(args.simd).build()?;
     let start = Instant::now();
-    let frame = chiaro::render(&scene, &options).with_context(|| format!("rendering {}", args.scene.display()))?;
+    let frame = renderer
+        .render(&scene, &scene.camera, passes)
+        .with_context(|| format!("rendering {}", args.scene.display()))?;
     let elapsed = start.elapsed();
 
     // Every pass is built before anything is written, so a bad request writes nothing.

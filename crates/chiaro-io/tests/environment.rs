@@ -4,7 +4,6 @@
 
 use std::path::PathBuf;
 
-use chiaro::RenderOptions;
 use chiaro_io::hdr::read_hdr;
 use chiaro_io::scene_file::load_scene;
 use glam::Vec3;
@@ -171,7 +170,10 @@ position = [0, 0, -4]
         let path = dir.join(format!("s{background}.toml"));
         std::fs::write(&path, scene_text(background)).unwrap();
         let scene = load_scene(&path).unwrap();
-        chiaro::render(&scene, &RenderOptions::default()).unwrap()
+        chiaro::Renderer::builder()
+            .build()
+            .and_then(|r| r.render(&scene, &scene.camera, chiaro::PassSet::default()))
+            .unwrap()
     };
     let frame = render(true);
     let at = |x: usize, y: usize| frame.color[y * 32 + x];

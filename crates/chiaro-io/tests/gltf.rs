@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use chiaro::primitives::SphereGeometry;
 use chiaro::scene::{Light, LightKind, MaterialKind, Object, Scene, Transform};
-use chiaro::{Camera, PassSet, Projection, RenderOptions};
+use chiaro::{Camera, PassSet, Projection};
 use chiaro_io::gltf::{LoadOptions, load_gltf};
 use glam::Vec3;
 
@@ -102,7 +102,10 @@ fn peaks(materials: Vec<chiaro::Material>) -> Vec<Vec3> {
             visible: true,
         });
     }
-    let frame = chiaro::render(&scene, &RenderOptions { threads: 0, passes: PassSet::default(), ..Default::default() })
+    let frame = chiaro::Renderer::builder()
+        .threads(0)
+        .build()
+        .and_then(|r| r.render(&scene, &scene.camera, PassSet::default()))
         .unwrap();
     (0..n)
         .map(|i| {
@@ -186,7 +189,10 @@ fn white_rough_dielectric_head_on_is_close_to_lambert() {
         receive_shadow: false,
         visible: true,
     });
-    let frame = chiaro::render(&scene, &RenderOptions::default()).unwrap();
+    let frame = chiaro::Renderer::builder()
+        .build()
+        .and_then(|r| r.render(&scene, &scene.camera, chiaro::PassSet::default()))
+        .unwrap();
     let c = frame.color[4 * 8 + 4].x;
     let lambert = 1.0 / std::f32::consts::PI;
     assert!(c > lambert && c < lambert * 1.02, "{c}");

@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 
 use chiaro::scene::{Light, LightKind, Scene, Transform};
-use chiaro::{Camera, Frame, PassSet, Projection, RenderOptions};
+use chiaro::{Camera, Frame, PassSet, Projection};
 use chiaro_io::gltf::{Asset, LoadOptions, load_gltf};
 use glam::{Vec2, Vec3};
 
@@ -37,7 +37,8 @@ fn render_asset(asset: &Asset, camera: Camera, width: u32, height: u32, passes: 
     scene.renderer.width = width;
     scene.renderer.height = height;
     asset.add_to_scene(&mut scene, "asset", Transform::default(), None);
-    let frame = chiaro::render(&scene, &RenderOptions { threads: 0, passes, ..Default::default() }).unwrap();
+    let frame =
+        chiaro::Renderer::builder().threads(0).build().and_then(|r| r.render(&scene, &scene.camera, passes)).unwrap();
     (scene, frame)
 }
 
@@ -335,7 +336,8 @@ fn render_quad(path: &Path, passes: PassSet, ambient: bool) -> (Asset, Frame) {
         scene.lights.push(Light::new(LightKind::Ambient, Vec3::ONE, 1.0, Vec3::ZERO));
     }
     a.add_to_scene(&mut scene, "quad", Transform::default(), None);
-    let frame = chiaro::render(&scene, &RenderOptions { threads: 0, passes, ..Default::default() }).unwrap();
+    let frame =
+        chiaro::Renderer::builder().threads(0).build().and_then(|r| r.render(&scene, &scene.camera, passes)).unwrap();
     (a, frame)
 }
 

@@ -5,7 +5,6 @@
 use std::path::{Path, PathBuf};
 
 use chiaro::color::srgb_to_linear;
-use chiaro::render::RenderOptions;
 use chiaro::shade::PassSet;
 use chiaro_io::asset::{LoadOptions, load_asset};
 use glam::Vec3;
@@ -56,7 +55,7 @@ fn render(d: &Path, material: Option<&str>) -> chiaro::render::Frame {
     std::fs::write(&path, scene_text(material)).unwrap();
     let scene = chiaro_io::load_scene(&path).unwrap();
     let passes = PassSet { normal: true, albedo: true, ..PassSet::default() };
-    chiaro::render(&scene, &RenderOptions { threads: 1, passes, ..Default::default() }).unwrap()
+    chiaro::Renderer::builder().threads(1).build().and_then(|r| r.render(&scene, &scene.camera, passes)).unwrap()
 }
 
 fn at(v: &[Vec3], x: u32, y: u32) -> Vec3 {

@@ -15,6 +15,7 @@ pub mod mesh;
 pub mod primitives;
 pub mod raster;
 pub mod render;
+mod renderer;
 pub mod scene;
 pub mod setup;
 pub mod shade;
@@ -27,9 +28,10 @@ pub mod tonemap;
 #[cfg(test)]
 pub(crate) mod test_rng;
 
-pub use camera::{Camera, Projection};
+pub use camera::{Camera, Intrinsics, PoseConvention, Projection};
 pub use mesh::Mesh;
-pub use render::{Frame, RenderError, RenderOptions, render};
+pub use render::{Frame, RenderError};
+pub use renderer::{Renderer, RendererBuilder};
 pub use scene::{
     AlphaMode, Light, LightKind, Material, MaterialKind, Object, RendererSettings, Scene, Side, Transform,
 };

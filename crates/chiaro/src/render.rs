@@ -5,6 +5,7 @@ use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
 use crate::bin::{TILE_SIZE, bin_triangles};
+use crate::camera::Camera;
 use crate::geometry::{ClipVertex, MAX_CLIPPED, clip_triangle, side_keeps, transform_scene};
 use crate::raster::{VisBuffer, raster_tile, sample_offsets};
 use crate::scene::Scene;
@@ -21,32 +22,129 @@ pub const MAX_SHADOW_TEXELS: u64 = 1 << 28;
 /// More worker threads than this is a mistake, not a speed-up.
 pub const MAX_THREADS: usize = 1024;
 
+/// Why a frame cannot be rendered: each variant names what is wrong and where.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum RenderError {
-    #[error("invalid render settings: {0}")]
-    InvalidSettings(String),
+    /// The image is empty or too large.
+    #[error(
+        "invalid render settings: image size {width}x{height}: each side must be 1..={MAX_IMAGE_SIDE} and the image at most {MAX_IMAGE_PIXELS} pixels"
+    )]
+    ImageSize {
+        /// Requested width, pixels.
+        width: u32,
+        /// Requested height, pixels.
+        height: u32,
+    },
+    /// A sample count other than 1, 4, 8 or 16.
+    #[error("invalid render settings: samples = {0}: must be 1, 4, 8 or 16")]
+    Samples(u32),
+    /// The camera's clip range is empty or not finite.
+    #[error("invalid render settings: camera near {near} / far {far}: need 0 < near < far (orthographic: near < far)")]
+    CameraRange {
+        /// Near plane distance.
+        near: f32,
+        /// Far plane distance.
+        far: f32,
+    },
+    /// The camera's projection cannot form an image (field of view outside
+    /// (0, π), an empty orthographic box, or intrinsics that are not positive
+    /// and finite).
+    #[error("invalid render settings: camera projection {0:?}: {1}")]
+    CameraProjection(crate::camera::Projection, &'static str),
+    /// The camera's position, look-at point or up vector is not finite.
+    #[error("invalid render settings: camera position, look_at and up must be finite")]
+    CameraPose,
+    /// An object names a material the scene does not have.
     #[error("object {object} ('{name}') refers to material {material}, but the scene has {count}")]
-    MissingMaterial { object: usize, name: String, material: usize, count: usize },
-    #[error("object {object} ('{name}'): {problem}")]
-    InvalidMesh { object: usize, name: String, problem: String },
-    #[error("cannot start {0} render threads: {1}")]
-    Threads(usize, String),
+    MissingMaterial {
+        /// Index into `Scene::objects`.
+        object: usize,
+        /// The object's name.
+        name: String,
+        /// The material index it names.
+        material: usize,
+        /// How many materials the scene has.
+        count: usize,
+    },
+    /// A mesh's attribute arrays disagree with its positions.
+    #[error("object {object} ('{name}'): mesh has {positions} positions but {count} {attribute} ({rule})")]
+    AttributeCount {
+        /// Index into `Scene::objects`.
+        object: usize,
+        /// The object's name.
+        name: String,
+        /// Which attribute: "normals", "uvs", "second-set uvs" or "tangents".
+        attribute: &'static str,
+        /// Its length.
+        count: usize,
+        /// The number of positions.
+        positions: usize,
+        /// What is allowed.
+        rule: &'static str,
+    },
+    /// A mesh's index count is not a multiple of 3.
+    #[error("object {object} ('{name}'): mesh has {count} indices, not a multiple of 3")]
+    IndexCount {
+        /// Index into `Scene::objects`.
+        object: usize,
+        /// The object's name.
+        name: String,
+        /// The number of indices.
+        count: usize,
+    },
+    /// A mesh index points past its vertices.
+    #[error("object {object} ('{name}'): index {index} is past the mesh's {vertices} vertices")]
+    IndexOutOfRange {
+        /// Index into `Scene::objects`.
+        object: usize,
+        /// The object's name.
+        name: String,
+        /// The offending index.
+        index: u32,
+        /// The number of vertices.
+        vertices: usize,
+    },
+    /// A shadow map side outside 1..=16384.
+    #[error("invalid render settings: lights[{light}].shadow.map_size = {size}: must be 1..=16384")]
+    ShadowMapSize {
+        /// Index into `Scene::lights`.
+        light: usize,
+        /// The requested side.
+        size: u32,
+    },
+    /// The casting lights' maps together exceed [`MAX_SHADOW_TEXELS`].
+    #[error(
+        "invalid render settings: lights[{light}]: shadow maps would total {texels} texels; the limit is {MAX_SHADOW_TEXELS} (lower shadow.map_size)"
+    )]
+    ShadowTexels {
+        /// The light whose maps pass the limit.
+        light: usize,
+        /// The total so far.
+        texels: u64,
+    },
+    /// More vertices than 32-bit indices can address.
+    #[error("invalid render settings: the scene has {0} vertices; the limit is 2^32")]
+    TooManyVertices(u64),
+    /// A thread count above [`MAX_THREADS`].
+    #[error("cannot start {requested} render threads: at most {limit} threads")]
+    TooManyThreads {
+        /// Requested threads.
+        requested: usize,
+        /// The limit.
+        limit: usize,
+    },
+    /// The OS refused to start the worker threads.
+    #[error("cannot start {requested} render threads: {source}")]
+    Threads {
+        /// Requested threads (0: one per core).
+        requested: usize,
+        /// The thread pool's error.
+        source: rayon::ThreadPoolBuildError,
+    },
+    /// The requested SIMD path is unknown or this CPU lacks it.
     #[error(transparent)]
     Simd(#[from] crate::simd::SimdError),
-}
-
-#[derive(Clone, Copy, Debug, Default)]
-pub struct RenderOptions {
-    /// Worker threads; 0 = one per core.
-    pub threads: usize,
-    pub passes: PassSet,
-    /// Instruction set of the packet shader (`Auto`: `CHIARO_SIMD`, else
-    /// [`crate::simd::Isa::best`]). Every path gives the same bytes.
-    pub simd: crate::simd::SimdPath,
-    /// Shade with the scalar reference shader instead of the packet kernels
-    /// (for tests and comparisons; slower, and its vector-free maths differs
-    /// from the packet kernels' by rounding).
-    pub reference_shading: bool,
 }
 
 /// Counts that describe a frame's work, for metadata and benchmarks.
@@ -134,62 +232,58 @@ pub(crate) fn encode_srgb8(
 /// Checks the settings a frame depends on; a scene file loader reports these
 /// with file positions first, this keeps the library safe on its own.
 pub fn validate(scene: &Scene) -> Result<(), RenderError> {
+    validate_settings(scene)?;
+    validate_camera(&scene.camera)
+}
+
+/// Checks everything but the camera (a frame may be rendered from another camera).
+pub(crate) fn validate_settings(scene: &Scene) -> Result<(), RenderError> {
     let r = &scene.renderer;
-    if r.width == 0 || r.height == 0 || r.width > MAX_IMAGE_SIDE || r.height > MAX_IMAGE_SIDE {
-        return Err(RenderError::InvalidSettings(format!(
-            "image size {}x{}: each side must be 1..={MAX_IMAGE_SIDE}",
-            r.width, r.height
-        )));
-    }
-    if r.width as u64 * r.height as u64 > MAX_IMAGE_PIXELS {
-        return Err(RenderError::InvalidSettings(format!(
-            "image size {}x{} has more than {MAX_IMAGE_PIXELS} pixels",
-            r.width, r.height
-        )));
+    let (w, h) = (r.width, r.height);
+    if w == 0 || h == 0 || w > MAX_IMAGE_SIDE || h > MAX_IMAGE_SIDE || w as u64 * h as u64 > MAX_IMAGE_PIXELS {
+        return Err(RenderError::ImageSize { width: w, height: h });
     }
     if ![1, 4, 8, 16].contains(&r.samples) {
-        return Err(RenderError::InvalidSettings(format!("samples = {}: must be 1, 4, 8 or 16", r.samples)));
-    }
-    let c = &scene.camera;
-    if !(c.near > 0.0 || c.is_orthographic()) || c.near >= c.far || !c.far.is_finite() {
-        return Err(RenderError::InvalidSettings(format!(
-            "camera near {} / far {}: need 0 < near < far (orthographic: near < far)",
-            c.near, c.far
-        )));
+        return Err(RenderError::Samples(r.samples));
     }
     let mut vertices = 0u64;
     for (i, o) in scene.objects.iter().enumerate() {
-        let invalid = |problem: String| RenderError::InvalidMesh { object: i, name: o.name.clone(), problem };
         let m = &o.mesh;
-        if m.normals.len() != m.positions.len() || m.uvs.len() != m.positions.len() {
-            return Err(invalid(format!(
-                "mesh has {} positions but {} normals and {} uvs (one each per vertex)",
-                m.positions.len(),
-                m.normals.len(),
-                m.uvs.len()
-            )));
+        let positions = m.positions.len();
+        let count = |attribute, count, rule| RenderError::AttributeCount {
+            object: i,
+            name: o.name.clone(),
+            attribute,
+            count,
+            positions,
+            rule,
+        };
+        let per_vertex = "one per vertex";
+        let optional = "none, or one per vertex";
+        if m.normals.len() != positions {
+            return Err(count("normals", m.normals.len(), per_vertex));
         }
-        if !m.uvs1.is_empty() && m.uvs1.len() != m.positions.len() {
-            return Err(invalid(format!(
-                "mesh has {} positions but {} second-set uvs (none, or one per vertex)",
-                m.positions.len(),
-                m.uvs1.len()
-            )));
+        if m.uvs.len() != positions {
+            return Err(count("uvs", m.uvs.len(), per_vertex));
         }
-        if !m.tangents.is_empty() && m.tangents.len() != m.positions.len() {
-            return Err(invalid(format!(
-                "mesh has {} positions but {} tangents (none, or one per vertex)",
-                m.positions.len(),
-                m.tangents.len()
-            )));
+        if !m.uvs1.is_empty() && m.uvs1.len() != positions {
+            return Err(count("second-set uvs", m.uvs1.len(), optional));
+        }
+        if !m.tangents.is_empty() && m.tangents.len() != positions {
+            return Err(count("tangents", m.tangents.len(), optional));
         }
         if m.indices.len() % 3 != 0 {
-            return Err(invalid(format!("mesh has {} indices, not a multiple of 3", m.indices.len())));
+            return Err(RenderError::IndexCount { object: i, name: o.name.clone(), count: m.indices.len() });
         }
-        if let Some(&bad) = m.indices.iter().find(|&&k| k as usize >= m.positions.len()) {
-            return Err(invalid(format!("index {bad} is past the mesh's {} vertices", m.positions.len())));
+        if let Some(&bad) = m.indices.iter().find(|&&k| k as usize >= positions) {
+            return Err(RenderError::IndexOutOfRange {
+                object: i,
+                name: o.name.clone(),
+                index: bad,
+                vertices: positions,
+            });
         }
-        vertices += m.positions.len() as u64;
+        vertices += positions as u64;
         if o.material >= scene.materials.len() {
             return Err(RenderError::MissingMaterial {
                 object: i,
@@ -207,65 +301,70 @@ pub fn validate(scene: &Scene) -> Result<(), RenderError> {
             if !l.cast_shadow || !crate::shadow::can_cast(&l.kind) {
                 continue;
             }
-            let size = l.shadow.map_size as u64;
+            let size = l.shadow.map_size;
             if size == 0 || size > 16384 {
-                return Err(RenderError::InvalidSettings(format!(
-                    "lights[{i}].shadow.map_size = {size}: must be 1..=16384"
-                )));
+                return Err(RenderError::ShadowMapSize { light: i, size });
             }
             let faces = if matches!(l.kind, crate::scene::LightKind::Point { .. }) { 6 } else { 1 };
-            texels += faces * size * size;
+            texels += faces * size as u64 * size as u64;
             if texels > MAX_SHADOW_TEXELS {
-                return Err(RenderError::InvalidSettings(format!(
-                    "lights[{i}]: shadow maps would total {texels} texels; the limit is {MAX_SHADOW_TEXELS} \
-                     (lower shadow.map_size)"
-                )));
+                return Err(RenderError::ShadowTexels { light: i, texels });
             }
         }
     }
     if vertices > u32::MAX as u64 {
-        return Err(RenderError::InvalidSettings(format!("the scene has {vertices} vertices; the limit is 2^32")));
+        return Err(RenderError::TooManyVertices(vertices));
     }
     Ok(())
 }
 
-/// Renders one frame of `scene`.
-pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Frame, RenderError> {
-    validate(scene)?;
-    if options.threads > MAX_THREADS {
-        return Err(RenderError::Threads(options.threads, format!("at most {MAX_THREADS} threads")));
+/// Checks a camera's clip range and projection.
+pub(crate) fn validate_camera(c: &Camera) -> Result<(), RenderError> {
+    use crate::camera::Projection;
+    if !(c.near > 0.0 || c.is_orthographic()) || c.near >= c.far || !c.far.is_finite() || !c.near.is_finite() {
+        return Err(RenderError::CameraRange { near: c.near, far: c.far });
     }
-    let isa = options.simd.resolve()?;
-    let pool = thread_pool(options.threads)?;
-    Ok(pool.install(|| render_in_pool(scene, options, isa)))
+    let problem = match c.projection {
+        Projection::Perspective { fov_y } if !(fov_y > 0.0 && fov_y < std::f32::consts::PI) => {
+            Some("the vertical field of view must be in (0, π)")
+        }
+        Projection::Orthographic { left, right, top, bottom }
+            if !(right > left && top > bottom && (right - left).is_finite() && (top - bottom).is_finite()) =>
+        {
+            Some("need left < right and bottom < top, finite")
+        }
+        Projection::Intrinsics(k) if !k.is_valid() => Some("need fx, fy > 0 and finite fx, fy, cx, cy"),
+        _ => None,
+    };
+    if let Some(problem) = problem {
+        return Err(RenderError::CameraProjection(c.projection, problem));
+    }
+    if !(c.position.is_finite() && c.look_at.is_finite() && c.up.is_finite()) {
+        return Err(RenderError::CameraPose);
+    }
+    Ok(())
 }
 
-/// One rayon pool per thread count, kept for the process: a new pool per frame
-/// costs thread start-up and leaves the scheduler re-placing fresh threads.
-fn thread_pool(threads: usize) -> Result<std::sync::Arc<rayon::ThreadPool>, RenderError> {
-    use std::sync::{Arc, Mutex, OnceLock};
-    type Pools = Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>>;
-    static POOLS: OnceLock<Pools> = OnceLock::new();
-    let mut pools = POOLS.get_or_init(|| Mutex::new(Vec::new())).lock().unwrap_or_else(|e| e.into_inner());
-    if let Some((_, pool)) = pools.iter().find(|(n, _)| *n == threads) {
-        return Ok(Arc::clone(pool));
-    }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .thread_name(|i| format!("chiaro-{i}"))
-        .build()
-        .map_err(|e| RenderError::Threads(threads, e.to_string()))?;
-    let pool = Arc::new(pool);
-    pools.push((threads, Arc::clone(&pool)));
-    Ok(pool)
+/// How the tile loop shades: the packet kernels on `isa`, or the scalar reference.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ShadeMode {
+    pub isa: crate::simd::Isa,
+    pub reference: bool,
 }
 
-fn render_in_pool(scene: &Scene, options: &RenderOptions, isa: crate::simd::Isa) -> Frame {
+/// Renders one frame of `scene` seen by `camera`, on the current rayon pool
+/// (the caller's [`crate::Renderer`] installs its own), reusing `buffers`.
+pub(crate) fn render_in_pool(
+    scene: &Scene,
+    camera: &Camera,
+    passes: PassSet,
+    mode: ShadeMode,
+    buffers: &SetupBufferSlot,
+) -> Frame {
     let settings = &scene.renderer;
     let (width, height) = (settings.width, settings.height);
     let viewport = Viewport { width, height };
-    let camera = &scene.camera;
-    let view_proj = camera.projection_matrix(width as f32 / height as f32) * camera.view_matrix();
+    let view_proj = camera.projection_matrix(width, height) * camera.view_matrix();
 
     // geometry
     let (vertices, draw) = transform_scene(&scene.objects, &scene.materials, view_proj);
@@ -275,7 +374,8 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions, isa: crate::simd::Isa)
     // (`SetupBuffers`), so a frame like the last one writes no fresh pages.
     const CHUNK: usize = 4096;
     let perspective = settings.perspective_correct;
-    let mut buffers = SetupBuffers::take();
+    let slot = buffers;
+    let mut buffers = slot.take();
     let chunks = draw.len().div_ceil(CHUNK);
     buffers.chunks.truncate(chunks);
     buffers.chunks.resize_with(chunks, Default::default);
@@ -326,7 +426,7 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions, isa: crate::simd::Isa)
     );
 
     // shadow pass: each casting light's depth maps
-    let shadows = crate::shadow::ShadowSet::prepare(scene);
+    let shadows = crate::shadow::ShadowSet::prepare(scene, camera);
 
     // raster + shade per tile
     let lights = LightSetup::new(&scene.lights);
@@ -353,7 +453,6 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions, isa: crate::simd::Isa)
     // The frame's images, zeroed by the allocator (fresh pages for large
     // images, so their first touch happens in the tile tasks, in parallel).
     let n = (width * height) as usize;
-    let passes = options.passes;
     let channels = shadows.channels.len();
     let mut frame = Frame {
         width,
@@ -415,10 +514,10 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions, isa: crate::simd::Isa)
         let mut out = unsafe { TileOutput::from_raw(images, x0 as usize, y0 as usize, tw as usize, th as usize) };
         let mut vis = VisBuffer::new(tw, th, offsets.len() as u32);
         raster_tile(&mut vis, x0, y0, &raster_tris, &bins.lists[tile], offsets);
-        if options.reference_shading {
+        if mode.reference {
             shade_tile(&ctx, &vis, x0, y0, passes, &mut out);
         } else {
-            shade_tile_packets(&ctx, &vis, x0, y0, passes, &bins.lists[tile], isa, &mut out);
+            shade_tile_packets(&ctx, &vis, x0, y0, passes, &bins.lists[tile], mode.isa, &mut out);
         }
         if let Some(layers) = &layered {
             let list = &layers[tile];
@@ -428,45 +527,48 @@ fn render_in_pool(scene: &Scene, options: &RenderOptions, isa: crate::simd::Isa)
     });
     drop(layered);
     drop(bins);
-    buffers.give_back(raster_tris, shade_tris);
+    buffers.give_back(raster_tris, shade_tris, slot);
     frame
 }
 
 /// The setup stage's lists, kept between frames: fresh memory costs a page
 /// fault per 4 KiB on first touch (about 60 ms a frame for a million
-/// triangles), reused memory does not. One set is kept for the process (about
-/// 190 bytes per set-up triangle, twice: the chunk lists and the joined list;
-/// [`release_buffers`] frees it); a render that finds it taken (renders at
-/// once on several threads) starts with empty lists.
+/// triangles), reused memory does not. A [`crate::Renderer`] keeps one set
+/// (about 190 bytes per set-up triangle, twice: the chunk lists and the joined
+/// list) in its [`SetupBufferSlot`]; a render that finds the slot empty (renders
+/// at once on several threads) starts with empty lists.
 #[derive(Default)]
-struct SetupBuffers {
+pub(crate) struct SetupBuffers {
     /// Per chunk of `DrawTriangle`s, its set-up triangles in order.
     chunks: Vec<(Vec<RasterTriangle>, Vec<ShadeTriangle>)>,
     raster: Vec<RasterTriangle>,
     shade: Vec<ShadeTriangle>,
 }
 
-static SETUP_BUFFERS: std::sync::Mutex<Option<SetupBuffers>> = std::sync::Mutex::new(None);
+/// Where a renderer keeps its [`SetupBuffers`] between frames.
+#[derive(Default)]
+pub(crate) struct SetupBufferSlot(std::sync::Mutex<Option<SetupBuffers>>);
 
-/// Frees the per-frame lists [`render`] keeps for the next frame (a long-lived
-/// process that rendered a heavy scene once and goes on with other work).
-pub fn release_buffers() {
-    drop(SETUP_BUFFERS.lock().unwrap_or_else(|e| e.into_inner()).take());
+impl SetupBufferSlot {
+    fn take(&self) -> SetupBuffers {
+        self.0.lock().unwrap_or_else(|e| e.into_inner()).take().unwrap_or_default()
+    }
+
+    /// Frees the kept lists.
+    pub(crate) fn clear(&self) {
+        drop(self.take());
+    }
 }
 
 impl SetupBuffers {
-    fn take() -> SetupBuffers {
-        SETUP_BUFFERS.lock().unwrap_or_else(|e| e.into_inner()).take().unwrap_or_default()
-    }
-
     /// Keeps the lists for the next frame; lists far larger than this frame
     /// needed (a big scene before a small one) are freed instead.
-    fn give_back(mut self, raster: Vec<RasterTriangle>, shade: Vec<ShadeTriangle>) {
+    fn give_back(mut self, raster: Vec<RasterTriangle>, shade: Vec<ShadeTriangle>, slot: &SetupBufferSlot) {
         const SLACK: usize = 1 << 16;
         if raster.capacity() <= 4 * raster.len() + SLACK {
             (self.raster, self.shade) = (raster, shade);
         }
-        *SETUP_BUFFERS.lock().unwrap_or_else(|e| e.into_inner()) = Some(self);
+        *slot.0.lock().unwrap_or_else(|e| e.into_inner()) = Some(self);
     }
 
     /// The chunks' lists concatenated in chunk order, each chunk copied by its

@@ -4,7 +4,7 @@
 
 mod common;
 
-use chiaro::{Camera, Frame, MaterialKind, Mesh, PassSet, RenderOptions, Scene, Side, Transform, render};
+use chiaro::{Camera, Frame, MaterialKind, Mesh, PassSet, Scene, Side, Transform};
 use common::*;
 use glam::{DVec3, Vec2, Vec3};
 
@@ -42,7 +42,7 @@ fn scene_with(mesh: Mesh) -> Scene {
 
 fn render_passes(scene: &Scene) -> Frame {
     let passes = PassSet { uv: true, depth: true, object_id: true, ..Default::default() };
-    render(scene, &RenderOptions { threads: 2, passes, ..Default::default() }).unwrap()
+    chiaro::Renderer::builder().threads(2).build().and_then(|r| r.render(scene, &scene.camera, passes)).unwrap()
 }
 
 /// Sutherland-Hodgman against the near plane in WORLD space (the camera sits at

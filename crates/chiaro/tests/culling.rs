@@ -3,7 +3,7 @@
 
 mod common;
 
-use chiaro::{Frame, LightKind, MaterialKind, PassSet, RenderOptions, Side, Transform, render};
+use chiaro::{Frame, LightKind, MaterialKind, PassSet, Side, Transform};
 use common::*;
 use glam::Vec3;
 
@@ -16,7 +16,7 @@ fn view(side: Side, camera_z: f32, light_z: f32) -> Frame {
     add_object(&mut scene, plane_mesh(2.0, 2.0), mat, Transform::default());
     scene.lights.push(light(LightKind::Directional { target: Vec3::ZERO }, 1.0, Vec3::new(0.0, 0.0, light_z)));
     let passes = PassSet { object_id: true, normal: true, ..Default::default() };
-    render(&scene, &RenderOptions { threads: 1, passes, ..Default::default() }).unwrap()
+    chiaro::Renderer::builder().threads(1).build().and_then(|r| r.render(&scene, &scene.camera, passes)).unwrap()
 }
 
 fn covered(frame: &Frame) -> usize {
@@ -75,7 +75,7 @@ fn mirroring_scale_keeps_faces_outward() {
         let mesh = chiaro::primitives::BoxGeometry::default().mesh();
         add_object(&mut scene, mesh, m, Transform { scale, ..Default::default() });
         let passes = PassSet { normal: true, object_id: true, ..Default::default() };
-        render(&scene, &RenderOptions { threads: 1, passes, ..Default::default() }).unwrap()
+        chiaro::Renderer::builder().threads(1).build().and_then(|r| r.render(&scene, &scene.camera, passes)).unwrap()
     };
     let plain = render_box(Vec3::ONE);
     for scale in [Vec3::new(-1.0, 1.0, 1.0), Vec3::new(1.0, -1.0, -1.0), Vec3::new(-1.0, -1.0, -1.0)] {

@@ -3,7 +3,7 @@
 mod common;
 
 use chiaro::primitives::{BoxGeometry, PlaneGeometry, SphereGeometry, TorusGeometry, TorusKnotGeometry};
-use chiaro::{Frame, LightKind, MaterialKind, PassSet, RenderOptions, Scene, Side, Transform, render};
+use chiaro::{Frame, LightKind, MaterialKind, PassSet, Scene, Side, Transform};
 use common::*;
 use glam::Vec3;
 
@@ -49,7 +49,7 @@ fn busy_scene() -> Scene {
 
 fn frame(scene: &Scene, threads: usize) -> Frame {
     let passes = PassSet { depth: true, uv: true, normal: true, object_id: true, albedo: true, ..Default::default() };
-    render(scene, &RenderOptions { threads, passes, ..Default::default() }).unwrap()
+    chiaro::Renderer::builder().threads(threads).build().and_then(|r| r.render(scene, &scene.camera, passes)).unwrap()
 }
 
 fn bits3(v: &[Vec3]) -> Vec<[u32; 3]> {
@@ -115,7 +115,12 @@ fn reference_shading_fills_every_pass() {
     let scene = busy_scene();
     let passes = PassSet { depth: true, uv: true, normal: true, object_id: true, albedo: true, ..Default::default() };
     let reference = |threads| {
-        render(&scene, &RenderOptions { threads, passes, reference_shading: true, ..Default::default() }).unwrap()
+        chiaro::Renderer::builder()
+            .threads(threads)
+            .reference_shading(true)
+            .build()
+            .and_then(|r| r.render(&scene, &scene.camera, passes))
+            .unwrap()
     };
     let (one, three) = (reference(1), reference(3));
     assert!(bits3(&one.color) == bits3(&three.color));

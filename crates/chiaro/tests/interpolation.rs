@@ -7,7 +7,7 @@ mod common;
 use chiaro::geometry::ClipVertex;
 use chiaro::setup::{Viewport, perspective_planes, setup_triangle};
 use chiaro::shade::interpolate::barycentrics;
-use chiaro::{MaterialKind, PassSet, RenderOptions, Side, Transform, render};
+use chiaro::{MaterialKind, PassSet, Side, Transform};
 use common::*;
 use glam::{DVec3, Vec2, Vec3, Vec4};
 
@@ -115,8 +115,8 @@ fn plane_uv(p: DVec3) -> (f64, f64) {
 }
 
 fn render_uv(scene: &chiaro::Scene) -> (Vec<Vec2>, chiaro::render::RenderStats) {
-    let opts = RenderOptions { threads: 2, passes: PassSet { uv: true, ..Default::default() }, ..Default::default() };
-    let frame = render(scene, &opts).unwrap();
+    let passes = PassSet { uv: true, ..Default::default() };
+    let frame = chiaro::Renderer::builder().threads(2).build().unwrap().render(scene, &scene.camera, passes).unwrap();
     (frame.uv.unwrap(), frame.stats)
 }
 

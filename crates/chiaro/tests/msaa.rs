@@ -3,7 +3,7 @@
 
 mod common;
 
-use chiaro::{Camera, Frame, MaterialKind, Projection, RenderOptions, Scene, Side, Transform, render};
+use chiaro::{Camera, Frame, MaterialKind, Projection, Scene, Side, Transform};
 use common::*;
 use glam::Vec3;
 
@@ -30,7 +30,11 @@ fn rect(samples: u32, angle: f32) -> Frame {
     let t =
         Transform { position: Vec3::new(35.5, 32.0, 0.0), rotation: Vec3::new(0.0, 0.0, angle), ..Default::default() };
     add_object(&mut scene, plane_mesh(30.0, 40.0), mat, t);
-    render(&scene, &RenderOptions { threads: 2, ..Default::default() }).unwrap()
+    chiaro::Renderer::builder()
+        .threads(2)
+        .build()
+        .and_then(|r| r.render(&scene, &scene.camera, chiaro::PassSet::default()))
+        .unwrap()
 }
 
 #[test]
@@ -108,7 +112,11 @@ fn partly_covered_pixels_never_extrapolate_attributes() {
         };
         add_object(&mut scene, plane_mesh(30.0, 40.0), mat, t);
         let passes = chiaro::PassSet { uv: true, depth: true, ..Default::default() };
-        let frame = render(&scene, &RenderOptions { threads: 1, passes, ..Default::default() }).unwrap();
+        let frame = chiaro::Renderer::builder()
+            .threads(1)
+            .build()
+            .and_then(|r| r.render(&scene, &scene.camera, passes))
+            .unwrap();
         let mut edge_pixels = 0;
         for (uv, depth) in frame.uv.unwrap().iter().zip(frame.depth.unwrap()) {
             if uv.is_nan() {
@@ -135,6 +143,10 @@ fn coplanar_surfaces_show_the_later_one() {
     let t = Transform { position: Vec3::new(32.0, 32.0, 0.0), ..Default::default() };
     add_object(&mut scene, plane_mesh(20.0, 20.0), red, t);
     add_object(&mut scene, plane_mesh(20.0, 20.0), green, t);
-    let frame = render(&scene, &RenderOptions { threads: 1, ..Default::default() }).unwrap();
+    let frame = chiaro::Renderer::builder()
+        .threads(1)
+        .build()
+        .and_then(|r| r.render(&scene, &scene.camera, chiaro::PassSet::default()))
+        .unwrap();
     assert_eq!(frame.color[(32 * N + 32) as usize], Vec3::Y);
 }

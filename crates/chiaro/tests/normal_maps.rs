@@ -12,9 +12,7 @@ use chiaro::primitives::{BoxGeometry, PlaneGeometry, SphereGeometry};
 use chiaro::shade::normal_map::decode;
 use chiaro::tangent::TangentSource;
 use chiaro::texture::{BumpFilter, ColorSpace, Texture, TextureMap};
-use chiaro::{
-    Camera, Frame, LightKind, Material, MaterialKind, Mesh, PassSet, Projection, RenderOptions, Scene, Side, Transform,
-};
+use chiaro::{Camera, Frame, LightKind, Material, MaterialKind, Mesh, PassSet, Projection, Scene, Side, Transform};
 use common::*;
 use glam::{Vec2, Vec3, Vec4};
 
@@ -38,7 +36,7 @@ fn constant_map(rgb: [u8; 3]) -> TextureMap {
 
 fn render(scene: &Scene) -> Frame {
     let passes = PassSet { normal: true, uv: true, ..PassSet::default() };
-    chiaro::render(scene, &RenderOptions { threads: 2, passes, ..Default::default() }).unwrap()
+    chiaro::Renderer::builder().threads(2).build().and_then(|r| r.render(scene, &scene.camera, passes)).unwrap()
 }
 
 fn lambert_scene(mesh: Mesh, m: Material) -> Scene {

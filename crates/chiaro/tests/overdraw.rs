@@ -8,7 +8,7 @@ use chiaro::bin::{TILE_SIZE, bin_triangles};
 use chiaro::geometry::{ClipVertex, MAX_CLIPPED, clip_triangle, transform_scene};
 use chiaro::raster::{NO_TRIANGLE, VisBuffer, for_each_covered_sample, raster_tile, sample_offsets};
 use chiaro::setup::{Viewport, perspective_planes, setup_triangle};
-use chiaro::{LightKind, MaterialKind, PassSet, RenderOptions, Scene, Side, render};
+use chiaro::{LightKind, MaterialKind, PassSet, Scene, Side};
 use common::*;
 use glam::{Vec3, Vec4};
 
@@ -43,9 +43,10 @@ fn quads(count: usize, only_front: bool, samples: u32) -> Scene {
 fn back_to_front_layers_show_only_the_front_quad() {
     for samples in [1, 4] {
         let passes = PassSet { object_id: true, uv: true, ..Default::default() };
-        let opts = RenderOptions { threads: 2, passes, ..Default::default() };
-        let all = render(&quads(8, false, samples), &opts).unwrap();
-        let front = render(&quads(8, true, samples), &opts).unwrap();
+        let renderer = chiaro::Renderer::builder().threads(2).build().unwrap();
+        let (a, b) = (quads(8, false, samples), quads(8, true, samples));
+        let all = renderer.render(&a, &a.camera, passes).unwrap();
+        let front = renderer.render(&b, &b.camera, passes).unwrap();
         assert!(all.object_id.as_ref().unwrap().iter().all(|&i| i == 7), "front quad (object 7) everywhere");
         assert!(front.object_id.as_ref().unwrap().iter().all(|&i| i == 0));
         assert!(all.to_srgb8() == front.to_srgb8(), "{samples} samples: layered image differs from the front quad");
@@ -60,7 +61,7 @@ fn back_to_front_layers_show_only_the_front_quad() {
 /// alongside the covered samples a forward renderer would shade.
 fn shading_work(scene: &Scene) -> (usize, usize) {
     let viewport = Viewport { width: W, height: H };
-    let view_proj = scene.camera.projection_matrix(W as f32 / H as f32) * scene.camera.view_matrix();
+    let view_proj = scene.camera.projection_matrix(W, H) * scene.camera.view_matrix();
     let (vb, draw) = transform_scene(&scene.objects, &scene.materials, view_proj);
     let mut raster = Vec::new();
     let mut poly = [ClipVertex { clip: Vec4::ZERO, bary: Vec3::ZERO }; MAX_CLIPPED + 3];

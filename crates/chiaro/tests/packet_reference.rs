@@ -23,7 +23,7 @@ use chiaro::scene::AlphaMode;
 use chiaro::shade::normal_map::NormalMapType;
 use chiaro::tangent::TangentSource;
 use chiaro::texture::{ColorSpace, MagFilter, MinFilter, Sampler, Texture, TextureMap, UvTransform, Wrap};
-use chiaro::{Frame, LightKind, Material, MaterialKind, PassSet, RenderOptions, Scene, ShadowType, Side, Transform};
+use chiaro::{Frame, LightKind, Material, MaterialKind, PassSet, Scene, ShadowType, Side, Transform};
 use common::*;
 use glam::{Vec2, Vec3};
 
@@ -219,7 +219,11 @@ fn render(scene: &Scene, reference: bool) -> Frame {
         shadow: true,
         light_depth: false,
     };
-    chiaro::render(scene, &RenderOptions { threads: 2, passes, reference_shading: reference, ..Default::default() })
+    chiaro::Renderer::builder()
+        .threads(2)
+        .reference_shading(reference)
+        .build()
+        .and_then(|r| r.render(scene, &scene.camera, passes))
         .unwrap()
 }
 

@@ -6,7 +6,7 @@
 
 mod common;
 
-use chiaro::{MaterialKind, Mesh, PassSet, RenderOptions, Side, Transform};
+use chiaro::{MaterialKind, Mesh, PassSet, Side, Transform};
 use common::*;
 use glam::{DVec3, Vec2, Vec3};
 
@@ -76,11 +76,11 @@ fn triangle_scene(perspective_correct: bool) -> (chiaro::Scene, [DVec3; 3], [Vec
 fn compare(perspective_correct: bool) -> (usize, f32) {
     let (scene, world, uvs) = triangle_scene(perspective_correct);
     let (w, h) = (scene.renderer.width, scene.renderer.height);
-    let frame = chiaro::render(
-        &scene,
-        &RenderOptions { threads: 1, passes: PassSet { uv: true, ..PassSet::default() }, ..Default::default() },
-    )
-    .unwrap();
+    let frame = chiaro::Renderer::builder()
+        .threads(1)
+        .build()
+        .and_then(|r| r.render(&scene, &scene.camera, PassSet { uv: true, ..PassSet::default() }))
+        .unwrap();
     let uv_pass = frame.uv.unwrap();
     let projected = world.map(|p| project(&scene.camera, w, h, p));
     let screen = projected.map(|(x, y, _)| (x, y));

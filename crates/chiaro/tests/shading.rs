@@ -4,15 +4,13 @@
 mod common;
 
 use chiaro::color::linear_to_srgb8;
-use chiaro::{
-    Camera, Frame, LightKind, MaterialKind, PassSet, Projection, RenderOptions, Scene, Side, Transform, render,
-};
+use chiaro::{Camera, Frame, LightKind, MaterialKind, PassSet, Projection, Scene, Side, Transform};
 use common::*;
 use glam::{DVec3, Vec3};
 
 fn render_ids(scene: &Scene) -> Frame {
     let passes = PassSet { object_id: true, ..Default::default() };
-    render(scene, &RenderOptions { threads: 2, passes, ..Default::default() }).unwrap()
+    chiaro::Renderer::builder().threads(2).build().and_then(|r| r.render(scene, &scene.camera, passes)).unwrap()
 }
 
 /// A white Lambert 10x10 plane on z = 0 facing +z, seen head-on from `camera_z`.

@@ -7,10 +7,7 @@ mod common;
 use std::sync::Arc;
 
 use chiaro::primitives::BoxGeometry;
-use chiaro::{
-    Camera, Frame, LightKind, MaterialKind, Mesh, PassSet, Projection, RenderOptions, Scene, ShadowType, Side,
-    Transform,
-};
+use chiaro::{Camera, Frame, LightKind, MaterialKind, Mesh, PassSet, Projection, Scene, ShadowType, Side, Transform};
 use common::*;
 use glam::{DVec2, DVec3, Vec2, Vec3};
 
@@ -82,7 +79,7 @@ fn scene(receiver: Receiver, boxes: &[Vec3], light: chiaro::Light, camera: Camer
 
 fn render(s: &Scene, threads: usize) -> Frame {
     let passes = PassSet { shadow: true, object_id: true, light_depth: true, ..Default::default() };
-    chiaro::render(s, &RenderOptions { threads, passes, ..Default::default() }).unwrap()
+    chiaro::Renderer::builder().threads(threads).build().and_then(|r| r.render(s, &s.camera, passes)).unwrap()
 }
 
 fn box_corners(centre: Vec3) -> Vec<DVec3> {

@@ -3,7 +3,7 @@
 
 mod common;
 
-use chiaro::{MaterialKind, Mesh, RenderError, RenderOptions, Side, Transform, render};
+use chiaro::{MaterialKind, Mesh, RenderError, Side, Transform};
 use common::*;
 use glam::{Vec2, Vec3};
 
@@ -15,9 +15,17 @@ fn scene_with(mesh: Mesh) -> chiaro::Scene {
     scene
 }
 
+fn render(scene: &chiaro::Scene) -> Result<chiaro::Frame, RenderError> {
+    chiaro::Renderer::builder().threads(1).build()?.render(scene, &scene.camera, chiaro::PassSet::default())
+}
+
 fn refused(mesh: Mesh, words: &str) {
-    match render(&scene_with(mesh), &RenderOptions::default()) {
-        Err(e @ RenderError::InvalidMesh { object: 1, .. }) => assert!(e.to_string().contains(words), "{e}"),
+    match render(&scene_with(mesh)) {
+        Err(
+            e @ (RenderError::AttributeCount { object: 1, .. }
+            | RenderError::IndexCount { object: 1, .. }
+            | RenderError::IndexOutOfRange { object: 1, .. }),
+        ) => assert!(e.to_string().contains(words), "{e}"),
         Err(e) => panic!("wrong error: {e}"),
         Ok(_) => panic!("accepted a bad mesh"),
     }
@@ -32,7 +40,7 @@ fn inconsistent_meshes_are_errors() {
     refused(Mesh { indices: vec![0, 1, 4], ..good.clone() }, "index 4");
     let mut fine = good.clone();
     fine.uvs[0] = Vec2::ZERO;
-    assert!(render(&scene_with(fine), &RenderOptions::default()).is_ok());
+    assert!(render(&scene_with(fine)).is_ok());
 }
 
 #[test]
@@ -46,13 +54,48 @@ fn shadow_maps_have_a_frame_budget() {
         l.shadow.map_size = 8192;
         scene.lights.push(l);
     }
-    match render(&scene, &RenderOptions::default()) {
-        Err(e @ RenderError::InvalidSettings(_)) => assert!(e.to_string().contains("lights[0]"), "{e}"),
+    match render(&scene) {
+        Err(e @ RenderError::ShadowTexels { light: 0, .. }) => assert!(e.to_string().contains("lights[0]"), "{e}"),
         Err(e) => panic!("wrong error: {e}"),
         Ok(_) => panic!("accepted 3 GB of shadow maps"),
     }
     // A 1024² cube is well within it.
     scene.lights.truncate(1);
     scene.lights[0].shadow.map_size = 1024;
-    assert!(render(&scene, &RenderOptions::default()).is_ok());
+    assert!(render(&scene).is_ok());
+}
+
+#[test]
+fn cameras_that_cannot_form_an_image_are_errors() {
+    use chiaro::{Intrinsics, Projection};
+    let scene = scene_with(plane_mesh(1.0, 1.0));
+    let refused = |camera: chiaro::Camera, words: &str| {
+        let r = chiaro::Renderer::builder().threads(1).build().unwrap();
+        match r.render(&scene, &camera, chiaro::PassSet::default()) {
+            Err(
+                e @ (RenderError::CameraProjection(..) | RenderError::CameraRange { .. } | RenderError::CameraPose),
+            ) => {
+                assert!(e.to_string().contains(words), "{e}")
+            }
+            Err(e) => panic!("wrong error: {e}"),
+            Ok(_) => panic!("rendered from a camera that cannot form an image"),
+        }
+    };
+    let c = scene.camera;
+    refused(chiaro::Camera { projection: Projection::Perspective { fov_y: 0.0 }, ..c }, "field of view");
+    refused(chiaro::Camera { projection: Projection::Perspective { fov_y: 3.2 }, ..c }, "field of view");
+    let flat = Projection::Orthographic { left: 0.0, right: 0.0, top: 1.0, bottom: -1.0 };
+    refused(chiaro::Camera { projection: flat, ..c }, "left < right");
+    let k = Intrinsics { fx: 0.0, fy: 10.0, cx: 16.0, cy: 16.0 };
+    refused(chiaro::Camera { projection: Projection::Intrinsics(k), ..c }, "fx, fy > 0");
+    refused(chiaro::Camera { far: f32::INFINITY, ..c }, "near");
+    refused(chiaro::Camera { position: Vec3::NAN, ..c }, "finite");
+}
+
+#[test]
+fn too_many_threads_is_an_error_not_a_hang() {
+    match chiaro::Renderer::builder().threads(100_000).build() {
+        Err(e @ RenderError::TooManyThreads { .. }) => assert!(e.to_string().contains("at most 1024"), "{e}"),
+        other => panic!("expected TooManyThreads, got {other:?}"),
+    }
 }

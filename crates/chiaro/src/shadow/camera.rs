@@ -45,7 +45,7 @@ impl ShadowView {
     fn new(camera: Camera, lens: ViewLens, size: u32, border: u32) -> ShadowView {
         ShadowView {
             view: camera.view_matrix(),
-            projection: camera.projection_matrix(1.0),
+            projection: camera.projection_matrix(1, 1),
             lens,
             near: camera.near,
             far: camera.far,

@@ -26,7 +26,8 @@ fn corners((lo, hi): (Vec3, Vec3)) -> [Vec3; 8] {
 }
 
 /// The world-space bounds of the camera's view volume.
-fn view_bounds(camera: &Camera, aspect: f32) -> (Vec3, Vec3) {
+fn view_bounds(camera: &Camera, width: u32, height: u32) -> (Vec3, Vec3) {
+    let aspect = width as f32 / height.max(1) as f32;
     let inverse = camera.view_matrix().inverse();
     let (n, f) = (camera.near, camera.far);
     let points: Vec<Vec3> = match camera.projection {
@@ -40,6 +41,16 @@ fn view_bounds(camera: &Camera, aspect: f32) -> (Vec3, Vec3) {
         Projection::Orthographic { left, right, top, bottom } => {
             corners((Vec3::new(left, bottom, -f), Vec3::new(right, top, -n))).to_vec()
         }
+        Projection::Intrinsics(k) => {
+            // The image's outer pixel edges, u in [-0.5, W - 0.5], back-projected
+            // to depth d (y flips: K's v runs down).
+            let (x0, x1) = ((-0.5 - k.cx) / k.fx, (width as f32 - 0.5 - k.cx) / k.fx);
+            let (y0, y1) = (-(height as f32 - 0.5 - k.cy) / k.fy, -(-0.5 - k.cy) / k.fy);
+            [n, f]
+                .iter()
+                .flat_map(|&d| corners((Vec3::new(x0 * d, y0 * d, -d), Vec3::new(x1 * d, y1 * d, -d))))
+                .collect()
+        }
     };
     points.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), &p| {
         let w = inverse.transform_point3(p);
@@ -49,15 +60,14 @@ fn view_bounds(camera: &Camera, aspect: f32) -> (Vec3, Vec3) {
 
 /// [left, right, top, bottom, near, far] for a light view `view` (world -> light
 /// view), padded by two texels of a `map_size` map; `None` when nothing casts or receives.
-pub fn fit_directional(scene: &Scene, view: Mat4, map_size: u32) -> Option<[f32; 6]> {
+pub fn fit_directional(scene: &Scene, camera: &Camera, view: Mat4, map_size: u32) -> Option<[f32; 6]> {
     let visible = || scene.objects.iter().filter(|o| o.visible && !o.mesh.positions.is_empty());
     let union = |it: &mut dyn Iterator<Item = (Vec3, Vec3)>| {
         it.fold(None, |acc: Option<(Vec3, Vec3)>, (lo, hi)| Some(acc.map_or((lo, hi), |(a, b)| (a.min(lo), b.max(hi)))))
     };
     let receivers = union(&mut visible().filter(|o| o.receive_shadow).map(object_bounds));
     let casters = union(&mut visible().filter(|o| o.cast_shadow).map(object_bounds));
-    let aspect = scene.renderer.width as f32 / scene.renderer.height.max(1) as f32;
-    let (view_lo, view_hi) = view_bounds(&scene.camera, aspect);
+    let (view_lo, view_hi) = view_bounds(camera, scene.renderer.width, scene.renderer.height);
     // What must be covered: receivers in view (else all casters).
     let region = match receivers {
         Some((lo, hi)) => {

@@ -335,7 +335,7 @@ mod tests {
         let mut unit = move || crate::test_rng::unit(&mut state);
         for kind in [ShadowType::Basic, ShadowType::Pcf, ShadowType::PcfSoft] {
             scene.renderer.shadow_map.kind = kind;
-            let set = ShadowSet::prepare(&scene);
+            let set = ShadowSet::prepare(&scene, &scene.camera);
             for k in 0..2 {
                 let maps = set.direct[k].as_ref().unwrap();
                 assert!(packet_filter(maps, kind));

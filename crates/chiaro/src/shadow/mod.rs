@@ -22,6 +22,7 @@ use rayon::prelude::*;
 
 pub use settings::{LightShadow, ShadowFrustum, ShadowMapSettings, ShadowType};
 
+use crate::camera::Camera;
 use crate::scene::{Light, LightKind, Scene};
 use camera::ShadowView;
 use depth_pass::{Casters, render_depth};
@@ -124,7 +125,7 @@ impl ShadowSet {
 
     /// Renders the shadow maps the scene asks for (none unless
     /// `renderer.shadow_map.enabled`).
-    pub fn prepare(scene: &Scene) -> ShadowSet {
+    pub fn prepare(scene: &Scene, camera: &Camera) -> ShadowSet {
         let mut set = ShadowSet::none(scene);
         if !scene.renderer.shadow_map.enabled || set.channels.is_empty() {
             return set;
@@ -132,7 +133,7 @@ impl ShadowSet {
         let casters = Casters::gather(&scene.objects, &scene.materials, set.kind == ShadowType::Vsm);
         let direct: Vec<&Light> = scene.lights.iter().filter(|l| can_cast(&l.kind)).collect();
         for &k in &set.channels {
-            set.direct[k] = Some(light_maps(scene, direct[k], &casters, set.kind));
+            set.direct[k] = Some(light_maps(scene, camera, direct[k], &casters, set.kind));
         }
         set
     }
@@ -154,7 +155,7 @@ impl ShadowSet {
 }
 
 /// The light cameras of one light, and their rendered maps.
-fn light_maps(scene: &Scene, light: &Light, casters: &Casters, kind: ShadowType) -> LightMaps {
+fn light_maps(scene: &Scene, camera: &Camera, light: &Light, casters: &Casters, kind: ShadowType) -> LightMaps {
     let s = light.shadow;
     let size = s.map_size.max(1);
     let mut to_light = None;
@@ -165,7 +166,7 @@ fn light_maps(scene: &Scene, light: &Light, casters: &Casters, kind: ShadowType)
             let mut frustum = [c.left, c.right, c.top, c.bottom, c.near, c.far];
             let probe = ShadowView::orthographic(light.position, target, frustum, size);
             if s.auto_fit
-                && let Some(fitted) = fit::fit_directional(scene, probe.view, size)
+                && let Some(fitted) = fit::fit_directional(scene, camera, probe.view, size)
             {
                 frustum = fitted;
             }
