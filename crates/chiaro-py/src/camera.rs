@@ -5,6 +5,7 @@
 //! on u = v = 0, as `cv2.projectPoints`. OpenGL / three.js: x right, y up,
 //! z backward (the camera looks down -z).
 
+use chiaro::{Intrinsics, PoseConvention};
 use glam::{DMat4, DVec4, Mat4, Vec3};
 use numpy::PyArray2;
 use numpy::ndarray::Array2;
@@ -97,24 +98,14 @@ impl Camera {
     pub fn world_from_camera_gl(&self) -> DMat4 {
         match self.pose {
             Pose::Matrix(m) => m,
-            Pose::LookAt { position, target, up } => {
-                let c = chiaro::Camera { position, look_at: target, up, ..chiaro::Camera::default() };
-                c.view_matrix().as_dmat4().inverse()
-            }
+            Pose::LookAt { .. } => self.to_chiaro().world_from_camera(PoseConvention::OpenGl).as_dmat4(),
         }
     }
 
     /// Intrinsics (fx, fy, cx, cy) for an image of `width` x `height`; None for orthographic cameras.
     pub fn k(&self, width: u32, height: u32) -> Option<[f64; 4]> {
-        match self.lens {
-            Lens::Intrinsics { fx, fy, cx, cy, .. } => Some([fx, fy, cx, cy]),
-            Lens::Projection(chiaro::Projection::Perspective { fov_y }) => {
-                let f = height as f64 * 0.5 / (fov_y as f64 * 0.5).tan();
-                // Pixel centres at integer coordinates: the image centre is at (W-1)/2.
-                Some([f, f, width as f64 * 0.5 - 0.5, height as f64 * 0.5 - 0.5])
-            }
-            Lens::Projection(_) => None,
-        }
+        let k = self.to_chiaro().intrinsics(width, height)?;
+        Some([k.fx, k.fy, k.cx, k.cy].map(f64::from))
     }
 
     /// The image size this camera fixes (intrinsics do), if any.
@@ -126,29 +117,26 @@ impl Camera {
     }
 
     /// The library's camera for rendering.
-    pub fn to_chiaro(&self) -> PyResult<chiaro::Camera> {
+    pub fn to_chiaro(&self) -> chiaro::Camera {
         let projection = match self.lens {
             Lens::Projection(p) => p,
-            Lens::Intrinsics { .. } => {
-                return Err(crate::ChiaroError::new_err(
-                    "intrinsics cameras need the library's Projection::Intrinsics",
-                ));
-            }
+            Lens::Intrinsics { fx, fy, cx, cy, .. } => chiaro::Projection::Intrinsics(Intrinsics {
+                fx: fx as f32,
+                fy: fy as f32,
+                cx: cx as f32,
+                cy: cy as f32,
+            }),
         };
-        let (position, look_at, up) = match self.pose {
-            Pose::LookAt { position, target, up } => (position, target, up),
-            Pose::Matrix(m) => {
-                let m = m.as_mat4();
-                let position = m.w_axis.truncate();
-                (position, position - m.z_axis.truncate(), m.y_axis.truncate())
-            }
-        };
-        Ok(chiaro::Camera { projection, near: self.near, far: self.far, position, look_at, up })
+        let camera = chiaro::Camera { projection, near: self.near, far: self.far, ..chiaro::Camera::default() };
+        match self.pose {
+            Pose::LookAt { position, target, up } => chiaro::Camera { position, look_at: target, up, ..camera },
+            Pose::Matrix(m) => camera.with_pose(m.as_mat4(), PoseConvention::OpenGl),
+        }
     }
 
     /// The projection matrix (view to OpenGL clip space) for an image of `width` x `height`.
-    pub fn projection_matrix(&self, width: u32, height: u32) -> PyResult<Mat4> {
-        Ok(self.to_chiaro()?.projection_matrix(width as f32 / height as f32))
+    pub fn projection_matrix(&self, width: u32, height: u32) -> Mat4 {
+        self.to_chiaro().projection_matrix(width, height)
     }
 }
 

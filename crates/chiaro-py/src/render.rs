@@ -1,7 +1,9 @@
 //! `chiaro.Renderer`: renders a scene from one or many camera poses into
 //! numpy arrays (moved out of Rust, not copied) and a metadata dict.
 
-use chiaro::{Frame, PassSet, RenderError, RendererSettings};
+use std::sync::{Arc, Mutex};
+
+use chiaro::{Frame, PassSet, RenderError};
 use glam::DMat4;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -23,16 +25,12 @@ pub const PASSES: [&str; 11] =
 
 /// The one call into the library's renderer.
 fn render_view(
+    renderer: &chiaro::Renderer,
     scene: &chiaro::Scene,
-    settings: &RendererSettings,
     camera: &chiaro::Camera,
     passes: PassSet,
-    threads: usize,
 ) -> Result<Frame, RenderError> {
-    let mut s = scene.clone();
-    s.renderer = settings.clone();
-    s.camera = *camera;
-    chiaro::render(&s, &chiaro::RenderOptions { threads, passes, ..Default::default() })
+    renderer.render(scene, camera, passes)
 }
 
 /// three.js `renderer.shadowMap`: `enabled` and `type` ("basic", "pcf",
@@ -86,6 +84,24 @@ pub struct Renderer {
     exposure: Option<f32>,
     #[pyo3(get)]
     shadow_map: Py<ShadowMap>,
+    /// The library's renderer (its thread pool and kept buffers) for `threads`,
+    /// started at the first render and shared by every Python thread.
+    engine: Mutex<Option<(usize, Arc<chiaro::Renderer>)>>,
+}
+
+impl Renderer {
+    /// The library renderer for the current thread count.
+    fn engine(&self) -> Result<Arc<chiaro::Renderer>, RenderError> {
+        let mut engine = self.engine.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((threads, r)) = engine.as_ref()
+            && *threads == self.threads
+        {
+            return Ok(r.clone());
+        }
+        let r = Arc::new(chiaro::Renderer::builder().threads(self.threads).build()?);
+        *engine = Some((self.threads, r.clone()));
+        Ok(r)
+    }
 }
 
 /// One view to render: the library camera and what the metadata reports.
@@ -242,6 +258,7 @@ impl Renderer {
             tone_mapping: None,
             exposure: None,
             shadow_map: Py::new(py, ShadowMap { enabled: None, kind: None })?,
+            engine: Mutex::new(None),
         })
     }
 
@@ -310,20 +327,23 @@ impl Renderer {
                     .collect::<PyResult<_>>()?
             }
         };
-        let views = cameras
+        let views: Vec<View> = cameras
             .iter()
-            .map(|c| Ok(View { camera: c.to_chiaro()?, world_from_camera_gl: c.world_from_camera_gl() }))
-            .collect::<PyResult<Vec<_>>>()?;
+            .map(|c| View { camera: c.to_chiaro(), world_from_camera_gl: c.world_from_camera_gl() })
+            .collect();
         let k = camera.k(width, height);
-        let projection = camera.projection_matrix(width, height)?;
+        let projection = camera.projection_matrix(width, height);
+        // The scene with this renderer's settings: a shallow copy (meshes and textures are shared).
+        let mut scene_data = (*scene_data).clone();
+        scene_data.renderer = settings.clone();
 
         let pass_set = pass_set(&wanted);
-        let threads = self.threads;
         let stack = py
             .detach(|| -> Result<Stack, RenderError> {
+                let engine = self.engine()?;
                 let mut stack = Stack::default();
                 for v in &views {
-                    let frame = render_view(&scene_data, &settings, &v.camera, pass_set, threads)?;
+                    let frame = render_view(&engine, &scene_data, &v.camera, pass_set)?;
                     stack.push(frame, &wanted, k);
                 }
                 Ok(stack)

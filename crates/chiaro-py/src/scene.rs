@@ -159,7 +159,7 @@ impl Scene {
                 "scene.camera: an intrinsics camera fixes the image size; pass it to Renderer.render(camera=...)",
             ));
         }
-        self.scene().camera = camera.to_chiaro()?;
+        self.scene().camera = camera.to_chiaro();
         Ok(())
     }
 
