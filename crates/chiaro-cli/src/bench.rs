@@ -111,7 +111,7 @@ pub fn heavy_scene(width: u32, height: u32) -> Scene {
     let material = Material {
         kind: MaterialKind::Standard,
         color: Vec3::new(0.9, 0.6, 0.3),
-        standard: chiaro::shade::standard::StandardParams { metalness: 0.7, roughness: 0.35, ..Default::default() },
+        standard: chiaro::StandardParams { metalness: 0.7, roughness: 0.35, ..Default::default() },
         ..Material::default()
     };
     let mut scene = Scene {
@@ -216,7 +216,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         .push(("heavy: torus knot, 1M triangles, standard + environment".into(), heavy_scene(args.width, args.height)));
 
     let cpu = cpu_name();
-    let isa = chiaro::simd::SimdPath::Auto.resolve()?;
+    let isa = chiaro::SimdPath::Auto.resolve()?;
     println!(
         "{}x{}, median of {} frames, {cpu}, {} cores, {isa} packet shader\n",
         args.width,

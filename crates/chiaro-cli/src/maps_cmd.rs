@@ -5,8 +5,8 @@
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
+use chiaro::bake::encode_normal8;
 use chiaro::bake::{BakeOptions, BakeSpace, GreenAxis, HeightToNormal, bake_normals, height_to_normal};
-use chiaro::shade::normal_map::encode8;
 use chiaro_io::image::{read_image, write_png_rgb8};
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -48,7 +48,7 @@ pub fn run_height_to_normal(args: &HeightToNormalArgs) -> Result<()> {
         green: if args.green == Green::Up { GreenAxis::Up } else { GreenAxis::Down },
     };
     let normals = height_to_normal(image.width as usize, image.height as usize, &heights, options);
-    let rgb: Vec<u8> = normals.iter().flat_map(|&n| encode8(n)).collect();
+    let rgb: Vec<u8> = normals.iter().flat_map(|&n| encode_normal8(n)).collect();
     write_png_rgb8(&args.output, image.width, image.height, &rgb)
         .with_context(|| format!("writing {}", args.output.display()))?;
     Ok(())

@@ -29,7 +29,7 @@ pub struct RenderArgs {
     /// variable, else AVX2 where the CPU has it, else scalar), scalar, avx2 or
     /// avx512. Every path writes the same bytes.
     #[arg(long, value_name = "PATH", default_value = "auto")]
-    pub simd: chiaro::simd::SimdPath,
+    pub simd: chiaro::SimdPath,
     /// Interpolate attributes affinely in screen space (the lecture's artifact).
     #[arg(long)]
     pub affine: bool,

@@ -3,8 +3,8 @@
 //! normal map derived from the height exactly as `chiaro height-to-normal
 //! --wrap --strength 7.68` derives it.
 
+use chiaro::bake::encode_normal8;
 use chiaro::bake::{HeightToNormal, height_to_normal};
-use chiaro::shade::normal_map::encode8;
 
 use crate::demo::Procedural;
 
@@ -90,7 +90,7 @@ pub fn textures() -> Vec<Procedural> {
     let normal: Vec<u8> = normals
         .iter()
         .flat_map(|&v| {
-            let [r, g, b] = encode8(v);
+            let [r, g, b] = encode_normal8(v);
             [r, g, b, 255]
         })
         .collect();

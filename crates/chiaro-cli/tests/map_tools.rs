@@ -47,7 +47,7 @@ fn height_to_normal_ramp_flat_and_wrap() {
     // 10/255 per texel at strength 2: n = normalize(-0.0784, 0, 1).
     let n = run("ramp.png", "ramp_n.png", &["--strength", "2"]);
     let s = 2.0 * 10.0 / 255.0f32;
-    let expect = chiaro::shade::normal_map::encode8(glam::Vec3::new(-s, 0.0, 1.0).normalize());
+    let expect = chiaro::bake::encode_normal8(glam::Vec3::new(-s, 0.0, 1.0).normalize());
     assert!(n.pixels.chunks(4).all(|p| p[..3] == expect), "{:?} vs {expect:?}", &n.pixels[..4]);
     let wrapped = run("ramp.png", "ramp_w.png", &["--strength", "2", "--wrap"]);
     assert_eq!(wrapped.pixel(5, 3)[..3], expect);

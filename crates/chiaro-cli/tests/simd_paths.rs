@@ -7,7 +7,7 @@ use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use chiaro::simd::Isa;
+use chiaro::Isa;
 
 fn chiaro() -> Command {
     Command::new(env!("CARGO_BIN_EXE_chiaro"))

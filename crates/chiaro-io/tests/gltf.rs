@@ -156,7 +156,7 @@ fn metal_rough_spheres_highlights_fall_with_roughness_and_metals_tint_specular()
 fn white_rough_dielectric_head_on_is_close_to_lambert() {
     let m = chiaro::Material {
         kind: MaterialKind::Standard,
-        standard: chiaro::shade::standard::StandardParams { metalness: 0.0, roughness: 1.0, ..Default::default() },
+        standard: chiaro::StandardParams { metalness: 0.0, roughness: 1.0, ..Default::default() },
         ..chiaro::Material::default()
     };
     let mut scene = Scene {

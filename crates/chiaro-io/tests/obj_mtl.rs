@@ -4,8 +4,8 @@
 
 use std::path::{Path, PathBuf};
 
+use chiaro::PassSet;
 use chiaro::color::srgb_to_linear;
-use chiaro::shade::PassSet;
 use chiaro_io::asset::{LoadOptions, load_asset};
 use glam::Vec3;
 
@@ -50,7 +50,7 @@ fn scene_text(material: Option<&str>) -> String {
 }
 
 /// Renders the scene in `d` with the normal and albedo passes.
-fn render(d: &Path, material: Option<&str>) -> chiaro::render::Frame {
+fn render(d: &Path, material: Option<&str>) -> chiaro::Frame {
     let path = d.join("scene.toml");
     std::fs::write(&path, scene_text(material)).unwrap();
     let scene = chiaro_io::load_scene(&path).unwrap();

@@ -449,7 +449,7 @@ fn refuses_wrong_types_and_bad_values() {
     refuse_toml("[renderer]\nheight = 10\nwidth = 0\n", "width", &["width"]);
     refuse_toml("[renderer]\nwidth = 10\nheight = 100000\n", "height", &["height"]);
     let e = refuse_toml("[renderer]\nwidth = 10000\nheight = 10000\n", "width", &["width", "pixels"]);
-    assert!(e.message.contains(&chiaro::render::MAX_IMAGE_PIXELS.to_string()), "{e}");
+    assert!(e.message.contains(&chiaro::MAX_IMAGE_PIXELS.to_string()), "{e}");
     refuse_toml("[camera]\nnear = 1\nfov = 0\n", "fov", &["fov"]);
     refuse_toml("[camera]\nnear = 1\nfov = 180\n", "fov", &["fov"]);
     refuse_toml("[camera]\nfov = 40\nnear = 10\nfar = 5\n", "near", &["near", "far"]);

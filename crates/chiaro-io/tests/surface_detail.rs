@@ -1,6 +1,6 @@
 //! Scene-file keys for normal and bump maps, and OBJ mesh geometry.
 
-use chiaro::shade::normal_map::NormalMapType;
+use chiaro::NormalMapType;
 use chiaro::tangent::TangentSource;
 use chiaro::texture::BumpFilter;
 

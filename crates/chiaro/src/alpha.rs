@@ -13,23 +13,13 @@
 //!
 //! Shading is per pixel centre; MSAA coverage weights the blend.
 
-use glam::{Vec3, Vec4};
+use glam::Vec3;
 
 use crate::geometry::VertexBuffer;
-use crate::mesh::Mesh;
 use crate::raster::{NO_TRIANGLE, VisBuffer, raster_tile};
 use crate::scene::{AlphaMode, Material, Object};
 use crate::setup::{RasterTriangle, ShadeTriangle};
 use crate::shade::{PassSet, ShadeContext, TileOutput};
-
-/// Appends a mesh's vertex colours (or opaque white when it has none).
-pub fn extend_colors(colors: &mut Vec<Vec4>, mesh: &Mesh) {
-    if mesh.colors.len() == mesh.positions.len() {
-        colors.extend_from_slice(&mesh.colors);
-    } else {
-        colors.extend(std::iter::repeat_n(Vec4::ONE, mesh.positions.len()));
-    }
-}
 
 fn mode_of(t: &ShadeTriangle, objects: &[Object], materials: &[Material]) -> AlphaMode {
     materials[objects[t.object as usize].material].alpha_mode

@@ -8,7 +8,6 @@ pub const TILE_SIZE: u32 = 64;
 
 pub struct Bins {
     pub tiles_x: u32,
-    pub tiles_y: u32,
     /// Per tile (row-major), the indices of the triangles touching it, in order.
     pub lists: Vec<Vec<u32>>,
 }
@@ -46,7 +45,7 @@ pub fn bin_triangles(triangles: &[RasterTriangle], width: u32, height: u32) -> B
         lists
     };
     if triangles.len() <= CHUNK {
-        return Bins { tiles_x, tiles_y, lists: bin_chunk(0, triangles) };
+        return Bins { tiles_x, lists: bin_chunk(0, triangles) };
     }
     let partial: Vec<Vec<Vec<u32>>> =
         triangles.par_chunks(CHUNK).enumerate().map(|(i, chunk)| bin_chunk(i * CHUNK, chunk)).collect();
@@ -60,7 +59,7 @@ pub fn bin_triangles(triangles: &[RasterTriangle], width: u32, height: u32) -> B
             list
         })
         .collect();
-    Bins { tiles_x, tiles_y, lists }
+    Bins { tiles_x, lists }
 }
 
 #[cfg(test)]

@@ -97,7 +97,7 @@ pub fn transform_scene(
             // Colours from the prepared mesh: MikkTSpace may have split vertices.
             let mut color = Vec::new();
             if any_colors {
-                crate::alpha::extend_colors(&mut color, &mesh);
+                extend_colors(&mut color, &mesh);
             }
             Some(Part { clip, world, normal, uv, uv1, color, tangent, indices: mesh.indices.clone() })
         })
@@ -241,6 +241,15 @@ pub fn side_keeps(side: Side, front_facing: bool) -> bool {
         Side::Front => front_facing,
         Side::Back => !front_facing,
         Side::Double => true,
+    }
+}
+
+/// Appends a mesh's vertex colours (or opaque white when it has none).
+pub(crate) fn extend_colors(colors: &mut Vec<Vec4>, mesh: &crate::mesh::Mesh) {
+    if mesh.colors.len() == mesh.positions.len() {
+        colors.extend_from_slice(&mesh.colors);
+    } else {
+        colors.extend(std::iter::repeat_n(Vec4::ONE, mesh.positions.len()));
     }
 }
 

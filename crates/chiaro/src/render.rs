@@ -207,33 +207,20 @@ impl Frame {
         let mut out = vec![0u8; self.color.len() * 3];
         // Each pixel is encoded on its own, so chunks in parallel give the same bytes.
         out.par_chunks_mut(3 * 4096).zip(self.color.par_chunks(4096)).for_each(|(bytes, colors)| {
-            encode_srgb8(colors, bytes, self.tone_mapping, self.exposure);
+            crate::tonemap::encode_srgb8(colors, bytes, self.tone_mapping, self.exposure);
         });
         out
     }
 }
 
-/// Encodes linear colours to 8-bit sRGB RGB (3 bytes each), tone mapping and
-/// exposure applied first: the one definition of the frame's 8-bit output.
-pub(crate) fn encode_srgb8(
-    colors: &[Vec3],
-    bytes: &mut [u8],
-    tone_mapping: crate::tonemap::ToneMapping,
-    exposure: f32,
-) {
-    use crate::color::linear_to_srgb8 as encode;
-    let tone = tone_mapping != crate::tonemap::ToneMapping::None || exposure != 1.0;
-    for (b, &c) in bytes.chunks_exact_mut(3).zip(colors) {
-        let c = if tone { tone_mapping.apply(c, exposure) } else { c };
-        b.copy_from_slice(&[encode(c.x), encode(c.y), encode(c.z)]);
+impl Scene {
+    /// Checks what a frame depends on (image settings, meshes, materials,
+    /// shadow budgets, the camera) without rendering; [`crate::Renderer::render`]
+    /// runs the same checks.
+    pub fn validate(&self) -> Result<(), RenderError> {
+        validate_settings(self)?;
+        validate_camera(&self.camera)
     }
-}
-
-/// Checks the settings a frame depends on; a scene file loader reports these
-/// with file positions first, this keeps the library safe on its own.
-pub fn validate(scene: &Scene) -> Result<(), RenderError> {
-    validate_settings(scene)?;
-    validate_camera(&scene.camera)
 }
 
 /// Checks everything but the camera (a frame may be rendered from another camera).

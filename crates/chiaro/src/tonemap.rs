@@ -129,6 +129,17 @@ fn neutral(mut color: Vec3) -> Vec3 {
     color.lerp(Vec3::splat(new_peak), g)
 }
 
+/// Encodes linear colours to 8-bit sRGB RGB (3 bytes each), tone mapping and
+/// exposure applied first: the one definition of the frame's 8-bit output.
+pub(crate) fn encode_srgb8(colors: &[Vec3], bytes: &mut [u8], tone_mapping: ToneMapping, exposure: f32) {
+    use crate::color::linear_to_srgb8 as encode;
+    let tone = tone_mapping != ToneMapping::None || exposure != 1.0;
+    for (b, &c) in bytes.chunks_exact_mut(3).zip(colors) {
+        let c = if tone { tone_mapping.apply(c, exposure) } else { c };
+        b.copy_from_slice(&[encode(c.x), encode(c.y), encode(c.z)]);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

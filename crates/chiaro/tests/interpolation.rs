@@ -5,8 +5,8 @@
 mod common;
 
 use chiaro::geometry::ClipVertex;
+use chiaro::interpolate::barycentrics;
 use chiaro::setup::{Viewport, perspective_planes, setup_triangle};
-use chiaro::shade::interpolate::barycentrics;
 use chiaro::{MaterialKind, PassSet, Side, Transform};
 use common::*;
 use glam::{DVec3, Vec2, Vec3, Vec4};

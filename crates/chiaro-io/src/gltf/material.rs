@@ -3,8 +3,8 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
+use chiaro::StandardParams;
 use chiaro::scene::{AlphaMode, Material, MaterialKind, Side};
-use chiaro::shade::standard::StandardParams;
 use chiaro::texture::{ColorSpace, MagFilter, MinFilter, Sampler, Texture, TextureMap, UvTransform, Wrap};
 use glam::{Affine2, Mat2, Vec2, Vec3};
 

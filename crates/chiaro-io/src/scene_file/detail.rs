@@ -4,8 +4,8 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
+use chiaro::NormalMapType;
 use chiaro::scene::Material;
-use chiaro::shade::normal_map::NormalMapType;
 use chiaro::tangent::TangentSource;
 use chiaro::texture::{BumpFilter, ColorSpace};
 use serde::Deserialize;

@@ -13,6 +13,7 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use chiaro::StandardParams;
 use chiaro::camera::{Camera, Projection};
 use chiaro::primitives::{
     BoxGeometry, CylinderGeometry, PlaneGeometry, Primitive, SphereGeometry, TorusGeometry, TorusKnotGeometry,
@@ -20,7 +21,6 @@ use chiaro::primitives::{
 use chiaro::scene::{
     AlphaMode, Light, LightKind, Material, MaterialKind, Object, RendererSettings, Scene, Side, Transform,
 };
-use chiaro::shade::standard::StandardParams;
 use chiaro::texture::{ColorSpace, MagFilter, MinFilter, Sampler, Texture, TextureMap, UvTransform, Wrap};
 use chiaro::tonemap::ToneMapping;
 use glam::{Vec2, Vec3};
@@ -421,14 +421,14 @@ impl Resolver<'_> {
 
     fn renderer(&self, r: &RendererDesc) -> Result<RendererSettings, SceneError> {
         let pixels = r.width as u64 * r.height as u64;
-        if pixels > chiaro::render::MAX_IMAGE_PIXELS {
+        if pixels > chiaro::MAX_IMAGE_PIXELS {
             return Err(self.error_at_key(
                 &[&["renderer", "width"], &["renderer", "height"], &["renderer"]],
                 format!(
                     "renderer: width x height = {}x{} is {pixels} pixels; the limit is {}",
                     r.width,
                     r.height,
-                    chiaro::render::MAX_IMAGE_PIXELS
+                    chiaro::MAX_IMAGE_PIXELS
                 ),
             ));
         }

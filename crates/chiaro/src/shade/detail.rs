@@ -6,7 +6,7 @@
 
 use glam::{Mat3, Vec2, Vec3, Vec4};
 
-use super::interpolate::{Bary, lerp3};
+use crate::interpolate::{Bary, lerp3};
 use super::{bump, normal_map};
 use crate::geometry::VertexBuffer;
 use crate::scene::{Material, Object};

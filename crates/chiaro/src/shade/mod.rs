@@ -4,7 +4,6 @@
 
 pub mod bump;
 pub mod detail;
-pub mod interpolate;
 pub mod lights;
 pub mod normal_map;
 pub mod packet;
@@ -16,7 +15,7 @@ use crate::geometry::VertexBuffer;
 use crate::raster::{NO_TRIANGLE, VisBuffer};
 use crate::scene::{Material, MaterialKind, Object, Side};
 use crate::setup::ShadeTriangle;
-use interpolate::barycentrics;
+use crate::interpolate::{self, barycentrics};
 use lights::{LightSetup, brdf_blinn_phong, brdf_lambert};
 
 /// Everything the shade stage reads, shared by all tiles.
@@ -435,7 +434,7 @@ impl<'a> TileOutput<'a> {
                     std::slice::from_raw_parts_mut(self.srgb8.add(row * 3), self.width * 3),
                 )
             };
-            crate::render::encode_srgb8(colors, bytes, tone_mapping, exposure);
+            crate::tonemap::encode_srgb8(colors, bytes, tone_mapping, exposure);
         }
     }
 }

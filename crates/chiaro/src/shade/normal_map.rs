@@ -11,15 +11,7 @@
 
 use glam::{Mat3, Vec2, Vec3, Vec4};
 
-/// How a normal map's colours are read (material key `normal_map_type`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum NormalMapType {
-    /// Relative to the surface's tangent frame (OpenGL convention, green = +v).
-    #[default]
-    Tangent,
-    /// Object-space normals, transformed by the object's normal matrix.
-    Object,
-}
+pub use crate::scene::NormalMapType;
 
 /// The lecture's decode: each 8-bit channel c maps to c / 127.5 - 1, i.e. a
 /// filtered texel value in [0, 1] to [-1, 1]. Not normalised: (128, 128, 255)

@@ -22,7 +22,7 @@
 
 use glam::{Mat3, Vec2, Vec3, Vec4};
 
-use super::interpolate::Bary;
+use crate::interpolate::Bary;
 use super::lights::DirectLight;
 use super::normal_map::NormalMapType;
 use super::{Fragment, PassSet, ShadeContext, TileOutput, detail};

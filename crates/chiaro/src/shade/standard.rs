@@ -9,45 +9,7 @@ use std::f32::consts::PI;
 
 use glam::{Vec2, Vec3};
 
-use crate::texture::TextureMap;
-
-/// The standard material's own parameters (three.js defaults: metalness 0,
-/// roughness 1, ao intensity 1, emissive intensity 1).
-#[derive(Clone, Debug)]
-pub struct StandardParams {
-    pub metalness: f32,
-    pub roughness: f32,
-    /// Metalness is read from the blue channel (glTF `metallicRoughnessTexture`).
-    pub metalness_map: Option<TextureMap>,
-    /// Roughness is read from the green channel.
-    pub roughness_map: Option<TextureMap>,
-    /// Ambient occlusion from the red channel; darkens indirect light only.
-    pub ao_map: Option<TextureMap>,
-    pub ao_map_intensity: f32,
-    /// The uv set the AO map reads: 0 = `Mesh::uvs`, 1 = `Mesh::uvs1` (three.js
-    /// `Texture.channel`; glTF occlusion textures often use `TEXCOORD_1`).
-    pub ao_map_channel: u32,
-    /// Multiplies `emissive` (three.js `emissiveIntensity`).
-    pub emissive_intensity: f32,
-    /// Multiplies environment light (three.js `envMapIntensity`).
-    pub env_map_intensity: f32,
-}
-
-impl Default for StandardParams {
-    fn default() -> Self {
-        StandardParams {
-            metalness: 0.0,
-            roughness: 1.0,
-            metalness_map: None,
-            roughness_map: None,
-            ao_map: None,
-            ao_map_intensity: 1.0,
-            ao_map_channel: 0,
-            emissive_intensity: 1.0,
-            env_map_intensity: 1.0,
-        }
-    }
-}
+pub use crate::scene::StandardParams;
 
 /// A standard-material surface at one point, after its maps were read.
 #[derive(Clone, Copy, Debug)]

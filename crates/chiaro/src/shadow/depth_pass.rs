@@ -277,7 +277,7 @@ fn nearest_span(span: &mut [f32], x: f64, za: f64, zy: f64) {
 fn passes_alpha_test(tri: &CutoutTriangle, cutout: &Cutout, x: f64, y: f64) -> bool {
     let mut alpha = cutout.opacity;
     if let Some(map) = &cutout.map {
-        let (uv, dx, dy) = crate::shade::interpolate::barycentrics(&tri.planes, x, y).interpolate(tri.uv);
+        let (uv, dx, dy) = crate::interpolate::barycentrics(&tri.planes, x, y).interpolate(tri.uv);
         alpha *= map.sample(uv, dx, dy).w;
     }
     alpha >= cutout.cutoff

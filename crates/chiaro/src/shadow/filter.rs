@@ -6,7 +6,7 @@ use std::f32::consts::TAU;
 
 use crate::shadow::LightMaps;
 use crate::shadow::lookup::Probe;
-use crate::shadow::settings::ShadowType;
+use crate::scene::ShadowType;
 
 /// The golden angle, radians: successive Vogel-disk taps turn by it.
 const GOLDEN_ANGLE: f32 = 2.399_963_2;

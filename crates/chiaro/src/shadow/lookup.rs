@@ -21,8 +21,7 @@ pub const MAX_SLOPE: f32 = 20.0;
 #[derive(Clone, Copy, Debug)]
 pub struct Probe {
     pub view: usize,
-    /// View-space point and unit normal of the receiver.
-    pub p: Vec3,
+    /// View-space unit normal of the receiver.
     pub n: Vec3,
     /// Continuous texel position and depth along the view axis.
     pub tx: f32,
@@ -77,7 +76,7 @@ impl LightMaps {
                 ([d0, 2.0 * nv.x * tan_half / size, -2.0 * nv.y * tan_half / size], Some(nv.dot(pv)))
             }
         };
-        Probe { view, p: pv, n: nv, tx, ty, depth, tolerance, texel, plane, n_dot_p }
+        Probe { view, n: nv, tx, ty, depth, tolerance, texel, plane, n_dot_p }
     }
 
     /// The receiver plane's depth on the light ray through texel position

@@ -14,7 +14,7 @@ use glam::Mat4;
 use super::LightMaps;
 use super::camera::ViewLens;
 use super::lookup::MAX_SLOPE;
-use super::settings::ShadowType;
+use crate::scene::ShadowType;
 use crate::simd::math::sin_cos;
 use crate::simd::vector::{F, I, M, V3};
 

@@ -9,10 +9,6 @@ pub struct ShadowMap {
 }
 
 impl ShadowMap {
-    pub fn empty(size: u32) -> ShadowMap {
-        ShadowMap { size, depth: vec![f32::INFINITY; (size * size) as usize] }
-    }
-
     /// The depth at texel (x, y), clamped to the edge (GL `CLAMP_TO_EDGE`).
     #[inline]
     pub fn texel(&self, x: i32, y: i32) -> f32 {

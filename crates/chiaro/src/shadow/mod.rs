@@ -14,13 +14,12 @@ pub mod fit;
 pub mod lookup;
 pub mod lookup_simd;
 pub mod map;
-pub mod settings;
 pub mod vsm;
 
 use glam::{Mat4, Vec3};
 use rayon::prelude::*;
 
-pub use settings::{LightShadow, ShadowFrustum, ShadowMapSettings, ShadowType};
+pub use crate::scene::shadow::{LightShadow, ShadowType};
 
 use crate::camera::Camera;
 use crate::scene::{Light, LightKind, Scene};

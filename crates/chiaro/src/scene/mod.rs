@@ -10,6 +10,10 @@ use crate::camera::Camera;
 use crate::mesh::Mesh;
 use crate::texture::TextureMap;
 
+pub mod shadow;
+
+pub use shadow::{LightShadow, ShadowFrustum, ShadowMapSettings, ShadowType};
+
 /// Renderer-wide settings (three.js `WebGLRenderer` and its `shadowMap`).
 #[derive(Clone, Debug)]
 pub struct RendererSettings {
@@ -26,7 +30,7 @@ pub struct RendererSettings {
     /// three.js `toneMappingExposure`.
     pub exposure: f32,
     /// three.js `renderer.shadowMap`: `enabled` (default off) and `type` (default PCF).
-    pub shadow_map: crate::shadow::ShadowMapSettings,
+    pub shadow_map: ShadowMapSettings,
 }
 
 impl Default for RendererSettings {
@@ -97,7 +101,7 @@ pub struct Material {
     pub emissive_map: Option<TextureMap>,
     pub side: Side,
     /// Metalness / roughness, AO and emissive intensity, read by `MaterialKind::Standard`.
-    pub standard: crate::shade::standard::StandardParams,
+    pub standard: StandardParams,
     pub alpha_mode: AlphaMode,
     /// three.js `opacity`, multiplied into alpha.
     pub opacity: f32,
@@ -106,7 +110,7 @@ pub struct Material {
     pub normal_map: Option<TextureMap>,
     /// Scales the tangent-space x and y (y = -1 reads DirectX maps).
     pub normal_scale: glam::Vec2,
-    pub normal_map_type: crate::shade::normal_map::NormalMapType,
+    pub normal_map_type: NormalMapType,
     /// Where tangent-space maps get their tangent frame.
     pub tangents: crate::tangent::TangentSource,
     /// A height map (red channel, linear data).
@@ -144,6 +148,54 @@ impl Default for Material {
     }
 }
 
+/// The standard material's own parameters (three.js defaults: metalness 0,
+/// roughness 1, ao intensity 1, emissive intensity 1).
+#[derive(Clone, Debug)]
+pub struct StandardParams {
+    pub metalness: f32,
+    pub roughness: f32,
+    /// Metalness is read from the blue channel (glTF `metallicRoughnessTexture`).
+    pub metalness_map: Option<TextureMap>,
+    /// Roughness is read from the green channel.
+    pub roughness_map: Option<TextureMap>,
+    /// Ambient occlusion from the red channel; darkens indirect light only.
+    pub ao_map: Option<TextureMap>,
+    pub ao_map_intensity: f32,
+    /// The uv set the AO map reads: 0 = `Mesh::uvs`, 1 = `Mesh::uvs1` (three.js
+    /// `Texture.channel`; glTF occlusion textures often use `TEXCOORD_1`).
+    pub ao_map_channel: u32,
+    /// Multiplies `emissive` (three.js `emissiveIntensity`).
+    pub emissive_intensity: f32,
+    /// Multiplies environment light (three.js `envMapIntensity`).
+    pub env_map_intensity: f32,
+}
+
+impl Default for StandardParams {
+    fn default() -> Self {
+        StandardParams {
+            metalness: 0.0,
+            roughness: 1.0,
+            metalness_map: None,
+            roughness_map: None,
+            ao_map: None,
+            ao_map_intensity: 1.0,
+            ao_map_channel: 0,
+            emissive_intensity: 1.0,
+            env_map_intensity: 1.0,
+        }
+    }
+}
+
+/// How a normal map's colours are read (material key `normal_map_type`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum NormalMapType {
+    /// Relative to the surface's tangent frame (OpenGL convention, green = +v).
+    #[default]
+    Tangent,
+    /// Object-space normals, transformed by the object's normal matrix.
+    Object,
+}
+
 /// Position, Euler XYZ rotation (radians) and scale, composed as three.js does: T * R * S.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Transform {
@@ -176,6 +228,22 @@ pub struct Object {
     pub cast_shadow: bool,
     pub receive_shadow: bool,
     pub visible: bool,
+}
+
+impl Object {
+    /// A visible object that neither casts nor receives shadows, at the
+    /// origin (three.js `new Mesh(geometry, material)`).
+    pub fn new(name: impl Into<String>, mesh: Arc<Mesh>, material: usize) -> Object {
+        Object {
+            name: name.into(),
+            mesh,
+            material,
+            transform: Transform::default(),
+            cast_shadow: false,
+            receive_shadow: false,
+            visible: true,
+        }
+    }
 }
 
 /// Light types and their own parameters (three.js lights, physical units).
@@ -213,7 +281,7 @@ pub struct Light {
     pub position: Vec3,
     /// three.js `light.castShadow` (directional, point and spot lights only).
     pub cast_shadow: bool,
-    pub shadow: crate::shadow::LightShadow,
+    pub shadow: LightShadow,
 }
 
 impl Light {
