@@ -6,7 +6,8 @@ use chiaro::primitives::{
     BoxGeometry as BoxG, CylinderGeometry as CylinderG, PlaneGeometry as PlaneG, Primitive, SphereGeometry as SphereG,
     TorusGeometry as TorusG, TorusKnotGeometry as TorusKnotG,
 };
-use chiaro::texture::{ColorSpace, Sampler, Texture as RsTexture, TextureMap, UvTransform, Wrap};
+use chiaro::texture::{Sampler, UvTransform, Wrap};
+use chiaro::{ColorSpace, Texture as RsTexture, TextureMap};
 use chiaro::{LightKind, MaterialKind, Side};
 use glam::{Vec2, Vec3};
 use pyo3::PyClassInitializer;

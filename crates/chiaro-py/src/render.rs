@@ -299,7 +299,7 @@ impl Renderer {
         settings.height = self.height.unwrap_or(settings.height);
         settings.samples = self.samples.unwrap_or(settings.samples);
         if let Some(t) = &self.tone_mapping {
-            settings.tone_mapping = chiaro::tonemap::ToneMapping::parse(t).ok_or_else(|| {
+            settings.tone_mapping = chiaro::ToneMapping::parse(t).ok_or_else(|| {
                 PyValueError::new_err(format!("tone_mapping '{t}': use none, aces, agx, neutral or reinhard"))
             })?;
         }
