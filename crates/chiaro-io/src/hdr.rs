@@ -21,8 +21,8 @@ pub const MAX_PIXELS: usize = 1 << 26;
 
 pub fn read_hdr(path: &Path) -> Result<Equirect, HdrError> {
     let file = path.display().to_string();
-    let bytes =
-        std::fs::read(path).map_err(|e| HdrError { file: file.clone(), message: format!("cannot read: {e}") })?;
+    let bytes = crate::input_file::read_regular(path, crate::input_file::MAX_INPUT_BYTES)
+        .map_err(|e| HdrError { file: file.clone(), message: format!("cannot read: {e}") })?;
     decode_hdr(&bytes).map_err(|message| HdrError { file, message })
 }
 

@@ -4,6 +4,7 @@ pub mod asset;
 pub mod gltf;
 pub mod hdr;
 pub mod image;
+pub mod input_file;
 pub mod mtl;
 pub mod obj;
 pub mod paths;

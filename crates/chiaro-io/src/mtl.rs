@@ -27,6 +27,7 @@ use chiaro::texture::{ColorSpace, Sampler, Texture, TextureMap, UvTransform, Wra
 use glam::{Vec2, Vec3};
 
 use crate::gltf::{Asset, AssetError, LoadOptions, Part};
+use crate::paths::{OpenError, Opened};
 
 /// Largest OBJ or MTL file read (bytes).
 const MAX_TEXT_BYTES: u64 = 1 << 30;
@@ -59,15 +60,13 @@ fn line_of(text: &str, keyword: &str, value: &str) -> Option<usize> {
 }
 
 fn read_text(path: &Path, what: &str) -> Result<String, AssetError> {
-    let meta = std::fs::metadata(path).map_err(|e| AssetError::new(path, format!("cannot read {what} file: {e}")))?;
-    if meta.len() > MAX_TEXT_BYTES {
-        return Err(AssetError::new(
-            path,
-            format!("{what} file is {} bytes; the limit is {MAX_TEXT_BYTES}", meta.len()),
-        ));
-    }
-    let bytes = std::fs::read(path).map_err(|e| AssetError::new(path, format!("cannot read {what} file: {e}")))?;
-    Ok(String::from_utf8_lossy(&bytes).into_owned())
+    let bytes = crate::input_file::read_regular(path, MAX_TEXT_BYTES)
+        .map_err(|e| AssetError::new(path, format!("cannot read {what} file: {e}")))?;
+    Ok(text_of(bytes))
+}
+
+fn text_of(bytes: Vec<u8>) -> String {
+    String::from_utf8(bytes).unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned())
 }
 
 fn folder_of(path: &Path) -> PathBuf {
@@ -77,10 +76,10 @@ fn folder_of(path: &Path) -> PathBuf {
     }
 }
 
-/// Resolves `rel` (a path as written in an OBJ/MTL file, relative to the
+/// Opens `rel` (a path as written in an OBJ/MTL file, relative to the
 /// folder `from`) inside the OBJ's folder `root` (see [`crate::paths`]).
-fn resolve(root: &Path, from: &Path, rel: &str, options: &LoadOptions) -> Result<PathBuf, String> {
-    crate::paths::resolve_inside(root, from, rel, &format!("path '{rel}'"), options.allow_outside_paths)
+fn open(root: &Path, from: &Path, rel: &str, options: &LoadOptions) -> Result<Opened, OpenError> {
+    crate::paths::open_inside(root, from, rel, &format!("path '{rel}'"), options.allow_outside_paths)
 }
 
 /// Loads an OBJ file and the MTL files it names.
@@ -97,24 +96,22 @@ pub fn load_obj_asset(path: &Path, options: &LoadOptions) -> Result<Asset, Asset
         }
         let rel = mtllib.to_string_lossy().into_owned();
         let line = line_of(&text, "mtllib", &rel).map_or(String::new(), |l| format!("line {l}: "));
-        let full = match resolve(&root, &root, &rel, options) {
-            Ok(p) => p,
-            Err(e) => {
+        let opened = match open(&root, &root, &rel, options) {
+            Ok(o) => o,
+            Err(OpenError::Missing(e)) => {
+                s.warnings.push(format!("{line}material library {e}; its materials are the default"));
+                return Err(tobj::LoadError::OpenFileFailed);
+            }
+            Err(OpenError::Refused(e)) => {
                 s.error = Some(AssetError::new(path, format!("{line}mtllib: {e}")));
                 return Err(tobj::LoadError::OpenFileFailed);
             }
         };
-        if !full.is_file() {
-            s.warnings.push(format!(
-                "{line}material library '{rel}' not found ({}); its materials are the default",
-                full.display()
-            ));
-            return Err(tobj::LoadError::OpenFileFailed);
-        }
-        let mtl_text = match read_text(&full, "MTL") {
-            Ok(t) => t,
+        let full = opened.path.clone();
+        let mtl_text = match opened.read(MAX_TEXT_BYTES) {
+            Ok(t) => text_of(t),
             Err(e) => {
-                s.error = Some(e);
+                s.error = Some(AssetError::new(path, format!("{line}mtllib: {e}")));
                 return Err(tobj::LoadError::OpenFileFailed);
             }
         };
@@ -323,15 +320,19 @@ fn mtl_material(
         let where_ = at(keyword, value);
         let err = |msg: String| AssetError::new(&file.path, format!("{where_}: {msg}"));
         let st = parse_tex_statement(value).map_err(err)?;
-        let full = resolve(root, &mtl_dir, &st.file, options).map_err(err)?;
-        if !full.is_file() {
-            return Err(err(format!("texture '{}' not found ({})", st.file, full.display())));
-        }
-        let key = (full.clone(), space == ColorSpace::Srgb);
+        let opened = match open(root, &mtl_dir, &st.file, options) {
+            Ok(o) => o,
+            Err(OpenError::Missing(e)) => return Err(err(format!("texture {e}"))),
+            Err(OpenError::Refused(e)) => return Err(err(e)),
+        };
+        let key = (opened.path.clone(), space == ColorSpace::Srgb);
         let texture = match textures.get(&key) {
             Some(t) => t.clone(),
             None => {
-                let image = crate::image::read_image(&full).map_err(|e| err(format!("cannot use texture: {e}")))?;
+                let name = opened.path.display().to_string();
+                let bytes = opened.read(crate::input_file::MAX_INPUT_BYTES).map_err(err)?;
+                let image =
+                    crate::image::decode_image(&bytes, &name).map_err(|e| err(format!("cannot use texture: {e}")))?;
                 let t = Texture::from_rgba8(image.width, image.height, &image.pixels, space)
                     .map_err(|e| err(format!("texture '{}': {e}", st.file)))?;
                 let t = Arc::new(t);

@@ -21,11 +21,9 @@ pub struct ObjError {
 pub fn load_obj(path: &Path) -> Result<Mesh, ObjError> {
     let file = path.display().to_string();
     let error = |message: String| ObjError { file: file.clone(), message };
-    if let Err(e) = std::fs::metadata(path) {
-        return Err(error(format!("cannot read OBJ file: {e}")));
-    }
     let options = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
-    let bytes = std::fs::read(path).map_err(|e| error(format!("cannot read OBJ file: {e}")))?;
+    let bytes = crate::input_file::read_regular(path, crate::input_file::MAX_INPUT_BYTES)
+        .map_err(|e| error(format!("cannot read OBJ file: {e}")))?;
     // Material libraries are not read here (nor their paths followed).
     let (models, _materials) =
         tobj::load_obj_buf(&mut bytes.as_slice(), &options, |_| Err(tobj::LoadError::OpenFileFailed))

@@ -9,7 +9,7 @@ use base64::Engine;
 use super::{AssetError, LoadOptions};
 
 /// Largest single buffer, image or asset file read (1 GiB).
-pub const MAX_BYTES: u64 = 1 << 30;
+pub const MAX_BYTES: u64 = crate::input_file::MAX_INPUT_BYTES;
 
 /// Decodes `%XX` escapes of a URI (glTF URIs are RFC 3986 references).
 fn percent_decode(uri: &str) -> Result<String, String> {
@@ -31,10 +31,9 @@ fn percent_decode(uri: &str) -> Result<String, String> {
     String::from_utf8(out).map_err(|_| format!("URI '{uri}' is not UTF-8 after decoding"))
 }
 
-/// Resolves a relative URI against the asset's folder. Without
-/// `allow_outside_paths`, absolute paths, other schemes and `..` that leave
-/// the folder are refused (also through symbolic links).
-pub fn resolve_uri(base: &Path, uri: &str, options: &LoadOptions) -> Result<PathBuf, String> {
+/// The URI as a file path, with absolute paths (`C:`) and schemes other
+/// than files refused unless allowed.
+fn uri_path(uri: &str, options: &LoadOptions) -> Result<String, String> {
     let decoded = percent_decode(uri)?;
     if let Some(colon) = decoded.find(':') {
         let scheme = &decoded[..colon];
@@ -47,16 +46,23 @@ pub fn resolve_uri(base: &Path, uri: &str, options: &LoadOptions) -> Result<Path
             }
         }
     }
+    Ok(decoded)
+}
+
+/// Resolves a relative URI against the asset's folder without opening it.
+/// Without `allow_outside_paths`, absolute paths, other schemes and `..` that
+/// leave the folder are refused; links are checked by [`read_uri`].
+pub fn resolve_uri(base: &Path, uri: &str, options: &LoadOptions) -> Result<PathBuf, String> {
+    let decoded = uri_path(uri, options)?;
     crate::paths::resolve_inside(base, base, &decoded, &format!("URI '{uri}'"), options.allow_outside_paths)
 }
 
-/// Reads a file with a size limit checked from its metadata first.
-pub fn read_limited(path: &Path, limit: u64) -> Result<Vec<u8>, String> {
-    let meta = std::fs::metadata(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    if meta.len() > limit {
-        return Err(format!("{} is {} bytes; the limit is {limit}", path.display(), meta.len()));
-    }
-    std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))
+/// Reads the file a relative URI names, kept inside the asset's folder
+/// (symbolic links included) unless allowed; a regular file only.
+pub fn read_uri(base: &Path, uri: &str, options: &LoadOptions) -> Result<Vec<u8>, String> {
+    let decoded = uri_path(uri, options)?;
+    crate::paths::open_inside(base, base, &decoded, &format!("URI '{uri}'"), options.allow_outside_paths)?
+        .read(MAX_BYTES)
 }
 
 /// Decodes a `data:` URI's payload (base64 or percent-encoded).
@@ -100,10 +106,7 @@ pub fn load_buffers(
             },
             gltf::buffer::Source::Uri(uri) => match data_uri(uri) {
                 Some(r) => r.map_err(err)?,
-                None => {
-                    let path = resolve_uri(base, uri, options).map_err(err)?;
-                    read_limited(&path, MAX_BYTES).map_err(err)?
-                }
+                None => read_uri(base, uri, options).map_err(err)?,
             },
         };
         if (bytes.len() as u64) < declared {

@@ -8,7 +8,7 @@ use chiaro::shade::standard::StandardParams;
 use chiaro::texture::{ColorSpace, MagFilter, MinFilter, Sampler, Texture, TextureMap, UvTransform, Wrap};
 use glam::{Affine2, Mat2, Vec2, Vec3};
 
-use super::buffers::{MAX_BYTES, data_uri, read_limited, resolve_uri, view_bytes};
+use super::buffers::{data_uri, read_uri, view_bytes};
 use super::{AssetError, Loader};
 
 /// Decoded images, one per (image, colour space).
@@ -20,10 +20,7 @@ impl Loader<'_> {
             gltf::image::Source::View { view, .. } => view_bytes(&view, self.buffers).map(<[u8]>::to_vec),
             gltf::image::Source::Uri { uri, .. } => match data_uri(uri) {
                 Some(r) => r,
-                None => {
-                    let path = resolve_uri(self.base, uri, self.options)?;
-                    read_limited(&path, MAX_BYTES)
-                }
+                None => read_uri(self.base, uri, self.options),
             },
         }
     }

@@ -27,7 +27,7 @@ use chiaro::camera::{Camera, Projection};
 use chiaro::scene::{Light, LightKind, Material, Object, Scene, Transform};
 use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
 
-pub use buffers::resolve_uri;
+pub use buffers::{read_uri, resolve_uri};
 pub use material::gltf_uv_transform;
 
 /// Why an asset could not be loaded: the file and what is wrong.
@@ -102,7 +102,7 @@ impl Asset {
 
 /// Loads a .gltf or .glb file.
 pub fn load_gltf(path: &Path, options: &LoadOptions) -> Result<Asset, AssetError> {
-    let bytes = buffers::read_limited(path, buffers::MAX_BYTES).map_err(|e| AssetError::new(path, e))?;
+    let bytes = crate::input_file::read_file(path, buffers::MAX_BYTES).map_err(|e| AssetError::new(path, e))?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let base = if base.as_os_str().is_empty() { PathBuf::from(".") } else { base };
     load_gltf_slice(&bytes, &base, path, options)

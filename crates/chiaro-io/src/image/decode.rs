@@ -21,8 +21,8 @@ const JPEG_MAGIC: &[u8] = &[0xFF, 0xD8, 0xFF];
 /// [`super::MAX_PIXELS`] pixels, is refused. PNG gamma and colour-profile
 /// chunks are ignored: the stored values are returned as they are.
 pub fn read_image(path: &Path) -> Result<Rgba8Image, ImageError> {
-    let bytes =
-        std::fs::read(path).map_err(|cause| ImageError::Io { path: path.to_path_buf(), action: "read", cause })?;
+    let bytes = crate::input_file::read_regular(path, crate::input_file::MAX_INPUT_BYTES)
+        .map_err(|cause| ImageError::Io { path: path.to_path_buf(), action: "read", cause })?;
     decode(&bytes, path)
 }
 
@@ -38,13 +38,8 @@ fn decode(bytes: &[u8], path: &Path) -> Result<Rgba8Image, ImageError> {
     } else if bytes.starts_with(JPEG_MAGIC) {
         ("JPEG", catch_unwind(AssertUnwindSafe(|| decode_jpeg(bytes, path))))
     } else {
-        let start = if bytes.is_empty() {
-            "nothing: the file is empty".to_string()
-        } else {
-            let hex: Vec<String> = bytes.iter().take(8).map(|b| format!("{b:02x}")).collect();
-            format!("bytes {}", hex.join(" "))
-        };
-        return Err(ImageError::UnknownFormat { path: path.to_path_buf(), start });
+        let why = if bytes.is_empty() { "the file is empty" } else { "it starts with neither signature" };
+        return Err(ImageError::UnknownFormat { path: path.to_path_buf(), why: why.into() });
     };
     // The decoders are not expected to panic; should one do so on a strange
     // file, that is still an error about the file, not a crash.
@@ -240,11 +235,11 @@ mod tests {
     }
 
     #[test]
-    fn unknown_format_names_the_bytes() {
+    fn unknown_format_never_quotes_the_bytes() {
         let e = decode_image(b"GIF89a....", "x.gif").unwrap_err();
         let m = e.to_string();
         assert!(m.starts_with("x.gif: not a PNG or JPEG"), "{m}");
-        assert!(m.contains("47 49 46 38"), "{m}");
+        assert!(!m.contains("47 49") && !m.contains("GIF"), "{m}");
         let e = decode_image(b"", "empty.png").unwrap_err();
         assert!(e.to_string().contains("empty"), "{e}");
     }

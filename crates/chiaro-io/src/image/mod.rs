@@ -68,9 +68,10 @@ pub enum ImageError {
         /// with `{:#}` names it once.
         cause: io::Error,
     },
-    /// Neither PNG nor JPEG.
-    #[error("{}: not a PNG or JPEG file (it starts with {start})", path.display())]
-    UnknownFormat { path: PathBuf, start: String },
+    /// Neither PNG nor JPEG. `why` never quotes the file's bytes: the file
+    /// may be one that an asset was refused (or not meant) to read.
+    #[error("{}: not a PNG or JPEG file ({why})", path.display())]
+    UnknownFormat { path: PathBuf, why: String },
     /// The header says the image has no pixels.
     #[error("{}: image is {width}x{height}; an image needs at least one pixel", path.display())]
     Empty { path: PathBuf, width: u32, height: u32 },

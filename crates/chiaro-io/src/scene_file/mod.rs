@@ -88,11 +88,9 @@ pub struct LoadedScene {
 pub fn load_scene_reporting(path: &Path, options: &crate::gltf::LoadOptions) -> Result<LoadedScene, SceneError> {
     let file = path.display().to_string();
     let error = |message: String| SceneError { file: file.clone(), line: None, message };
-    let meta = std::fs::metadata(path).map_err(|e| error(format!("cannot read scene file: {e}")))?;
-    if meta.len() > MAX_SCENE_BYTES {
-        return Err(error(format!("scene file is {} bytes; the limit is {MAX_SCENE_BYTES}", meta.len())));
-    }
-    let text = std::fs::read_to_string(path).map_err(|e| error(format!("cannot read scene file: {e}")))?;
+    let bytes = crate::input_file::read_regular(path, MAX_SCENE_BYTES)
+        .map_err(|e| error(format!("cannot read scene file: {e}")))?;
+    let text = String::from_utf8(bytes).map_err(|e| error(format!("scene file is not UTF-8 text: {e}")))?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     parse_scene_reporting(&text, SceneFormat::from_path(path), &base, &file, options)
 }
