@@ -84,6 +84,10 @@ fn open(root: &Path, from: &Path, rel: &str, options: &LoadOptions) -> Result<Op
 
 /// Loads an OBJ file and the MTL files it names.
 pub fn load_obj_asset(path: &Path, options: &LoadOptions) -> Result<Asset, AssetError> {
+    crate::panic_guard::guard(|| load_obj_and_mtl(path, options), |m| AssetError::new(path, m))
+}
+
+fn load_obj_and_mtl(path: &Path, options: &LoadOptions) -> Result<Asset, AssetError> {
     let text = read_text(path, "OBJ")?;
     let root = folder_of(path);
     let state = RefCell::new(MtlState::default());

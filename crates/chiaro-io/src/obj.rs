@@ -20,6 +20,11 @@ pub struct ObjError {
 /// any part of the file lacks texture coordinates (and then so are tangents).
 pub fn load_obj(path: &Path) -> Result<Mesh, ObjError> {
     let file = path.display().to_string();
+    crate::panic_guard::guard(|| load_obj_mesh(path), |message| ObjError { file, message })
+}
+
+fn load_obj_mesh(path: &Path) -> Result<Mesh, ObjError> {
+    let file = path.display().to_string();
     let error = |message: String| ObjError { file: file.clone(), message };
     let options = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
     let bytes = crate::input_file::read_regular(path, crate::input_file::MAX_INPUT_BYTES)

@@ -18,6 +18,7 @@
 mod accessor;
 mod buffers;
 mod material;
+mod precheck;
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -110,18 +111,14 @@ pub fn load_gltf(path: &Path, options: &LoadOptions) -> Result<Asset, AssetError
 
 /// Loads glTF from memory; `base` resolves relative URIs, `file` names it in errors.
 pub fn load_gltf_slice(bytes: &[u8], base: &Path, file: &Path, options: &LoadOptions) -> Result<Asset, AssetError> {
+    crate::panic_guard::guard(|| load_document(bytes, base, file, options), |m| AssetError::new(file, m))
+}
+
+fn load_document(bytes: &[u8], base: &Path, file: &Path, options: &LoadOptions) -> Result<Asset, AssetError> {
     if bytes.is_empty() {
         return Err(AssetError::new(file, "the file is empty"));
     }
-    if bytes.starts_with(b"glTF") && bytes.len() < 12 {
-        return Err(AssetError::new(file, "truncated GLB: shorter than its 12-byte header"));
-    }
-    let parsed = std::panic::catch_unwind(|| gltf::Gltf::from_slice(bytes));
-    let gltf = match parsed {
-        Ok(Ok(g)) => g,
-        Ok(Err(e)) => return Err(AssetError::new(file, format!("not a valid glTF file: {e}"))),
-        Err(_) => return Err(AssetError::new(file, "not a valid glTF file (the parser failed)")),
-    };
+    let gltf = precheck::parse(bytes).map_err(|e| AssetError::new(file, e))?;
     for ext in gltf.document.extensions_required() {
         if !["KHR_texture_transform", "KHR_materials_emissive_strength", "KHR_lights_punctual"].contains(&ext) {
             return Err(AssetError::new(file, format!("requires extension {ext}, which is not supported")));

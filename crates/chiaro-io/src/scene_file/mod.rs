@@ -118,6 +118,19 @@ fn parse_scene_reporting(
     file: &str,
     options: &crate::gltf::LoadOptions,
 ) -> Result<LoadedScene, SceneError> {
+    crate::panic_guard::guard(
+        || parse_and_resolve(text, format, base_dir, file, options),
+        |message| SceneError { file: file.to_string(), line: None, message },
+    )
+}
+
+fn parse_and_resolve(
+    text: &str,
+    format: SceneFormat,
+    base_dir: &Path,
+    file: &str,
+    options: &crate::gltf::LoadOptions,
+) -> Result<LoadedScene, SceneError> {
     let desc: SceneFile = match format {
         SceneFormat::Toml => toml::from_str(text).map_err(|e| {
             let message = e.message().trim().to_string();

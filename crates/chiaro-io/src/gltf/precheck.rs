@@ -1,0 +1,107 @@
+//! Checks the parsed glTF JSON for what the `gltf` crate would otherwise
+//! unwrap (its accessors assume a valid document, and one of its own
+//! validation hooks indexes before checking), so hostile files are errors,
+//! never panics. Runs between parsing and the crate's validation.
+
+use gltf::json::Root;
+use gltf::json::validation::Checked;
+
+/// Parses `.gltf` or `.glb` bytes into a validated document: the GLB header,
+/// then [`check_root`], then the crate's own validation.
+pub fn parse(bytes: &[u8]) -> Result<gltf::Gltf, String> {
+    if bytes.starts_with(b"glTF") {
+        let header = bytes.get(..12).ok_or("truncated GLB: shorter than its 12-byte header")?;
+        let length = u32::from_le_bytes([header[8], header[9], header[10], header[11]]);
+        if length < 12 {
+            return Err(format!("GLB header length {length} is shorter than the header itself"));
+        }
+    }
+    let parsed = gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| format!("not a valid glTF file: {e}"))?;
+    let blob = parsed.blob;
+    let root = parsed.document.into_json();
+    check_root(&root)?;
+    let document = gltf::Document::from_json(root).map_err(|e| format!("not a valid glTF file: {e}"))?;
+    Ok(gltf::Gltf { document, blob })
+}
+
+/// `index` must name one of `len` `kind`s.
+fn in_range(path: &str, kind: &str, index: usize, len: usize) -> Result<(), String> {
+    if index < len { Ok(()) } else { Err(format!("{path}: {kind} {index} does not exist (the file has {len})")) }
+}
+
+/// The checks the `gltf` crate's accessors rely on and its validation misses.
+pub fn check_root(root: &Root) -> Result<(), String> {
+    let version = root.asset.version.as_str();
+    if version.split('.').next() != Some("2") {
+        return Err(format!("asset.version is \"{version}\"; only glTF 2.x is supported"));
+    }
+    if let Some(min) = &root.asset.min_version
+        && min != "2.0"
+    {
+        return Err(format!("asset.minVersion is \"{min}\"; only glTF 2.0 is supported"));
+    }
+    let accessors = root.accessors.len();
+    for (mi, mesh) in root.meshes.iter().enumerate() {
+        for (pi, prim) in mesh.primitives.iter().enumerate() {
+            let at = format!("meshes[{mi}].primitives[{pi}]");
+            for (semantic, index) in &prim.attributes {
+                let name = match semantic {
+                    Checked::Valid(s) => s.to_string(),
+                    Checked::Invalid => "(unknown)".into(),
+                };
+                in_range(&format!("{at}.attributes.{name}"), "accessor", index.value(), accessors)?;
+            }
+            if let Some(index) = &prim.indices {
+                in_range(&format!("{at}.indices"), "accessor", index.value(), accessors)?;
+            }
+            for (ti, target) in prim.targets.iter().flatten().enumerate() {
+                for (name, index) in
+                    [("POSITION", &target.positions), ("NORMAL", &target.normals), ("TANGENT", &target.tangents)]
+                {
+                    if let Some(index) = index {
+                        in_range(&format!("{at}.targets[{ti}].{name}"), "accessor", index.value(), accessors)?;
+                    }
+                }
+            }
+        }
+    }
+    for (i, image) in root.images.iter().enumerate() {
+        match (&image.uri, &image.buffer_view, &image.mime_type) {
+            (Some(_), None, _) => {}
+            (None, Some(_), Some(_)) => {}
+            (None, Some(_), None) => return Err(format!("images[{i}]: has a bufferView but no mimeType")),
+            (None, None, _) => return Err(format!("images[{i}]: has neither a uri nor a bufferView")),
+            (Some(_), Some(_), _) => return Err(format!("images[{i}]: has both a uri and a bufferView")),
+        }
+    }
+    for (i, camera) in root.cameras.iter().enumerate() {
+        use gltf::json::camera::Type;
+        match camera.type_ {
+            Checked::Valid(Type::Perspective) if camera.perspective.is_none() => {
+                return Err(format!("cameras[{i}]: type is \"perspective\" but it has no perspective object"));
+            }
+            Checked::Valid(Type::Orthographic) if camera.orthographic.is_none() => {
+                return Err(format!("cameras[{i}]: type is \"orthographic\" but it has no orthographic object"));
+            }
+            _ => {}
+        }
+    }
+    let lights = root.extensions.as_ref().and_then(|e| e.khr_lights_punctual.as_ref()).map_or(&[][..], |l| &l.lights);
+    for (i, light) in lights.iter().enumerate() {
+        use gltf::json::extensions::scene::khr_lights_punctual::Type;
+        if light.type_ == Checked::Valid(Type::Spot) && light.spot.is_none() {
+            return Err(format!("KHR_lights_punctual.lights[{i}]: type is \"spot\" but it has no spot object"));
+        }
+    }
+    for (i, node) in root.nodes.iter().enumerate() {
+        if let Some(l) = node.extensions.as_ref().and_then(|e| e.khr_lights_punctual.as_ref()) {
+            in_range(
+                &format!("nodes[{i}].extensions.KHR_lights_punctual.light"),
+                "light",
+                l.light.value(),
+                lights.len(),
+            )?;
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,23 @@
+//! The last line against a panic inside a loader (ours or a dependency's):
+//! it becomes an error about the file instead of exit 101 mid-batch. Every
+//! known cause is checked before the code that would panic; this is not the
+//! plan, only the net under it.
+
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+/// Runs `load`; a panic becomes `error(message)`.
+pub(crate) fn guard<T, E>(load: impl FnOnce() -> Result<T, E>, error: impl FnOnce(String) -> E) -> Result<T, E> {
+    // The loaders build fresh values and share nothing mutable, so nothing
+    // half-updated outlives the unwind.
+    match catch_unwind(AssertUnwindSafe(load)) {
+        Ok(result) => result,
+        Err(payload) => {
+            let what = payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
+            Err(error(format!("the loader failed on this file (an internal error, please report it): {what}")))
+        }
+    }
+}
