@@ -7,6 +7,7 @@ pub mod image;
 pub mod input_file;
 pub mod mtl;
 pub mod obj;
+pub mod obj_check;
 mod panic_guard;
 pub mod paths;
 pub mod scene_file;

@@ -89,6 +89,7 @@ pub fn load_obj_asset(path: &Path, options: &LoadOptions) -> Result<Asset, Asset
 
 fn load_obj_and_mtl(path: &Path, options: &LoadOptions) -> Result<Asset, AssetError> {
     let text = read_text(path, "OBJ")?;
+    crate::obj_check::check_obj_text(&text).map_err(|e| AssetError::new(path, e))?;
     let root = folder_of(path);
     let state = RefCell::new(MtlState::default());
     let load_options =

@@ -29,6 +29,7 @@ fn load_obj_mesh(path: &Path) -> Result<Mesh, ObjError> {
     let options = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
     let bytes = crate::input_file::read_regular(path, crate::input_file::MAX_INPUT_BYTES)
         .map_err(|e| error(format!("cannot read OBJ file: {e}")))?;
+    crate::obj_check::check_obj_text(&String::from_utf8_lossy(&bytes)).map_err(error)?;
     // Material libraries are not read here (nor their paths followed).
     let (models, _materials) =
         tobj::load_obj_buf(&mut bytes.as_slice(), &options, |_| Err(tobj::LoadError::OpenFileFailed))

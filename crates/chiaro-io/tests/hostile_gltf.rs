@@ -129,3 +129,70 @@ fn other_versions_are_refused() {
     assert!(e.contains("asset.minVersion is \"2.1\""), "{e}");
     assert!(load(&doc(|v| v["asset"]["version"] = json!("2.1"))).is_ok());
 }
+
+/// Adds a TEXCOORD_0 accessor (accessor 1, from a second data: buffer) and a
+/// normal-mapped material, so MikkTSpace would run at load.
+fn with_uvs(uvs: [f32; 6]) -> impl FnOnce(&mut Value) {
+    move |v| {
+        let bytes: Vec<u8> = uvs.iter().flat_map(|x| x.to_le_bytes()).collect();
+        let uri = format!(
+            "data:application/octet-stream;base64,{}",
+            base64::engine::general_purpose::STANDARD.encode(&bytes)
+        );
+        v["buffers"].as_array_mut().unwrap().push(json!({"uri": uri, "byteLength": 24}));
+        v["bufferViews"].as_array_mut().unwrap().push(json!({"buffer": 1, "byteLength": 24}));
+        v["accessors"]
+            .as_array_mut()
+            .unwrap()
+            .push(json!({"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC2"}));
+        v["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = json!(1);
+    }
+}
+
+#[test]
+fn non_finite_vertex_attributes_are_refused_naming_the_accessor() {
+    let nan = f32::NAN;
+    let e = refused(&doc_with_positions(&[0., 0., 0., nan, 0., 0., 0., 1., 0.], with_uvs([0., 0., 1., 0., 0., 1.])));
+    assert!(e.contains("meshes[0].primitives[0]: POSITION (accessors[0]) element 1 is [NaN, 0.0, 0.0]"), "{e}");
+    let e = refused(&doc(with_uvs([0., 0., f32::INFINITY, 0., 0., 1.])));
+    assert!(e.contains("TEXCOORD_0 (accessors[1]) element 1 is [inf, 0.0]; vertex attributes must be finite"), "{e}");
+}
+
+#[test]
+fn a_transform_that_overflows_the_positions_is_refused() {
+    let e = refused(&doc(|v| {
+        v["nodes"][0]["scale"] = json!([3e38, 3e38, 3e38]);
+        v["nodes"][0]["translation"] = json!([3e38, 0, 0]);
+    }));
+    assert!(e.contains("POSITION (accessors[0]) element 1 is not finite once placed by its node's transform"), "{e}");
+}
+
+fn with_camera(camera: Value) -> impl FnOnce(&mut Value) {
+    move |v| {
+        v["cameras"] = json!([camera]);
+        v["nodes"].as_array_mut().unwrap().push(json!({"camera": 0, "translation": [0, 0, 3]}));
+        v["scenes"][0]["nodes"] = json!([0, 1]);
+    }
+}
+
+#[test]
+fn cameras_that_would_render_nothing_are_refused() {
+    let persp = |yfov: f64| json!({"type": "perspective", "perspective": {"yfov": yfov, "znear": 0.1}});
+    assert_eq!(load(&doc(with_camera(persp(0.8)))).unwrap().cameras.len(), 1);
+    let e = refused(&doc(with_camera(persp(0.0))));
+    assert!(e.contains("cameras[0]: perspective.yfov is 0; it must be in (0, pi) radians"), "{e}");
+    let e = refused(&doc(with_camera(persp(std::f64::consts::PI))));
+    assert!(e.contains("cameras[0]: perspective.yfov is 3.14"), "{e}");
+    let ortho = json!({"type": "orthographic", "orthographic": {"xmag": 0, "ymag": 1, "znear": 0.1, "zfar": 10}});
+    let e = refused(&doc(with_camera(ortho)));
+    assert!(e.contains("cameras[0]: orthographic.xmag is 0; it must be finite and not zero"), "{e}");
+    let e = refused(&doc(|v| {
+        with_camera(persp(0.8))(v);
+        v["nodes"][1]["translation"] = json!([1e39, 0, 0]);
+    }));
+    assert!(e.contains("cameras[0]") || e.contains("nodes[1]: transform is not finite"), "{e}");
+    let e = refused(&doc(with_camera(
+        json!({"type": "perspective", "perspective": {"yfov": 0.8, "znear": 1, "zfar": 0.5}}),
+    )));
+    assert!(e.contains("cameras[0]: perspective.zfar is 0.5; it must be finite and beyond znear 1"), "{e}");
+}

@@ -179,3 +179,27 @@ fn mtllib_naming_a_device_is_refused_not_missing() {
     let a = load_obj_asset(&asset.join("m.obj"), &LoadOptions::default()).unwrap();
     assert!(a.warnings.iter().any(|w| w.contains("none.mtl") && w.contains("not found")), "{:?}", a.warnings);
 }
+
+#[test]
+fn obj_lines_with_non_finite_numbers_or_bad_indices_are_named() {
+    let dir = tmp_dir("objlines");
+    let cases = [
+        ("v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n", "line 2: v has the non-finite value nan"),
+        (
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt inf 0\nvt 0 1\nf 1/1 2/2 3/3\n",
+            "line 5: vt has the non-finite value inf",
+        ),
+        (
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//2\n",
+            "line 5: face refers to normal 2, but the file has 1 normals",
+        ),
+    ];
+    for (i, (text, want)) in cases.iter().enumerate() {
+        let path = dir.join(format!("{i}.obj"));
+        std::fs::write(&path, text).unwrap();
+        let e = load_obj_asset(&path, &LoadOptions::default()).unwrap_err().to_string();
+        assert!(e.contains(want), "{e}");
+        let e = chiaro_io::obj::load_obj(&path).unwrap_err().to_string();
+        assert!(e.contains(want), "{e}");
+    }
+}

@@ -151,6 +151,7 @@ pub fn validate(scene: &Scene) -> Result<(), RenderError> {
         return Err(RenderError::InvalidSettings(format!("samples = {}: must be 1, 4, 8 or 16", r.samples)));
     }
     let c = &scene.camera;
+    camera_problem(c).map_or(Ok(()), |p| Err(RenderError::InvalidSettings(format!("camera: {p}"))))?;
     if !(c.near > 0.0 || c.is_orthographic()) || c.near >= c.far || !c.far.is_finite() {
         return Err(RenderError::InvalidSettings(format!(
             "camera near {} / far {}: need 0 < near < far (orthographic: near < far)",
@@ -188,6 +189,14 @@ pub fn validate(scene: &Scene) -> Result<(), RenderError> {
         }
         if let Some(&bad) = m.indices.iter().find(|&&k| k as usize >= m.positions.len()) {
             return Err(invalid(format!("index {bad} is past the mesh's {} vertices", m.positions.len())));
+        }
+        // Non-finite vertices hang MikkTSpace and poison bounds and binning.
+        if let Some((attribute, vertex)) = crate::tangent::first_non_finite(m) {
+            return Err(invalid(format!("vertex {vertex} has a non-finite {attribute}")));
+        }
+        let t = &o.transform;
+        if !(t.position.is_finite() && t.rotation.is_finite() && t.scale.is_finite()) {
+            return Err(invalid("its transform is not finite".into()));
         }
         vertices += m.positions.len() as u64;
         if o.material >= scene.materials.len() {
@@ -227,6 +236,32 @@ pub fn validate(scene: &Scene) -> Result<(), RenderError> {
         return Err(RenderError::InvalidSettings(format!("the scene has {vertices} vertices; the limit is 2^32")));
     }
     Ok(())
+}
+
+/// What makes a camera unusable (a blank image, or inf/NaN everywhere), if anything.
+pub fn camera_problem(c: &crate::Camera) -> Option<String> {
+    use crate::Projection;
+    if !(c.position.is_finite() && c.look_at.is_finite() && c.up.is_finite()) {
+        return Some(format!("position {}, look_at {} and up {} must be finite", c.position, c.look_at, c.up));
+    }
+    if !c.near.is_finite() {
+        return Some(format!("near {} must be finite", c.near));
+    }
+    if (c.look_at - c.position).length_squared() == 0.0 {
+        return Some("look_at is the camera's position: no view direction".into());
+    }
+    match c.projection {
+        Projection::Perspective { fov_y } if !(fov_y > 0.0 && fov_y < std::f32::consts::PI) => {
+            Some(format!("vertical field of view {} degrees: must be in (0, 180)", fov_y.to_degrees()))
+        }
+        Projection::Orthographic { left, right, top, bottom } => {
+            let finite = [left, right, top, bottom].iter().all(|v| v.is_finite());
+            (!finite || left == right || top == bottom).then(|| {
+                format!("orthographic extents left {left} right {right} top {top} bottom {bottom}: need finite, left != right, top != bottom")
+            })
+        }
+        _ => None,
+    }
 }
 
 /// Renders one frame of `scene`.

@@ -40,6 +40,23 @@ pub enum TangentError {
     NoNormals,
     #[error("MikkTSpace could not build tangents (degenerate mesh)")]
     Failed,
+    /// MikkTSpace panics on infinite uvs and loops forever on NaN positions.
+    #[error("vertex {vertex} has a non-finite {attribute}; tangents need finite positions, normals and uvs")]
+    NotFinite { attribute: &'static str, vertex: usize },
+}
+
+/// The first vertex whose position, normal, uv, tangent or colour is not
+/// finite: (which attribute, vertex index).
+pub fn first_non_finite(mesh: &Mesh) -> Option<(&'static str, usize)> {
+    fn find<T>(name: &'static str, values: &[T], finite: impl Fn(&T) -> bool) -> Option<(&'static str, usize)> {
+        values.iter().position(|v| !finite(v)).map(|i| (name, i))
+    }
+    find("position", &mesh.positions, |p| p.is_finite())
+        .or_else(|| find("normal", &mesh.normals, |n| n.is_finite()))
+        .or_else(|| find("uv", &mesh.uvs, |t| t.is_finite()))
+        .or_else(|| find("second-set uv", &mesh.uvs1, |t| t.is_finite()))
+        .or_else(|| find("tangent", &mesh.tangents, |t| t.is_finite()))
+        .or_else(|| find("colour", &mesh.colors, |c| c.is_finite()))
 }
 
 /// The mesh seen as MikkTSpace's face/corner callbacks; tangents land per corner.
@@ -87,6 +104,9 @@ pub fn with_mikktspace(mesh: &Mesh) -> Result<Mesh, TangentError> {
     }
     if mesh.normals.len() != mesh.positions.len() {
         return Err(TangentError::NoNormals);
+    }
+    if let Some((attribute, vertex)) = first_non_finite(mesh) {
+        return Err(TangentError::NotFinite { attribute, vertex });
     }
     let mut corners = Corners { mesh, tangents: vec![[0.0; 4]; mesh.indices.len()] };
     if !mikktspace::generate_tangents(&mut corners) {

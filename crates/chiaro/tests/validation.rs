@@ -56,3 +56,53 @@ fn shadow_maps_have_a_frame_budget() {
     scene.lights[0].shadow.map_size = 1024;
     assert!(render(&scene, &RenderOptions::default()).is_ok());
 }
+
+#[test]
+fn non_finite_meshes_and_transforms_are_errors() {
+    let good = plane_mesh(1.0, 1.0);
+    let mut m = good.clone();
+    m.positions[2].x = f32::NAN;
+    refused(m, "vertex 2 has a non-finite position");
+    let mut m = good.clone();
+    m.uvs[1].y = f32::INFINITY;
+    refused(m, "vertex 1 has a non-finite uv");
+    let mut m = good.clone();
+    m.normals[0] = Vec3::splat(f32::NAN);
+    refused(m, "vertex 0 has a non-finite normal");
+    let mut scene = scene_with(good);
+    scene.objects[1].transform.scale.x = f32::INFINITY;
+    let e = render(&scene, &RenderOptions::default()).err().expect("refused").to_string();
+    assert!(e.contains("its transform is not finite"), "{e}");
+}
+
+#[test]
+fn mikktspace_is_not_run_on_non_finite_vertices() {
+    // MikkTSpace loops forever on NaN positions and panics on infinite uvs:
+    // both are refused before it runs.
+    let mut m = plane_mesh(1.0, 1.0);
+    m.positions[0] = Vec3::splat(f32::NAN);
+    let e = chiaro::tangent::with_mikktspace(&m).unwrap_err();
+    assert!(e.to_string().contains("vertex 0 has a non-finite position"), "{e}");
+    let mut m = plane_mesh(1.0, 1.0);
+    m.uvs[3] = Vec2::new(f32::INFINITY, 0.0);
+    let e = chiaro::tangent::with_mikktspace(&m).unwrap_err();
+    assert!(e.to_string().contains("vertex 3 has a non-finite uv"), "{e}");
+}
+
+#[test]
+fn cameras_that_render_nothing_are_errors() {
+    let check = |edit: &dyn Fn(&mut chiaro::Camera), words: &str| {
+        let mut scene = scene_with(plane_mesh(1.0, 1.0));
+        edit(&mut scene.camera);
+        let e = render(&scene, &RenderOptions::default()).err().expect("refused").to_string();
+        assert!(e.contains(words), "{e}");
+    };
+    check(&|c| c.projection = chiaro::Projection::Perspective { fov_y: 0.0 }, "field of view 0 degrees");
+    check(&|c| c.projection = chiaro::Projection::Perspective { fov_y: std::f32::consts::PI }, "must be in (0, 180)");
+    check(&|c| c.position.x = f32::INFINITY, "must be finite");
+    check(&|c| c.look_at = c.position, "no view direction");
+    check(
+        &|c| c.projection = chiaro::Projection::Orthographic { left: 1.0, right: 1.0, top: 1.0, bottom: -1.0 },
+        "left != right",
+    );
+}

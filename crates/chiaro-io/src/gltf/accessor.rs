@@ -147,6 +147,25 @@ pub fn read_f32<const N: usize>(accessor: &gltf::Accessor, buffers: &[Vec<u8>]) 
     Ok(out)
 }
 
+/// [`read_f32`] for a vertex attribute: every value must be finite (NaN or
+/// infinite positions hang MikkTSpace, infinite uvs panic it). `semantic`
+/// (e.g. "POSITION") names the attribute in the message.
+pub fn read_finite<const N: usize>(
+    accessor: &gltf::Accessor,
+    buffers: &[Vec<u8>],
+    semantic: &str,
+) -> Result<Vec<[f32; N]>, String> {
+    let values = read_f32::<N>(accessor, buffers)?;
+    if let Some(k) = values.iter().position(|v| v.iter().any(|c| !c.is_finite())) {
+        return Err(format!(
+            "{semantic} (accessors[{}]) element {k} is {:?}; vertex attributes must be finite",
+            accessor.index(),
+            values[k]
+        ));
+    }
+    Ok(values)
+}
+
 /// Reads an index accessor (unsigned scalar) as u32.
 pub fn read_indices(accessor: &gltf::Accessor, buffers: &[Vec<u8>]) -> Result<Vec<u32>, String> {
     let name = format!("accessors[{}]", accessor.index());

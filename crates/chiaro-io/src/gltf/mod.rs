@@ -203,7 +203,8 @@ impl Loader<'_> {
                 }
             }
             if let Some(cam) = node.camera() {
-                asset.cameras.push(camera(&cam, world));
+                let c = camera(&cam, world).map_err(|e| self.error(format!("cameras[{}]: {e}", cam.index())))?;
+                asset.cameras.push(c);
             }
             if let Some(light) = node.light() {
                 asset.lights.push(punctual_light(&light, world));
@@ -224,8 +225,11 @@ impl Loader<'_> {
             return Ok(None);
         }
         let positions = prim.get(&gltf::Semantic::Positions).ok_or("has no POSITION attribute")?;
-        let positions: Vec<Vec3> =
-            accessor::read_f32::<3>(&positions, self.buffers)?.into_iter().map(Vec3::from_array).collect();
+        let position_accessor = positions.index();
+        let positions: Vec<Vec3> = accessor::read_finite::<3>(&positions, self.buffers, "POSITION")?
+            .into_iter()
+            .map(Vec3::from_array)
+            .collect();
         let n = positions.len();
         let attr = |s: gltf::Semantic| prim.get(&s).filter(|a| a.count() > 0);
         let check_count = |what: &str, len: usize| {
@@ -234,7 +238,7 @@ impl Loader<'_> {
         let normals = match attr(gltf::Semantic::Normals) {
             Some(a) => {
                 let v: Vec<Vec3> =
-                    accessor::read_f32::<3>(&a, self.buffers)?.into_iter().map(Vec3::from_array).collect();
+                    accessor::read_finite::<3>(&a, self.buffers, "NORMAL")?.into_iter().map(Vec3::from_array).collect();
                 check_count("NORMAL", v.len())?;
                 Some(v)
             }
@@ -242,7 +246,7 @@ impl Loader<'_> {
         };
         let uvs = match attr(gltf::Semantic::TexCoords(0)) {
             Some(a) => {
-                let v: Vec<Vec2> = accessor::read_f32::<2>(&a, self.buffers)?
+                let v: Vec<Vec2> = accessor::read_finite::<2>(&a, self.buffers, "TEXCOORD_0")?
                     .into_iter()
                     .map(|[u, v]| Vec2::new(u, 1.0 - v))
                     .collect();
@@ -253,7 +257,7 @@ impl Loader<'_> {
         };
         let uvs1 = match attr(gltf::Semantic::TexCoords(1)) {
             Some(a) => {
-                let v: Vec<Vec2> = accessor::read_f32::<2>(&a, self.buffers)?
+                let v: Vec<Vec2> = accessor::read_finite::<2>(&a, self.buffers, "TEXCOORD_1")?
                     .into_iter()
                     .map(|[u, v]| Vec2::new(u, 1.0 - v))
                     .collect();
@@ -264,8 +268,10 @@ impl Loader<'_> {
         };
         let tangents = match attr(gltf::Semantic::Tangents) {
             Some(a) => {
-                let v: Vec<Vec4> =
-                    accessor::read_f32::<4>(&a, self.buffers)?.into_iter().map(Vec4::from_array).collect();
+                let v: Vec<Vec4> = accessor::read_finite::<4>(&a, self.buffers, "TANGENT")?
+                    .into_iter()
+                    .map(Vec4::from_array)
+                    .collect();
                 check_count("TANGENT", v.len())?;
                 Some(v)
             }
@@ -274,11 +280,14 @@ impl Loader<'_> {
         let colors = match attr(gltf::Semantic::Colors(0)) {
             Some(a) => {
                 let v: Vec<Vec4> = match a.dimensions() {
-                    gltf::accessor::Dimensions::Vec3 => accessor::read_f32::<3>(&a, self.buffers)?
+                    gltf::accessor::Dimensions::Vec3 => accessor::read_finite::<3>(&a, self.buffers, "COLOR_0")?
                         .into_iter()
                         .map(|c| Vec3::from_array(c).extend(1.0))
                         .collect(),
-                    _ => accessor::read_f32::<4>(&a, self.buffers)?.into_iter().map(Vec4::from_array).collect(),
+                    _ => accessor::read_finite::<4>(&a, self.buffers, "COLOR_0")?
+                        .into_iter()
+                        .map(Vec4::from_array)
+                        .collect(),
                 };
                 check_count("COLOR_0", v.len())?;
                 v
@@ -318,6 +327,11 @@ impl Loader<'_> {
             colors,
             ..Mesh::default()
         };
+        if let Some(k) = mesh.positions.iter().position(|p| !p.is_finite()) {
+            return Err(format!(
+                "POSITION (accessors[{position_accessor}]) element {k} is not finite once placed by its node's transform"
+            ));
+        }
         if flip {
             for t in mesh.indices.chunks_exact_mut(3) {
                 t.swap(1, 2);
@@ -381,27 +395,65 @@ fn flat_normals(mesh: &mut Mesh) {
     *mesh = out;
 }
 
-fn camera(cam: &gltf::Camera, world: Mat4) -> Camera {
+/// A camera placed by its node; parameters that would render nothing (a
+/// zero or straight-angle field of view, zero magnification, near >= far)
+/// are refused, as scene files refuse them.
+fn camera(cam: &gltf::Camera, world: Mat4) -> Result<Camera, String> {
     let position = world.transform_point3(Vec3::ZERO);
     let forward = world.transform_vector3(-Vec3::Z).normalize_or(-Vec3::Z);
     let up = world.transform_vector3(Vec3::Y).normalize_or(Vec3::Y);
-    match cam.projection() {
-        gltf::camera::Projection::Perspective(p) => Camera {
-            projection: Projection::Perspective { fov_y: p.yfov() },
-            near: p.znear(),
-            far: p.zfar().unwrap_or(p.znear() * 1e5),
-            position,
-            look_at: position + forward,
-            up,
-        },
-        gltf::camera::Projection::Orthographic(o) => Camera {
-            projection: Projection::Orthographic { left: -o.xmag(), right: o.xmag(), top: o.ymag(), bottom: -o.ymag() },
-            near: o.znear(),
-            far: o.zfar(),
-            position,
-            look_at: position + forward,
-            up,
-        },
+    let camera = match cam.projection() {
+        gltf::camera::Projection::Perspective(p) => {
+            let yfov = p.yfov();
+            if !(yfov > 0.0 && yfov < std::f32::consts::PI) {
+                return Err(format!("perspective.yfov is {yfov}; it must be in (0, pi) radians"));
+            }
+            if !(p.znear() > 0.0 && p.znear().is_finite()) {
+                return Err(format!("perspective.znear is {}; it must be positive", p.znear()));
+            }
+            if let Some(far) = p.zfar().filter(|&f| !(f > p.znear() && f.is_finite())) {
+                return Err(format!("perspective.zfar is {far}; it must be finite and beyond znear {}", p.znear()));
+            }
+            Camera {
+                projection: Projection::Perspective { fov_y: yfov },
+                near: p.znear(),
+                far: p.zfar().unwrap_or(p.znear() * 1e5),
+                position,
+                look_at: position + forward,
+                up,
+            }
+        }
+        gltf::camera::Projection::Orthographic(o) => {
+            for (name, v) in [("xmag", o.xmag()), ("ymag", o.ymag())] {
+                if v == 0.0 || !v.is_finite() {
+                    return Err(format!("orthographic.{name} is {v}; it must be finite and not zero"));
+                }
+            }
+            if !(o.zfar() > o.znear() && o.znear() >= 0.0 && o.zfar().is_finite()) {
+                return Err(format!(
+                    "orthographic znear {} / zfar {}: need 0 <= znear < zfar, finite",
+                    o.znear(),
+                    o.zfar()
+                ));
+            }
+            Camera {
+                projection: Projection::Orthographic {
+                    left: -o.xmag(),
+                    right: o.xmag(),
+                    top: o.ymag(),
+                    bottom: -o.ymag(),
+                },
+                near: o.znear(),
+                far: o.zfar(),
+                position,
+                look_at: position + forward,
+                up,
+            }
+        }
+    };
+    match chiaro::render::camera_problem(&camera) {
+        Some(p) => Err(format!("placed by its node: {p}")),
+        None => Ok(camera),
     }
 }
 
