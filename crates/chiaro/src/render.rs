@@ -50,11 +50,12 @@ pub enum RenderError {
     /// The camera's projection cannot form an image (field of view outside
     /// (0, π), an empty orthographic box, or intrinsics that are not positive
     /// and finite).
-    #[error("invalid render settings: camera projection {0:?}: {1}")]
+    #[error("invalid render settings: camera: {1}; got {0:?}")]
     CameraProjection(crate::camera::Projection, &'static str),
-    /// The camera's position, look-at point or up vector is not finite.
-    #[error("invalid render settings: camera position, look_at and up must be finite")]
-    CameraPose,
+    /// The camera's position, look-at point or up vector is not finite, or
+    /// it looks at its own position.
+    #[error("invalid render settings: camera: {0}")]
+    CameraPose(&'static str),
     /// An object names a material the scene does not have.
     #[error("object {object} ('{name}') refers to material {material}, but the scene has {count}")]
     MissingMaterial {
@@ -82,6 +83,26 @@ pub enum RenderError {
         positions: usize,
         /// What is allowed.
         rule: &'static str,
+    },
+    /// A vertex attribute holds an infinity or NaN.
+    #[error("object {object} ('{name}'): vertex {vertex} has a non-finite {attribute}")]
+    NonFinite {
+        /// Index into `Scene::objects`.
+        object: usize,
+        /// The object's name.
+        name: String,
+        /// Which attribute: "position", "normal", "uv", ...
+        attribute: &'static str,
+        /// The first such vertex.
+        vertex: usize,
+    },
+    /// An object's position, rotation or scale holds an infinity or NaN.
+    #[error("object {object} ('{name}'): its transform is not finite")]
+    NonFiniteTransform {
+        /// Index into `Scene::objects`.
+        object: usize,
+        /// The object's name.
+        name: String,
     },
     /// A mesh's index count is not a multiple of 3.
     #[error("object {object} ('{name}'): mesh has {count} indices, not a multiple of 3")]
@@ -270,6 +291,14 @@ pub(crate) fn validate_settings(scene: &Scene) -> Result<(), RenderError> {
                 vertices: positions,
             });
         }
+        // Non-finite vertices hang MikkTSpace and poison bounds and binning.
+        if let Some((attribute, vertex)) = crate::tangent::first_non_finite(m) {
+            return Err(RenderError::NonFinite { object: i, name: o.name.clone(), attribute, vertex });
+        }
+        let t = &o.transform;
+        if !(t.position.is_finite() && t.rotation.is_finite() && t.scale.is_finite()) {
+            return Err(RenderError::NonFiniteTransform { object: i, name: o.name.clone() });
+        }
         vertices += positions as u64;
         if o.material >= scene.materials.len() {
             return Err(RenderError::MissingMaterial {
@@ -305,6 +334,15 @@ pub(crate) fn validate_settings(scene: &Scene) -> Result<(), RenderError> {
     Ok(())
 }
 
+impl Camera {
+    /// Checks that the camera can form an image: a finite pose with a view
+    /// direction, `0 < near < far` (orthographic: `near < far`), a field of
+    /// view in (0, π), a non-empty orthographic box, positive finite intrinsics.
+    pub fn validate(&self) -> Result<(), RenderError> {
+        validate_camera(self)
+    }
+}
+
 /// Checks a camera's clip range and projection.
 pub(crate) fn validate_camera(c: &Camera) -> Result<(), RenderError> {
     use crate::camera::Projection;
@@ -313,12 +351,13 @@ pub(crate) fn validate_camera(c: &Camera) -> Result<(), RenderError> {
     }
     let problem = match c.projection {
         Projection::Perspective { fov_y } if !(fov_y > 0.0 && fov_y < std::f32::consts::PI) => {
-            Some("the vertical field of view must be in (0, π)")
+            Some("the vertical field of view must be in (0, 180) degrees")
         }
+        // Reversed extents mirror the image (glTF allows a negative xmag); equal ones draw nothing.
         Projection::Orthographic { left, right, top, bottom }
-            if !(right > left && top > bottom && (right - left).is_finite() && (top - bottom).is_finite()) =>
+            if !(left != right && top != bottom && (right - left).is_finite() && (top - bottom).is_finite()) =>
         {
-            Some("need left < right and bottom < top, finite")
+            Some("orthographic extents must be finite, with left != right and top != bottom")
         }
         Projection::Intrinsics(k) if !k.is_valid() => Some("need fx, fy > 0 and finite fx, fy, cx, cy"),
         _ => None,
@@ -327,7 +366,10 @@ pub(crate) fn validate_camera(c: &Camera) -> Result<(), RenderError> {
         return Err(RenderError::CameraProjection(c.projection, problem));
     }
     if !(c.position.is_finite() && c.look_at.is_finite() && c.up.is_finite()) {
-        return Err(RenderError::CameraPose);
+        return Err(RenderError::CameraPose("position, look_at and up must be finite"));
+    }
+    if (c.look_at - c.position).length_squared() == 0.0 {
+        return Err(RenderError::CameraPose("look_at is the camera's position: no view direction"));
     }
     Ok(())
 }
