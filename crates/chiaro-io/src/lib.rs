@@ -4,8 +4,11 @@ pub mod asset;
 pub mod gltf;
 pub mod hdr;
 pub mod image;
+pub mod input_file;
 pub mod mtl;
 pub mod obj;
+pub mod obj_check;
+mod panic_guard;
 pub mod paths;
 pub mod scene_file;
 

@@ -73,7 +73,7 @@ fn cameras_that_cannot_form_an_image_are_errors() {
         let r = chiaro::Renderer::builder().threads(1).build().unwrap();
         match r.render(&scene, &camera, chiaro::PassSet::default()) {
             Err(
-                e @ (RenderError::CameraProjection(..) | RenderError::CameraRange { .. } | RenderError::CameraPose),
+                e @ (RenderError::CameraProjection(..) | RenderError::CameraRange { .. } | RenderError::CameraPose(_)),
             ) => {
                 assert!(e.to_string().contains(words), "{e}")
             }
@@ -85,7 +85,7 @@ fn cameras_that_cannot_form_an_image_are_errors() {
     refused(chiaro::Camera { projection: Projection::Perspective { fov_y: 0.0 }, ..c }, "field of view");
     refused(chiaro::Camera { projection: Projection::Perspective { fov_y: 3.2 }, ..c }, "field of view");
     let flat = Projection::Orthographic { left: 0.0, right: 0.0, top: 1.0, bottom: -1.0 };
-    refused(chiaro::Camera { projection: flat, ..c }, "left < right");
+    refused(chiaro::Camera { projection: flat, ..c }, "left != right");
     let k = Intrinsics { fx: 0.0, fy: 10.0, cx: 16.0, cy: 16.0 };
     refused(chiaro::Camera { projection: Projection::Intrinsics(k), ..c }, "fx, fy > 0");
     refused(chiaro::Camera { far: f32::INFINITY, ..c }, "near");
@@ -98,4 +98,54 @@ fn too_many_threads_is_an_error_not_a_hang() {
         Err(e @ RenderError::TooManyThreads { .. }) => assert!(e.to_string().contains("at most 1024"), "{e}"),
         other => panic!("expected TooManyThreads, got {other:?}"),
     }
+}
+
+#[test]
+fn non_finite_meshes_and_transforms_are_errors() {
+    let good = plane_mesh(1.0, 1.0);
+    let mut m = good.clone();
+    m.positions[2].x = f32::NAN;
+    refused(m, "vertex 2 has a non-finite position");
+    let mut m = good.clone();
+    m.uvs[1].y = f32::INFINITY;
+    refused(m, "vertex 1 has a non-finite uv");
+    let mut m = good.clone();
+    m.normals[0] = Vec3::splat(f32::NAN);
+    refused(m, "vertex 0 has a non-finite normal");
+    let mut scene = scene_with(good);
+    scene.objects[1].transform.scale.x = f32::INFINITY;
+    let e = render(&scene).err().expect("refused").to_string();
+    assert!(e.contains("its transform is not finite"), "{e}");
+}
+
+#[test]
+fn mikktspace_is_not_run_on_non_finite_vertices() {
+    // MikkTSpace loops forever on NaN positions and panics on infinite uvs:
+    // both are refused before it runs.
+    let mut m = plane_mesh(1.0, 1.0);
+    m.positions[0] = Vec3::splat(f32::NAN);
+    let e = chiaro::tangent::with_mikktspace(&m).unwrap_err();
+    assert!(e.to_string().contains("vertex 0 has a non-finite position"), "{e}");
+    let mut m = plane_mesh(1.0, 1.0);
+    m.uvs[3] = Vec2::new(f32::INFINITY, 0.0);
+    let e = chiaro::tangent::with_mikktspace(&m).unwrap_err();
+    assert!(e.to_string().contains("vertex 3 has a non-finite uv"), "{e}");
+}
+
+#[test]
+fn cameras_that_render_nothing_are_errors() {
+    let check = |edit: &dyn Fn(&mut chiaro::Camera), words: &str| {
+        let mut scene = scene_with(plane_mesh(1.0, 1.0));
+        edit(&mut scene.camera);
+        let e = render(&scene).err().expect("refused").to_string();
+        assert!(e.contains(words), "{e}");
+    };
+    check(&|c| c.projection = chiaro::Projection::Perspective { fov_y: 0.0 }, "field of view must be in (0, 180)");
+    check(&|c| c.projection = chiaro::Projection::Perspective { fov_y: std::f32::consts::PI }, "must be in (0, 180)");
+    check(&|c| c.position.x = f32::INFINITY, "must be finite");
+    check(&|c| c.look_at = c.position, "no view direction");
+    check(
+        &|c| c.projection = chiaro::Projection::Orthographic { left: 1.0, right: 1.0, top: 1.0, bottom: -1.0 },
+        "left != right",
+    );
 }

@@ -18,6 +18,7 @@
 mod accessor;
 mod buffers;
 mod material;
+mod precheck;
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -27,7 +28,7 @@ use chiaro::camera::{Camera, Projection};
 use chiaro::scene::{Light, LightKind, Material, Object, Scene, Transform};
 use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
 
-pub use buffers::resolve_uri;
+pub use buffers::{read_uri, resolve_uri};
 pub use material::gltf_uv_transform;
 
 /// Why an asset could not be loaded: the file and what is wrong.
@@ -102,7 +103,7 @@ impl Asset {
 
 /// Loads a .gltf or .glb file.
 pub fn load_gltf(path: &Path, options: &LoadOptions) -> Result<Asset, AssetError> {
-    let bytes = buffers::read_limited(path, buffers::MAX_BYTES).map_err(|e| AssetError::new(path, e))?;
+    let bytes = crate::input_file::read_file(path, buffers::MAX_BYTES).map_err(|e| AssetError::new(path, e))?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let base = if base.as_os_str().is_empty() { PathBuf::from(".") } else { base };
     load_gltf_slice(&bytes, &base, path, options)
@@ -110,18 +111,14 @@ pub fn load_gltf(path: &Path, options: &LoadOptions) -> Result<Asset, AssetError
 
 /// Loads glTF from memory; `base` resolves relative URIs, `file` names it in errors.
 pub fn load_gltf_slice(bytes: &[u8], base: &Path, file: &Path, options: &LoadOptions) -> Result<Asset, AssetError> {
+    crate::panic_guard::guard(|| load_document(bytes, base, file, options), |m| AssetError::new(file, m))
+}
+
+fn load_document(bytes: &[u8], base: &Path, file: &Path, options: &LoadOptions) -> Result<Asset, AssetError> {
     if bytes.is_empty() {
         return Err(AssetError::new(file, "the file is empty"));
     }
-    if bytes.starts_with(b"glTF") && bytes.len() < 12 {
-        return Err(AssetError::new(file, "truncated GLB: shorter than its 12-byte header"));
-    }
-    let parsed = std::panic::catch_unwind(|| gltf::Gltf::from_slice(bytes));
-    let gltf = match parsed {
-        Ok(Ok(g)) => g,
-        Ok(Err(e)) => return Err(AssetError::new(file, format!("not a valid glTF file: {e}"))),
-        Err(_) => return Err(AssetError::new(file, "not a valid glTF file (the parser failed)")),
-    };
+    let gltf = precheck::parse(bytes).map_err(|e| AssetError::new(file, e))?;
     for ext in gltf.document.extensions_required() {
         if !["KHR_texture_transform", "KHR_materials_emissive_strength", "KHR_lights_punctual"].contains(&ext) {
             return Err(AssetError::new(file, format!("requires extension {ext}, which is not supported")));
@@ -206,7 +203,8 @@ impl Loader<'_> {
                 }
             }
             if let Some(cam) = node.camera() {
-                asset.cameras.push(camera(&cam, world));
+                let c = camera(&cam, world).map_err(|e| self.error(format!("cameras[{}]: {e}", cam.index())))?;
+                asset.cameras.push(c);
             }
             if let Some(light) = node.light() {
                 asset.lights.push(punctual_light(&light, world));
@@ -227,8 +225,11 @@ impl Loader<'_> {
             return Ok(None);
         }
         let positions = prim.get(&gltf::Semantic::Positions).ok_or("has no POSITION attribute")?;
-        let positions: Vec<Vec3> =
-            accessor::read_f32::<3>(&positions, self.buffers)?.into_iter().map(Vec3::from_array).collect();
+        let position_accessor = positions.index();
+        let positions: Vec<Vec3> = accessor::read_finite::<3>(&positions, self.buffers, "POSITION")?
+            .into_iter()
+            .map(Vec3::from_array)
+            .collect();
         let n = positions.len();
         let attr = |s: gltf::Semantic| prim.get(&s).filter(|a| a.count() > 0);
         let check_count = |what: &str, len: usize| {
@@ -237,7 +238,7 @@ impl Loader<'_> {
         let normals = match attr(gltf::Semantic::Normals) {
             Some(a) => {
                 let v: Vec<Vec3> =
-                    accessor::read_f32::<3>(&a, self.buffers)?.into_iter().map(Vec3::from_array).collect();
+                    accessor::read_finite::<3>(&a, self.buffers, "NORMAL")?.into_iter().map(Vec3::from_array).collect();
                 check_count("NORMAL", v.len())?;
                 Some(v)
             }
@@ -245,7 +246,7 @@ impl Loader<'_> {
         };
         let uvs = match attr(gltf::Semantic::TexCoords(0)) {
             Some(a) => {
-                let v: Vec<Vec2> = accessor::read_f32::<2>(&a, self.buffers)?
+                let v: Vec<Vec2> = accessor::read_finite::<2>(&a, self.buffers, "TEXCOORD_0")?
                     .into_iter()
                     .map(|[u, v]| Vec2::new(u, 1.0 - v))
                     .collect();
@@ -256,7 +257,7 @@ impl Loader<'_> {
         };
         let uvs1 = match attr(gltf::Semantic::TexCoords(1)) {
             Some(a) => {
-                let v: Vec<Vec2> = accessor::read_f32::<2>(&a, self.buffers)?
+                let v: Vec<Vec2> = accessor::read_finite::<2>(&a, self.buffers, "TEXCOORD_1")?
                     .into_iter()
                     .map(|[u, v]| Vec2::new(u, 1.0 - v))
                     .collect();
@@ -267,8 +268,10 @@ impl Loader<'_> {
         };
         let tangents = match attr(gltf::Semantic::Tangents) {
             Some(a) => {
-                let v: Vec<Vec4> =
-                    accessor::read_f32::<4>(&a, self.buffers)?.into_iter().map(Vec4::from_array).collect();
+                let v: Vec<Vec4> = accessor::read_finite::<4>(&a, self.buffers, "TANGENT")?
+                    .into_iter()
+                    .map(Vec4::from_array)
+                    .collect();
                 check_count("TANGENT", v.len())?;
                 Some(v)
             }
@@ -277,11 +280,14 @@ impl Loader<'_> {
         let colors = match attr(gltf::Semantic::Colors(0)) {
             Some(a) => {
                 let v: Vec<Vec4> = match a.dimensions() {
-                    gltf::accessor::Dimensions::Vec3 => accessor::read_f32::<3>(&a, self.buffers)?
+                    gltf::accessor::Dimensions::Vec3 => accessor::read_finite::<3>(&a, self.buffers, "COLOR_0")?
                         .into_iter()
                         .map(|c| Vec3::from_array(c).extend(1.0))
                         .collect(),
-                    _ => accessor::read_f32::<4>(&a, self.buffers)?.into_iter().map(Vec4::from_array).collect(),
+                    _ => accessor::read_finite::<4>(&a, self.buffers, "COLOR_0")?
+                        .into_iter()
+                        .map(Vec4::from_array)
+                        .collect(),
                 };
                 check_count("COLOR_0", v.len())?;
                 v
@@ -321,6 +327,11 @@ impl Loader<'_> {
             colors,
             ..Mesh::default()
         };
+        if let Some(k) = mesh.positions.iter().position(|p| !p.is_finite()) {
+            return Err(format!(
+                "POSITION (accessors[{position_accessor}]) element {k} is not finite once placed by its node's transform"
+            ));
+        }
         if flip {
             for t in mesh.indices.chunks_exact_mut(3) {
                 t.swap(1, 2);
@@ -384,27 +395,65 @@ fn flat_normals(mesh: &mut Mesh) {
     *mesh = out;
 }
 
-fn camera(cam: &gltf::Camera, world: Mat4) -> Camera {
+/// A camera placed by its node; parameters that would render nothing (a
+/// zero or straight-angle field of view, zero magnification, near >= far)
+/// are refused, as scene files refuse them.
+fn camera(cam: &gltf::Camera, world: Mat4) -> Result<Camera, String> {
     let position = world.transform_point3(Vec3::ZERO);
     let forward = world.transform_vector3(-Vec3::Z).normalize_or(-Vec3::Z);
     let up = world.transform_vector3(Vec3::Y).normalize_or(Vec3::Y);
-    match cam.projection() {
-        gltf::camera::Projection::Perspective(p) => Camera {
-            projection: Projection::Perspective { fov_y: p.yfov() },
-            near: p.znear(),
-            far: p.zfar().unwrap_or(p.znear() * 1e5),
-            position,
-            look_at: position + forward,
-            up,
-        },
-        gltf::camera::Projection::Orthographic(o) => Camera {
-            projection: Projection::Orthographic { left: -o.xmag(), right: o.xmag(), top: o.ymag(), bottom: -o.ymag() },
-            near: o.znear(),
-            far: o.zfar(),
-            position,
-            look_at: position + forward,
-            up,
-        },
+    let camera = match cam.projection() {
+        gltf::camera::Projection::Perspective(p) => {
+            let yfov = p.yfov();
+            if !(yfov > 0.0 && yfov < std::f32::consts::PI) {
+                return Err(format!("perspective.yfov is {yfov}; it must be in (0, pi) radians"));
+            }
+            if !(p.znear() > 0.0 && p.znear().is_finite()) {
+                return Err(format!("perspective.znear is {}; it must be positive", p.znear()));
+            }
+            if let Some(far) = p.zfar().filter(|&f| !(f > p.znear() && f.is_finite())) {
+                return Err(format!("perspective.zfar is {far}; it must be finite and beyond znear {}", p.znear()));
+            }
+            Camera {
+                projection: Projection::Perspective { fov_y: yfov },
+                near: p.znear(),
+                far: p.zfar().unwrap_or(p.znear() * 1e5),
+                position,
+                look_at: position + forward,
+                up,
+            }
+        }
+        gltf::camera::Projection::Orthographic(o) => {
+            for (name, v) in [("xmag", o.xmag()), ("ymag", o.ymag())] {
+                if v == 0.0 || !v.is_finite() {
+                    return Err(format!("orthographic.{name} is {v}; it must be finite and not zero"));
+                }
+            }
+            if !(o.zfar() > o.znear() && o.znear() >= 0.0 && o.zfar().is_finite()) {
+                return Err(format!(
+                    "orthographic znear {} / zfar {}: need 0 <= znear < zfar, finite",
+                    o.znear(),
+                    o.zfar()
+                ));
+            }
+            Camera {
+                projection: Projection::Orthographic {
+                    left: -o.xmag(),
+                    right: o.xmag(),
+                    top: o.ymag(),
+                    bottom: -o.ymag(),
+                },
+                near: o.znear(),
+                far: o.zfar(),
+                position,
+                look_at: position + forward,
+                up,
+            }
+        }
+    };
+    match camera.validate() {
+        Err(e) => Err(format!("placed by its node: {}", e.to_string().trim_start_matches("invalid render settings: "))),
+        Ok(()) => Ok(camera),
     }
 }
 
