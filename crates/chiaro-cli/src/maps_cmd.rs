@@ -2,12 +2,34 @@
 //! normal maps. Inputs are checked before anything is written, and outputs are
 //! written atomically, so a failure leaves no file behind.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use chiaro::bake::{BakeOptions, BakeSpace, GreenAxis, HeightToNormal, bake_normals, height_to_normal};
 use chiaro::shade::normal_map::encode8;
-use chiaro_io::image::{read_image, write_png_rgb8};
+use chiaro_io::image::{Pass, PassData, PassKind, read_image, write_pass, write_png_rgb8};
+use glam::Vec3;
+
+use crate::output_format::OutputFormat;
+
+/// Writes a normal map in the format its extension names: PNG as 8-bit
+/// `n * 0.5 + 0.5`, EXR and NPY as the float unit vectors.
+fn write_normal_map(path: &Path, format: OutputFormat, width: u32, height: u32, normals: &[Vec3]) -> Result<()> {
+    match format {
+        OutputFormat::Png => {
+            let rgb: Vec<u8> = normals.iter().flat_map(|&n| encode8(n)).collect();
+            write_png_rgb8(path, width, height, &rgb)?;
+        }
+        OutputFormat::Exr | OutputFormat::Npy => {
+            let data = normals.iter().flat_map(|n| n.to_array()).collect();
+            write_pass(
+                path,
+                &Pass { kind: PassKind::Normal, width, height, data: PassData::F32 { channels: 3, data } },
+            )?;
+        }
+    }
+    Ok(())
+}
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Green {
@@ -21,7 +43,7 @@ pub enum Green {
 pub struct HeightToNormalArgs {
     /// Grayscale height image (PNG or JPEG; the red channel is read).
     pub height: PathBuf,
-    /// Output normal map (PNG).
+    /// Output normal map: .png (8-bit), or .exr / .npy (float unit vectors).
     #[arg(short, long)]
     pub output: PathBuf,
     /// Slope multiplier: heights 0..1, one texel = one unit.
@@ -36,6 +58,7 @@ pub struct HeightToNormalArgs {
 }
 
 pub fn run_height_to_normal(args: &HeightToNormalArgs) -> Result<()> {
+    let format = OutputFormat::of(&args.output, "--output")?;
     if !args.strength.is_finite() {
         bail!("--strength {}: must be a finite number", args.strength);
     }
@@ -48,9 +71,9 @@ pub fn run_height_to_normal(args: &HeightToNormalArgs) -> Result<()> {
         green: if args.green == Green::Up { GreenAxis::Up } else { GreenAxis::Down },
     };
     let normals = height_to_normal(image.width as usize, image.height as usize, &heights, options);
-    let rgb: Vec<u8> = normals.iter().flat_map(|&n| encode8(n)).collect();
-    write_png_rgb8(&args.output, image.width, image.height, &rgb)
+    write_normal_map(&args.output, format, image.width, image.height, &normals)
         .with_context(|| format!("writing {}", args.output.display()))?;
+    eprintln!("{} ({}x{}) -> {}", args.height.display(), image.width, image.height, args.output.display());
     Ok(())
 }
 
@@ -68,7 +91,7 @@ pub struct BakeNormalsArgs {
     /// Low-poly OBJ with the uv layout the map is for.
     #[arg(long)]
     pub low: PathBuf,
-    /// Output normal map (PNG).
+    /// Output normal map: .png (8-bit), or .exr / .npy (float unit vectors).
     #[arg(short, long)]
     pub output: PathBuf,
     /// Map width and height in texels.
@@ -85,6 +108,7 @@ pub struct BakeNormalsArgs {
 }
 
 pub fn run_bake_normals(args: &BakeNormalsArgs) -> Result<()> {
+    let format = OutputFormat::of(&args.output, "--output")?;
     let high = chiaro_io::obj::load_obj(&args.high).context("high-poly mesh")?;
     let low = chiaro_io::obj::load_obj(&args.low).context("low-poly mesh")?;
     let options = BakeOptions {
@@ -104,7 +128,7 @@ pub fn run_bake_normals(args: &BakeNormalsArgs) -> Result<()> {
         .install(|| bake_normals(&high, &low, &options, &|rows| bar.inc(rows as u64)))
         .with_context(|| format!("baking {} onto {}", args.high.display(), args.low.display()))?;
     bar.finish_and_clear();
-    write_png_rgb8(&args.output, baked.size, baked.size, &baked.to_rgb8())
+    write_normal_map(&args.output, format, baked.size, baked.size, &baked.normals)
         .with_context(|| format!("writing {}", args.output.display()))?;
     let covered = baked.covered.iter().filter(|&&c| c).count();
     eprintln!(

@@ -12,11 +12,14 @@ pub struct RenderArgs {
     /// Scene file (.toml, or .json with the same structure), or a model
     /// (.gltf, .glb, .obj) rendered on its own.
     pub scene: PathBuf,
-    /// Output image: .png (8-bit sRGB), or .exr / .npy (linear float colour).
+    /// Output image: .png (8-bit sRGB, tone-mapped), or .exr / .npy (linear
+    /// float colour) [default: the scene's file name with .png, in the current folder].
     #[arg(short, long)]
     pub output: Option<PathBuf>,
+    /// Image width in pixels, 1..=16384 [default: the scene's, else 960].
     #[arg(long)]
     pub width: Option<u32>,
+    /// Image height in pixels, 1..=16384 [default: the scene's, else 540].
     #[arg(long)]
     pub height: Option<u32>,
     /// Worker threads (0 = one per core). The image is the same for any count.
@@ -51,14 +54,8 @@ pub struct RenderArgs {
     pub asset: crate::asset_cmd::AssetArgs,
 }
 
-const OUTPUT_EXTENSIONS: [&str; 3] = ["png", "exr", "npy"];
-
 fn check_extension(path: &Path, what: &str) -> Result<()> {
-    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
-    if !OUTPUT_EXTENSIONS.contains(&ext.as_str()) {
-        bail!("{what} '{}': unsupported extension; use .png, .exr or .npy", path.display());
-    }
-    Ok(())
+    crate::output_format::OutputFormat::of(path, what).map(|_| ())
 }
 
 /// A requested pass parsed from `NAME=PATH`.
@@ -203,21 +200,53 @@ pub fn write_color(path: &Path, frame: &Frame) -> Result<()> {
     Ok(())
 }
 
-/// Writes RGBA PNG: alpha 0 where no object covers the pixel.
-fn write_transparent(path: &Path, frame: &Frame) -> Result<()> {
-    let is_png = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("png"));
-    if !is_png {
-        bail!("--transparent needs a .png output");
-    }
-    let rgb = frame.srgb8();
+/// How dark a fully shadowed pixel of the shadow catcher is (its alpha).
+const CATCHER_OPACITY: f32 = 0.75;
+
+/// The RGBA bytes of `--transparent`: alpha 0 where no object covers the
+/// pixel; on the shadow catcher (`catcher`, an object id) black with alpha
+/// from its shadow (the mean over the casting lights of 1 - lit), so the
+/// image composites onto any background with only the contact shadow.
+pub fn transparent_rgba(frame: &Frame, catcher: Option<u32>) -> Vec<u8> {
     let ids = frame.object_id.as_deref().unwrap_or_default();
-    let rgba: Vec<u8> = rgb
+    let lights = frame.shadow_channels.max(1);
+    let shadow = frame.shadow.as_deref().unwrap_or_default();
+    frame
+        .srgb8()
         .chunks_exact(3)
         .zip(ids)
-        .flat_map(|(c, &id)| [c[0], c[1], c[2], if id == u32::MAX { 0 } else { 255 }])
-        .collect();
-    chiaro_io::image::write_png_rgba8(path, frame.width, frame.height, &rgba)?;
+        .enumerate()
+        .flat_map(|(i, (c, &id))| {
+            if id == u32::MAX {
+                [c[0], c[1], c[2], 0]
+            } else if Some(id) == catcher {
+                let lit =
+                    shadow.get(i * lights..(i + 1) * lights).map_or(1.0, |s| s.iter().sum::<f32>() / lights as f32);
+                [0, 0, 0, ((1.0 - lit).clamp(0.0, 1.0) * CATCHER_OPACITY * 255.0).round() as u8]
+            } else {
+                [c[0], c[1], c[2], 255]
+            }
+        })
+        .collect()
+}
+
+/// Writes RGBA PNG (see [`transparent_rgba`]).
+fn write_transparent(path: &Path, frame: &Frame, catcher: Option<u32>) -> Result<()> {
+    chiaro_io::image::write_png_rgba8(path, frame.width, frame.height, &transparent_rgba(frame, catcher))?;
     Ok(())
+}
+
+/// A hint for a scene that renders black: three.js users expect lights to be
+/// needed, and a new scene file often has none.
+fn lighting_warning(scene: &Scene) -> Option<String> {
+    let lit = |o: &chiaro::scene::Object| {
+        scene.materials.get(o.material).is_some_and(|m| m.kind != chiaro::scene::MaterialKind::Basic)
+    };
+    (scene.lights.is_empty() && scene.environment.is_none() && scene.objects.iter().any(lit)).then(|| {
+        "the scene has no lights and no [environment]: lambert, phong and standard materials render black \
+         (only their emissive shows); add a [[lights]] table, e.g. type = \"directional\", or use basic materials"
+            .to_string()
+    })
 }
 
 pub fn run(args: &RenderArgs) -> Result<()> {
@@ -227,29 +256,38 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         .unwrap_or_else(|| PathBuf::from(args.scene.file_stem().unwrap_or_default()).with_extension("png"));
     // Every output is checked before rendering, so a bad request writes nothing.
     check_extension(&output, "output")?;
+    if args.asset.transparent && !output.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) {
+        bail!("--transparent needs a .png output (RGBA), not '{}'", output.display());
+    }
+    args.asset.validate()?;
     let aovs = args.aovs.iter().map(|s| parse_aov(s)).collect::<Result<Vec<_>>>()?;
     if let Some(m) = &args.metadata
         && m.extension().and_then(|e| e.to_str()) != Some("json")
     {
         bail!("--metadata '{}': must end in .json", m.display());
     }
-    let mut scene = if chiaro_io::asset::is_asset_path(&args.scene) {
-        crate::asset_cmd::asset_scene(args)?
+    let (mut scene, catcher) = if chiaro_io::asset::is_asset_path(&args.scene) {
+        let built = crate::asset_cmd::asset_scene(args)?;
+        (built.scene, built.ground)
     } else {
+        args.asset.refuse_with_scene_file()?;
         let options = chiaro_io::gltf::LoadOptions { allow_outside_paths: args.asset.allow_outside_paths };
         let loaded = chiaro_io::load_scene_reporting(&args.scene, &options)?;
         for w in &loaded.warnings {
             eprintln!("warning: {w}");
         }
         let mut scene = loaded.scene;
-        let base = args.scene.parent().unwrap_or(Path::new("."));
-        crate::asset_cmd::apply_lighting_overrides(&mut scene, &args.asset, base)?;
-        scene
+        crate::asset_cmd::apply_lighting_overrides(&mut scene, &args.asset)?;
+        (scene, None)
     };
     apply_overrides(&mut scene, args)?;
+    if let Some(w) = lighting_warning(&scene) {
+        eprintln!("warning: {}: {w}", args.scene.display());
+    }
     let mut passes = pass_set(&aovs);
     if args.asset.transparent {
         passes.object_id = true;
+        passes.shadow |= catcher.is_some();
     }
     let options = RenderOptions { threads: args.threads, passes, simd: args.simd, ..Default::default() };
     let start = Instant::now();
@@ -263,7 +301,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     let mut written: Vec<&Path> = Vec::new();
     let result = (|| -> Result<()> {
         if args.asset.transparent {
-            write_transparent(&output, &frame)?;
+            write_transparent(&output, &frame, catcher)?;
         } else {
             write_color(&output, &frame)?;
         }

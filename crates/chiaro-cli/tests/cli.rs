@@ -252,6 +252,52 @@ fn bad_arguments_write_nothing() {
     fs::remove_dir_all(dir).unwrap();
 }
 
+#[test]
+fn environment_path_is_relative_to_the_current_folder_and_keeps_the_background() {
+    let dir = test_dir("env-cwd");
+    fs::create_dir_all(dir.join("scenes")).unwrap();
+    let scene = "[renderer]\nwidth = 16\nheight = 12\n[environment]\nsource = \"neutral\"\nbackground = true\n";
+    fs::write(dir.join("scenes/s.toml"), scene).unwrap();
+    // A uniform sky of linear (1, 0, 0) in the current folder: flat RGBE
+    // scanlines, m * 2^(e - 136) = 128 * 2^-7.
+    let mut hdr = b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 2 +X 4\n".to_vec();
+    for _ in 0..8 {
+        hdr.extend_from_slice(&[128, 0, 0, 129]);
+    }
+    fs::write(dir.join("sky.hdr"), hdr).unwrap();
+    let o = run(chiaro().current_dir(&dir).args([
+        "render",
+        "scenes/s.toml",
+        "--environment",
+        "sky.hdr",
+        "-o",
+        "out/a.png",
+    ]));
+    assert_ok(&o);
+    // Nothing is drawn: every pixel is the replaced environment, shown as the
+    // scene's `background = true` asks.
+    let img = read_image(&dir.join("out/a.png")).unwrap();
+    assert!(img.pixels.chunks(4).all(|p| p[..3] == [255, 0, 0]), "{:?}", &img.pixels[..4]);
+    fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn a_scene_without_lights_is_warned_about() {
+    let dir = test_dir("no-lights");
+    let unlit = &GOOD[..GOOD.find("[[lights]]").unwrap()];
+    for (name, text, warned) in [("unlit.toml", unlit, true), ("lit.toml", GOOD, false)] {
+        fs::write(dir.join(name), text).unwrap();
+        let o = run(chiaro().arg("render").arg(dir.join(name)).arg("-o").arg(dir.join("out/a.png")));
+        assert_ok(&o);
+        let err = stderr(&o);
+        assert_eq!(err.contains("warning"), warned, "{name}: {err}");
+        if warned {
+            assert!(err.contains("no lights") && err.contains("[[lights]]"), "{err}");
+        }
+    }
+    fs::remove_dir_all(dir).unwrap();
+}
+
 /// The shape in an `.npy` header.
 fn npy_shape(path: &Path) -> (String, Vec<usize>) {
     let bytes = fs::read(path).unwrap();

@@ -129,3 +129,34 @@ fn bake_normals_sphere_onto_plane_from_obj_files() {
     assert_eq!(map.pixel(32, 32)[2], 255);
     assert!(map.pixel(45, 32)[0] > 160);
 }
+
+#[test]
+fn map_tools_write_the_format_the_extension_names_or_refuse() {
+    let dir = temp("formats");
+    let (w, h) = (8u32, 4u32);
+    let ramp: Vec<u8> = (0..w * h).flat_map(|k| [(k % w * 10) as u8, 0, 0, 255]).collect();
+    chiaro_io::image::write_png_rgba8(&dir.join("ramp.png"), w, h, &ramp).unwrap();
+    let input = dir.join("ramp.png");
+    for bad in ["n.jpg", "n.jpeg", "n"] {
+        let out = dir.join(bad);
+        let args = ["height-to-normal", input.to_str().unwrap(), "-o", out.to_str().unwrap()];
+        fails_cleanly(&args, &out, ".png, .exr or .npy");
+        let args = ["bake-normals", "--high", "a.obj", "--low", "b.obj", "-o", out.to_str().unwrap()];
+        fails_cleanly(&args, &out, ".png, .exr or .npy");
+    }
+    // .npy holds the float unit normals: the ramp's n = normalize(-s, 0, 1), s = 10/255.
+    let out = dir.join("n.npy");
+    let o = chiaro().args(["height-to-normal", input.to_str().unwrap(), "-o", out.to_str().unwrap()]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains(out.to_str().unwrap()), "a line names the output");
+    let bytes = std::fs::read(&out).unwrap();
+    let header_len = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
+    let header = String::from_utf8_lossy(&bytes[10..10 + header_len]);
+    assert!(header.contains("(4, 8, 3)") && header.contains("<f4"), "{header}");
+    let v: Vec<f32> =
+        bytes[10 + header_len..].chunks(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
+    let s = 10.0 / 255.0f32;
+    let expect = glam::Vec3::new(-s, 0.0, 1.0).normalize();
+    let texel = 8 * 3 + 3; // row 1, column 3: inside, away from the clamped borders
+    assert!((glam::Vec3::new(v[texel * 3], v[texel * 3 + 1], v[texel * 3 + 2]) - expect).length() < 1e-5);
+}

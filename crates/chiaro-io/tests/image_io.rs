@@ -584,7 +584,9 @@ fn uv_normal_color_views() {
     write_pass(&path, &ids).unwrap();
     let px = rgb_of(&read_image(&path).unwrap());
     assert_ne!(px[0], px[1]);
-    assert!(px[0].iter().chain(&px[1]).all(|&c| c >= 48));
+    // Ids are the view's colours, never black (nothing).
+    assert_eq!(px[0], chiaro_io::image::object_id_color(0));
+    assert!(px[0].iter().chain(&px[1]).any(|&c| c >= 110));
     assert_eq!(px[2], [0, 0, 0]);
 
     let path = dir.join("shadow.png");

@@ -63,7 +63,8 @@ fn assert_refused(
     assert_eq!(err.file, file, "{err}");
     assert_eq!(err.line, Some(line), "wrong line for {err}\n{text}");
     let shown = err.to_string();
-    assert!(shown.starts_with(&format!("{file}:{line}: ")), "{shown}");
+    let column = err.column.expect("a refusal at a line has a column");
+    assert!(shown.starts_with(&format!("{file}:{line}:{column}: ")), "{shown}");
     for w in words {
         assert!(err.message.contains(w), "message does not name {w:?}: {shown}");
     }
@@ -629,4 +630,70 @@ fn identical_geometry_is_built_once() {
 fn numbers_beyond_f32_are_refused() {
     refuse_toml("[[lights]]\ntype = \"point\"\nintensity = 1e39\n", "intensity", &["intensity"]);
     refuse_toml("[camera]\nposition = [1e39, 0, 0]\n", "position", &["position"]);
+}
+
+#[test]
+fn scale_is_one_number_or_three() {
+    let dir = test_dir("scale");
+    let text = "[[objects]]\ngeometry = { type = \"box\" }\nscale = 0.05\n\n[[objects]]\ngeometry = { type = \"box\" }\nscale = [1, 2, 3]\n\n[[objects]]\ngeometry = { type = \"box\" }\nscale = 2\n";
+    let scene = toml_in(&dir, text).unwrap();
+    let scales: Vec<Vec3> = scene.objects.iter().map(|o| o.transform.scale).collect();
+    assert_eq!(scales, [Vec3::splat(0.05), Vec3::new(1.0, 2.0, 3.0), Vec3::splat(2.0)]);
+    let json = json_in(&dir, r#"{"objects": [{"geometry": {"type": "box"}, "scale": 0.5}]}"#).unwrap();
+    assert_eq!(json.objects[0].transform.scale, Vec3::splat(0.5));
+    refuse_toml("[[objects]]\ngeometry = { type = \"box\" }\nscale = [1, 2]\n", "scale", &["scale", "3 numbers"]);
+    refuse_toml("[[objects]]\ngeometry = { type = \"box\" }\nscale = \"big\"\n", "scale", &["scale", "one number"]);
+    fs::remove_dir_all(dir).unwrap();
+}
+
+/// Refuses `text` and checks the message names `path` and each of `words`,
+/// none of `banned`, at the line and column where `key_marker` starts.
+fn refused_at_key(format: SceneFormat, text: &str, key_marker: &str, path: &str, words: &[&str]) {
+    let dir = test_dir("key-path");
+    let err = parse_scene(text, format, &dir, "scene").unwrap_err();
+    let offset = text.find(key_marker).unwrap();
+    let line = text[..offset].matches('\n').count() + 1;
+    let column = offset - text[..offset].rfind('\n').map_or(0, |i| i + 1) + 1;
+    assert_eq!((err.line, err.column), (Some(line), Some(column)), "{err}\n{text}");
+    assert!(err.message.starts_with(&format!("{path}: ")), "{err}");
+    for w in words {
+        assert!(err.message.contains(w), "{err} does not say {w:?}");
+    }
+    // Rust's type names are not words a scene file's author knows.
+    for rust in ["u32", "i64", "f64", "a boolean"] {
+        assert!(!err.message.contains(rust), "{err}");
+    }
+    fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn errors_name_the_key_path_line_column_and_what_is_allowed() {
+    let lights = "[[lights]]\ntype = \"ambient\"\n\n[[lights]]\ntype = \"point\"\n\n[[lights]]\ntype = \"directional\"\n    cast_shadow = \"yes\"\n";
+    refused_at_key(SceneFormat::Toml, lights, "cast_shadow", "lights[2].cast_shadow", &["true or false", "\"yes\""]);
+    let size = "[[lights]]\ntype = \"spot\"\ncast_shadow = true\nshadow = { map_size = -1 }\n";
+    refused_at_key(
+        SceneFormat::Toml,
+        size,
+        "map_size",
+        "lights[0].shadow.map_size",
+        &["whole number", "1..=8192", "-1"],
+    );
+    let width = "[renderer]\n  width = \"800\"\n";
+    refused_at_key(SceneFormat::Toml, width, "width", "renderer.width", &["whole number", "1..=16384", "\"800\""]);
+    // An ambient light's cast_shadow is reported at the key, not at [[lights]].
+    let ambient =
+        "[[lights]]\ntype = \"directional\"\n\n[[lights]]\ntype = \"ambient\"\nintensity = 0.5\ncast_shadow = true\n";
+    refused_at_key(SceneFormat::Toml, ambient, "cast_shadow", "lights[1].cast_shadow", &["cast no shadows"]);
+    let camera = "[camera]\nfov = 50\nnear = \"close\"\n";
+    refused_at_key(SceneFormat::Toml, camera, "near", "camera.near", &["number", "\"close\""]);
+    let geometry = "[[objects]]\ngeometry = { type = \"sphere\", width_segments = 2.5 }\n";
+    refused_at_key(
+        SceneFormat::Toml,
+        geometry,
+        "width_segments",
+        "objects[0].geometry.width_segments",
+        &["whole number"],
+    );
+    let json = "{\"lights\": [{\"type\": \"ambient\"},\n {\"type\": \"point\", \"cast_shadow\": \"yes\"}]}";
+    refused_at_key(SceneFormat::Json, json, "\"cast_shadow\"", "lights[1].cast_shadow", &["true or false"]);
 }

@@ -82,8 +82,8 @@ const NO_OBJECT: u32 = 0xFFFF_FFFF;
 ///   - uv: R = u, G = v, each clamped to 0..1 (not wrapped), B = 0; a pixel
 ///     with a NaN coordinate is black.
 ///   - normal: RGB = n * 0.5 + 0.5; a zero or non-finite normal is black.
-///   - object id: a fixed colour per id from a hash, never darker than
-///     48/255 in any channel; `0xFFFFFFFF` black.
+///   - object id: a fixed, contrasting colour per id ([`object_id_color`]);
+///     `0xFFFFFFFF` black.
 ///   - shadow: one light gray; two or three lights as R, G(, B), a
 ///     missing channel 0; with more lights only the first three are shown.
 ///   - light depth: gray, the value clamped to 0..1 (+inf white).
@@ -193,22 +193,41 @@ fn to_u8(x: f32) -> u8 {
     if x.is_nan() { 0 } else { (x.clamp(0.0, 1.0) * 255.0 + 0.5) as u8 }
 }
 
-/// The colour the `.png` view of an object-id pass gives `id`: fixed (a
-/// hash of the id), each channel in 48..=255, so never black; `0xFFFFFFFF`
-/// (nothing) is black.
+/// Sasha Trubetskoy's 20 distinct colours (https://sashamaps.net/docs/resources/20-colors/),
+/// ordered so that ids up to 3 apart are over 100 apart in RGB.
+const ID_PALETTE: [u32; 20] = [
+    0xe6194b, 0x3cb44b, 0xffe119, 0x4363d8, 0xffd8b1, 0x911eb4, 0x808000, 0xbfef45, 0xfffac8, 0xa9a9a9, 0x9a6324,
+    0x42d4f4, 0x000075, 0xdcbeff, 0xf58231, 0x800000, 0xf032e6, 0x469990, 0xfabed4, 0xaaffc3,
+];
+
+/// The colour the `.png` view of an object-id pass gives `id`: ids 0..20
+/// from a fixed table of contrasting colours, later ids by golden-ratio hue
+/// steps (each hue as far as possible from those before it) with three
+/// saturations and values; never black, which is `0xFFFFFFFF` (nothing).
+/// The raw ids are in the `.npy` and `.exr` files.
 pub fn object_id_color(id: u32) -> [u8; 3] {
     if id == NO_OBJECT {
         return [0, 0, 0];
     }
-    // murmur3's finaliser over a shifted id, so that id 0 is not a fixed point.
-    let mut h = id.wrapping_add(0x9E37_79B9);
-    h ^= h >> 16;
-    h = h.wrapping_mul(0x85EB_CA6B);
-    h ^= h >> 13;
-    h = h.wrapping_mul(0xC2B2_AE35);
-    h ^= h >> 16;
-    let lift = |b: u32| (48 + (b & 0xFF) * 208 / 256) as u8;
-    [lift(h), lift(h >> 8), lift(h >> 16)]
+    if let Some(&c) = ID_PALETTE.get(id as usize) {
+        return [(c >> 16) as u8, (c >> 8) as u8, c as u8];
+    }
+    let hue = (f64::from(id) * 0.618_033_988_749_895).fract() * 6.0;
+    let saturation = [0.9, 0.6, 0.75][id as usize % 3];
+    let value = [0.95, 0.75, 0.6][(id as usize / 3) % 3];
+    // HSV to RGB (Smith 1978): the hue's sextant picks which channel falls or rises.
+    let (sextant, f) = (hue.floor(), hue.fract());
+    let (p, q, t) =
+        (value * (1.0 - saturation), value * (1.0 - saturation * f), value * (1.0 - saturation * (1.0 - f)));
+    let (r, g, b) = match sextant as u32 {
+        0 => (value, t, p),
+        1 => (q, value, p),
+        2 => (p, value, t),
+        3 => (p, q, value),
+        4 => (t, p, value),
+        _ => (value, p, q),
+    };
+    [r, g, b].map(|c| (c * 255.0 + 0.5) as u8)
 }
 
 enum View {
@@ -347,10 +366,34 @@ mod tests {
         assert_eq!(object_id_color(NO_OBJECT), [0, 0, 0]);
         let colors: Vec<[u8; 3]> = (0..256).map(object_id_color).collect();
         for (i, c) in colors.iter().enumerate() {
-            assert!(c.iter().all(|&v| v >= 48), "id {i}: {c:?}");
+            assert!(c.iter().any(|&v| v >= 110), "id {i} is close to black (nothing): {c:?}");
             assert!(!colors[..i].contains(c), "id {i} repeats {c:?}");
         }
         assert_eq!(object_id_color(7), object_id_color(7));
+    }
+
+    fn distance(a: [u8; 3], b: [u8; 3]) -> f32 {
+        a.iter().zip(b).map(|(&x, y)| (x as f32 - y as f32).powi(2)).sum::<f32>().sqrt()
+    }
+
+    #[test]
+    fn object_colors_contrast() {
+        // The first 20 ids (a scene's usual objects) are pairwise far apart in
+        // RGB, ids a few apart (1 and 4, 2 and 5 looked alike) very far.
+        for i in 0..20 {
+            for j in i + 1..20 {
+                let d = distance(object_id_color(i), object_id_color(j));
+                assert!(d >= 40.0, "ids {i} and {j}: {d}");
+                if j - i <= 3 {
+                    assert!(d >= 100.0, "ids {i} and {j}: {d}");
+                }
+            }
+        }
+        // Later ids: golden-ratio hue steps keep neighbours apart too.
+        for i in 20..1000 {
+            let d = distance(object_id_color(i), object_id_color(i + 1));
+            assert!(d >= 40.0, "ids {i} and {}: {d}", i + 1);
+        }
     }
 
     #[test]

@@ -5,6 +5,7 @@
 //! texture files) are resolved after, and located by searching the source.
 
 mod detail;
+mod locate;
 mod schema;
 mod values;
 
@@ -34,16 +35,33 @@ const MAX_SCENE_BYTES: u64 = 64 << 20;
 #[derive(Debug, Clone, PartialEq)]
 pub struct SceneError {
     pub file: String,
-    /// 1-based line, when the problem has one.
+    /// 1-based line, when the problem has one: the key's line.
     pub line: Option<usize>,
+    /// 1-based column (in characters) of the key, when known.
+    pub column: Option<usize>,
+    /// Starts with the key path (`lights[2].cast_shadow: ...`) where there is one.
     pub message: String,
+}
+
+impl SceneError {
+    /// An error with no position in the file.
+    fn whole_file(file: &str, message: String) -> SceneError {
+        SceneError { file: file.to_string(), line: None, column: None, message }
+    }
+
+    /// An error at a byte offset of the source.
+    fn at_offset(file: &str, text: &str, offset: usize, message: String) -> SceneError {
+        let (line, column) = locate::line_column(text, offset);
+        SceneError { file: file.to_string(), line: Some(line), column: Some(column), message }
+    }
 }
 
 impl fmt::Display for SceneError {
     fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
-        match self.line {
-            Some(line) => write!(f, "{}:{}: {}", self.file, line, self.message),
-            None => write!(f, "{}: {}", self.file, self.message),
+        match (self.line, self.column) {
+            (Some(line), Some(column)) => write!(f, "{}:{}:{}: {}", self.file, line, column, self.message),
+            (Some(line), None) => write!(f, "{}:{}: {}", self.file, line, self.message),
+            _ => write!(f, "{}: {}", self.file, self.message),
         }
     }
 }
@@ -87,7 +105,7 @@ pub struct LoadedScene {
 /// [`load_scene_with`], also returning the warnings of the assets it placed.
 pub fn load_scene_reporting(path: &Path, options: &crate::gltf::LoadOptions) -> Result<LoadedScene, SceneError> {
     let file = path.display().to_string();
-    let error = |message: String| SceneError { file: file.clone(), line: None, message };
+    let error = |message: String| SceneError::whole_file(&file, message);
     let meta = std::fs::metadata(path).map_err(|e| error(format!("cannot read scene file: {e}")))?;
     if meta.len() > MAX_SCENE_BYTES {
         return Err(error(format!("scene file is {} bytes; the limit is {MAX_SCENE_BYTES}", meta.len())));
@@ -124,10 +142,10 @@ fn parse_scene_reporting(
         SceneFormat::Toml => toml::from_str(text).map_err(|e| {
             let message = e.message().trim().to_string();
             let Some(span) = e.span() else {
-                return SceneError { file: file.to_string(), line: None, message };
+                return SceneError::whole_file(file, locate::in_words(&message));
             };
-            let (offset, message) = locate_value_error(text, span.start, message, SceneFormat::Toml);
-            SceneError { file: file.to_string(), line: Some(line_of_offset(text, offset)), message }
+            let located = locate::locate_toml(text, span.start, &message);
+            SceneError::at_offset(file, text, located.offset, with_path(&located.path, &located.message))
         })?,
         SceneFormat::Json => serde_json::from_str(text).map_err(|e| {
             let mut message = e.to_string();
@@ -135,11 +153,24 @@ fn parse_scene_reporting(
                 message.truncate(i);
             }
             if e.line() == 0 {
-                return SceneError { file: file.to_string(), line: None, message };
+                return SceneError::whole_file(file, locate::in_words(&message));
             }
-            let offset = offset_of_line_column(text, e.line(), e.column());
-            let (offset, message) = locate_value_error(text, offset, message, SceneFormat::Json);
-            SceneError { file: file.to_string(), line: Some(line_of_offset(text, offset)), message }
+            let end = offset_of_line_column(text, e.line(), e.column());
+            // The scan of the text finds the element the error is in: the
+            // index `schema::indexed` names is not needed.
+            let message = locate::without_indices(&message).to_string();
+            // The key the value belongs to, and the containers open at it.
+            let (offset, message) = locate_value_error(text, end, message, SceneFormat::Json);
+            let mut path = locate::json_path_at(text, offset);
+            // Point at the key's opening quote.
+            let offset = if offset > 0 && text.as_bytes()[offset - 1] == b'"' { offset - 1 } else { offset };
+            let (steps, rest) = locate::named_steps(&message);
+            for step in steps {
+                if path.last() != Some(&step) {
+                    path.push(step);
+                }
+            }
+            SceneError::at_offset(file, text, offset, with_path(&path, &locate::in_words(rest)))
         })?,
     };
     let mut resolver = Resolver {
@@ -155,6 +186,11 @@ fn parse_scene_reporting(
     Ok(LoadedScene { scene, warnings: resolver.warnings })
 }
 
+/// `path: message`, or the message alone at the top level.
+fn with_path(path: &[locate::Step], message: &str) -> String {
+    if path.is_empty() { message.to_string() } else { format!("{}: {message}", locate::path_string(path)) }
+}
+
 /// Most triangles a scene file may instantiate (all objects together): bounds
 /// the pipeline's memory to a few GiB.
 pub const MAX_SCENE_TRIANGLES: u64 = chiaro::primitives::MAX_TRIANGLES;
@@ -162,11 +198,6 @@ pub const MAX_SCENE_TRIANGLES: u64 = chiaro::primitives::MAX_TRIANGLES;
 /// Triangles a primitive will have at most, known without building it.
 fn primitive_triangles(p: &Primitive) -> u64 {
     p.triangle_bound().min(u64::MAX as u128) as u64
-}
-
-/// 1-based line of a byte offset.
-fn line_of_offset(text: &str, offset: usize) -> usize {
-    text[..offset.min(text.len())].bytes().filter(|&b| b == b'\n').count() + 1
 }
 
 /// Byte offset of a 1-based line and column (serde_json's position of an error:
@@ -255,13 +286,13 @@ fn key_offsets(text: &str, key: &str) -> Vec<usize> {
         .collect()
 }
 
-/// 1-based line of the key at the end of `path`, each key searched after the one before.
-fn line_of_key_path(text: &str, path: &[&str]) -> Option<usize> {
+/// Byte offset of the key at the end of `path`, each key searched after the one before.
+fn offset_of_key_path(text: &str, path: &[&str]) -> Option<usize> {
     let mut from = 0;
     for key in path {
         from = key_offsets(text, key).into_iter().find(|&o| o >= from)?;
     }
-    Some(line_of_offset(text, from))
+    Some(from)
 }
 
 /// Turns the parsed description into the scene model: names to indices,
@@ -280,15 +311,19 @@ impl Resolver<'_> {
     /// An error located at the first line where `needle` appears as a string literal.
     fn error_at(&self, needle: &str, message: String) -> SceneError {
         let quoted = [format!("\"{needle}\""), format!("'{needle}'")];
-        let line = quoted.iter().filter_map(|q| self.text.find(q.as_str())).min().map(|o| line_of_offset(self.text, o));
-        SceneError { file: self.file.to_string(), line, message }
+        match quoted.iter().filter_map(|q| self.text.find(q.as_str())).min() {
+            Some(offset) => SceneError::at_offset(self.file, self.text, offset, message),
+            None => SceneError::whole_file(self.file, message),
+        }
     }
 
     /// An error located at the first of `paths` (key paths such as `["camera", "near"]`)
     /// found in the source.
     fn error_at_key(&self, paths: &[&[&str]], message: String) -> SceneError {
-        let line = paths.iter().find_map(|p| line_of_key_path(self.text, p));
-        SceneError { file: self.file.to_string(), line, message }
+        match paths.iter().find_map(|p| offset_of_key_path(self.text, p)) {
+            Some(offset) => SceneError::at_offset(self.file, self.text, offset, message),
+            None => SceneError::whole_file(self.file, message),
+        }
     }
 
     fn scene(&mut self, desc: SceneFile) -> Result<Scene, SceneError> {
@@ -350,10 +385,9 @@ impl Resolver<'_> {
                 continue;
             }
             // Each object has one `geometry` key, so the i-th one is this object's.
-            let at_geometry = |message: String| SceneError {
-                file: self.file.to_string(),
-                line: key_offsets(self.text, "geometry").get(i).map(|&o| line_of_offset(self.text, o)),
-                message,
+            let at_geometry = |message: String| match key_offsets(self.text, "geometry").get(i) {
+                Some(&o) => SceneError::at_offset(self.file, self.text, o, message),
+                None => SceneError::whole_file(self.file, message),
             };
             let over_budget = |total: u64| {
                 if total > MAX_SCENE_TRIANGLES {
@@ -648,12 +682,8 @@ impl Resolver<'_> {
         // point at the first `shadow` key on or after the i-th `[[lights]]`.
         let at_shadow = |message: String| {
             let start = key_offsets(self.text, "lights").get(i).copied().unwrap_or(0);
-            let line = key_offsets(self.text, "shadow")
-                .into_iter()
-                .find(|&o| o >= start)
-                .or(Some(start))
-                .map(|o| line_of_offset(self.text, o));
-            SceneError { file: self.file.to_string(), line, message }
+            let at = key_offsets(self.text, "shadow").into_iter().find(|&o| o >= start).unwrap_or(start);
+            SceneError::at_offset(self.file, self.text, at, message)
         };
         let c = light.shadow.camera;
         if light.cast_shadow {

@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 
 use serde::Deserialize;
 
-use super::values::{self, Color, V2, V3};
+use super::values::{self, Color, Scale, V2, V3};
 
 #[derive(Deserialize, Debug, Default)]
 #[serde(deny_unknown_fields)]
@@ -19,7 +19,7 @@ pub struct SceneFile {
     pub materials: BTreeMap<String, MaterialDesc>,
     #[serde(default)]
     pub objects: Vec<ObjectDesc>,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "indexed")]
     pub lights: Vec<LightDesc>,
     #[serde(default)]
     pub environment: Option<EnvironmentDesc>,
@@ -34,7 +34,7 @@ pub struct EnvironmentDesc {
     #[serde(default = "one", deserialize_with = "values::non_negative")]
     pub intensity: f32,
     /// Show the environment where nothing is drawn.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "values::boolean")]
     pub background: bool,
 }
 
@@ -63,11 +63,11 @@ pub struct RendererDesc {
     #[serde(default)]
     pub background: Option<Color>,
     /// three.js `antialias`: true = 4x MSAA unless `samples` says otherwise.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "values::boolean")]
     pub antialias: bool,
     #[serde(default, deserialize_with = "values::samples")]
     pub samples: Option<u32>,
-    #[serde(default = "yes")]
+    #[serde(default = "yes", deserialize_with = "values::boolean")]
     pub perspective_correct: bool,
     #[serde(default)]
     pub tone_mapping: ToneMappingDesc,
@@ -81,7 +81,7 @@ pub struct RendererDesc {
 #[derive(Deserialize, Debug, Default, Clone, Copy)]
 #[serde(deny_unknown_fields)]
 pub struct ShadowMapDesc {
-    #[serde(default)]
+    #[serde(default, deserialize_with = "values::boolean")]
     pub enabled: bool,
     #[serde(default, rename = "type")]
     pub kind: ShadowTypeDesc,
@@ -105,59 +105,47 @@ pub enum ShadowTypeDesc {
 pub struct ShadowDesc {
     #[serde(default, deserialize_with = "opt_map_size")]
     pub map_size: Option<u32>,
-    #[serde(default, deserialize_with = "opt_finite")]
+    #[serde(default, deserialize_with = "keyed::bias")]
     pub bias: Option<f32>,
-    #[serde(default, deserialize_with = "opt_finite")]
+    #[serde(default, deserialize_with = "keyed::normal_bias")]
     pub normal_bias: Option<f32>,
-    #[serde(default, deserialize_with = "opt_non_negative")]
+    #[serde(default, deserialize_with = "keyed::slope_bias")]
     pub slope_bias: Option<f32>,
-    #[serde(default, deserialize_with = "opt_non_negative")]
+    #[serde(default, deserialize_with = "keyed::shadow_radius")]
     pub radius: Option<f32>,
     #[serde(default, deserialize_with = "opt_blur_samples")]
     pub blur_samples: Option<u32>,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "keyed::camera")]
     pub camera: ShadowCameraDesc,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "keyed::auto_fit")]
     pub auto_fit: bool,
-    #[serde(default, deserialize_with = "opt_non_negative")]
+    #[serde(default, deserialize_with = "keyed::size")]
     pub size: Option<f32>,
 }
 
 #[derive(Deserialize, Debug, Default, Clone, Copy)]
 #[serde(deny_unknown_fields)]
 pub struct ShadowCameraDesc {
-    #[serde(default, deserialize_with = "opt_finite")]
+    #[serde(default, deserialize_with = "keyed::left")]
     pub left: Option<f32>,
-    #[serde(default, deserialize_with = "opt_finite")]
+    #[serde(default, deserialize_with = "keyed::right")]
     pub right: Option<f32>,
-    #[serde(default, deserialize_with = "opt_finite")]
+    #[serde(default, deserialize_with = "keyed::top")]
     pub top: Option<f32>,
-    #[serde(default, deserialize_with = "opt_finite")]
+    #[serde(default, deserialize_with = "keyed::bottom")]
     pub bottom: Option<f32>,
-    #[serde(default, deserialize_with = "opt_finite")]
+    #[serde(default, deserialize_with = "keyed::near")]
     pub near: Option<f32>,
-    #[serde(default, deserialize_with = "opt_finite")]
+    #[serde(default, deserialize_with = "keyed::far")]
     pub far: Option<f32>,
 }
 
-fn opt_non_negative<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<f32>, D::Error> {
-    values::non_negative(d).map(Some)
-}
-
 fn opt_map_size<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<u32>, D::Error> {
-    let v = u32::deserialize(d)?;
-    if !(1..=8192).contains(&v) {
-        return Err(serde::de::Error::custom(format!("shadow map_size {v}: must be 1..=8192")));
-    }
-    Ok(Some(v))
+    keyed::map_size(d).map(Some)
 }
 
 fn opt_blur_samples<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<u32>, D::Error> {
-    let v = u32::deserialize(d)?;
-    if !(1..=64).contains(&v) {
-        return Err(serde::de::Error::custom(format!("shadow blur_samples {v}: must be 1..=64")));
-    }
-    Ok(Some(v))
+    keyed::blur_samples(d).map(Some)
 }
 
 fn default_width() -> u32 {
@@ -311,7 +299,7 @@ pub struct MaterialDesc {
     #[serde(default = "one", deserialize_with = "values::fraction")]
     pub opacity: f32,
     /// three.js `transparent`: blend after the opaque pass, back to front.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "values::boolean")]
     pub transparent: bool,
     /// three.js `alphaTest`: discard below this alpha (0 = off).
     #[serde(default, deserialize_with = "values::fraction")]
@@ -489,13 +477,14 @@ pub struct ObjectDesc {
     /// Euler XYZ, degrees.
     #[serde(default)]
     pub rotation: Option<V3>,
+    /// One number (uniform) or [x, y, z].
     #[serde(default)]
-    pub scale: Option<V3>,
-    #[serde(default)]
+    pub scale: Option<Scale>,
+    #[serde(default, deserialize_with = "values::boolean")]
     pub cast_shadow: bool,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "values::boolean")]
     pub receive_shadow: bool,
-    #[serde(default = "yes")]
+    #[serde(default = "yes", deserialize_with = "values::boolean")]
     pub visible: bool,
 }
 
@@ -660,9 +649,9 @@ pub enum LightDesc {
         position: Option<V3>,
     },
     Directional {
-        #[serde(default)]
+        #[serde(default, deserialize_with = "keyed::cast_shadow")]
         cast_shadow: bool,
-        #[serde(default)]
+        #[serde(default, deserialize_with = "keyed::shadow")]
         shadow: ShadowDesc,
         #[serde(default, deserialize_with = "keyed::color")]
         color: Option<Color>,
@@ -674,9 +663,9 @@ pub enum LightDesc {
         target: Option<V3>,
     },
     Point {
-        #[serde(default)]
+        #[serde(default, deserialize_with = "keyed::cast_shadow")]
         cast_shadow: bool,
-        #[serde(default)]
+        #[serde(default, deserialize_with = "keyed::shadow")]
         shadow: ShadowDesc,
         #[serde(default, deserialize_with = "keyed::color")]
         color: Option<Color>,
@@ -690,9 +679,9 @@ pub enum LightDesc {
         decay: f32,
     },
     Spot {
-        #[serde(default)]
+        #[serde(default, deserialize_with = "keyed::cast_shadow")]
         cast_shadow: bool,
-        #[serde(default)]
+        #[serde(default, deserialize_with = "keyed::shadow")]
         shadow: ShadowDesc,
         #[serde(default, deserialize_with = "keyed::color")]
         color: Option<Color>,
@@ -714,11 +703,40 @@ pub enum LightDesc {
     },
 }
 
+/// A list whose element errors start with the element's index ("[2]: ..."):
+/// toml places an error inside a tagged `[[lights]]` table at the first
+/// element, so the message must say which (`locate::named_steps`).
+fn indexed<'de, D, T>(d: D) -> Result<Vec<T>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Deserialize<'de>,
+{
+    use serde::de::{self, SeqAccess, Visitor};
+    struct V<T>(std::marker::PhantomData<T>);
+    impl<'de, T: Deserialize<'de>> Visitor<'de> for V<T> {
+        type Value = Vec<T>;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("an array of tables ([[lights]] or [{...}, ...])")
+        }
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<T>, A::Error> {
+            let mut out = Vec::new();
+            loop {
+                match seq.next_element::<T>() {
+                    Ok(Some(v)) => out.push(v),
+                    Ok(None) => return Ok(out),
+                    Err(e) => return Err(de::Error::custom(format!("[{}]: {e}", out.len()))),
+                }
+            }
+        }
+    }
+    d.deserialize_seq(V(std::marker::PhantomData))
+}
+
 /// `cast_shadow` on a light that cannot cast: only `false` is accepted.
 fn no_shadow<'de, D: serde::Deserializer<'de>>(d: D) -> Result<bool, D::Error> {
-    if bool::deserialize(d)? {
+    if keyed::cast_shadow(d)? {
         return Err(serde::de::Error::custom(
-            "ambient and hemisphere lights cast no shadows (three.js): cast_shadow must be false; \
+            "`cast_shadow`: ambient and hemisphere lights cast no shadows (three.js): cast_shadow must be false; \
              use a directional, point or spot light",
         ));
     }
@@ -741,6 +759,13 @@ mod keyed {
 
     use super::values::{self, Color, V3};
 
+    /// `f` wrapped to give `Some`.
+    fn opt<'de, D: Deserializer<'de>, T>(
+        f: impl FnOnce(D) -> Result<T, D::Error>,
+    ) -> impl FnOnce(D) -> Result<Option<T>, D::Error> {
+        move |d| f(d).map(Some)
+    }
+
     macro_rules! keyed {
         ($($name:ident: $key:literal => $inner:expr => $t:ty;)*) => {$(
             pub fn $name<'de, D: Deserializer<'de>>(d: D) -> Result<$t, D::Error> {
@@ -761,7 +786,24 @@ mod keyed {
     height: "height" => values::non_negative => f32;
     height_segments: "height_segments" => values::segments => u32;
     intensity: "intensity" => values::non_negative => f32;
-    open_ended: "open_ended" => <bool as Deserialize>::deserialize => bool;
+    open_ended: "open_ended" => values::boolean => bool;
+    cast_shadow: "cast_shadow" => values::boolean => bool;
+    shadow: "shadow" => <super::ShadowDesc as Deserialize>::deserialize => super::ShadowDesc;
+    auto_fit: "auto_fit" => values::boolean => bool;
+    map_size: "map_size" => values::map_size => u32;
+    blur_samples: "blur_samples" => values::blur_samples => u32;
+    bias: "bias" => opt(values::finite) => Option<f32>;
+    normal_bias: "normal_bias" => opt(values::finite) => Option<f32>;
+    slope_bias: "slope_bias" => opt(values::non_negative) => Option<f32>;
+    shadow_radius: "radius" => opt(values::non_negative) => Option<f32>;
+    size: "size" => opt(values::non_negative) => Option<f32>;
+    camera: "camera" => <super::ShadowCameraDesc as Deserialize>::deserialize => super::ShadowCameraDesc;
+    left: "left" => opt(values::finite) => Option<f32>;
+    right: "right" => opt(values::finite) => Option<f32>;
+    top: "top" => opt(values::finite) => Option<f32>;
+    bottom: "bottom" => opt(values::finite) => Option<f32>;
+    near: "near" => opt(values::finite) => Option<f32>;
+    far: "far" => opt(values::finite) => Option<f32>;
     p: "p" => values::knot_winding => u32;
     penumbra: "penumbra" => values::unit_interval => f32;
     phi_length: "phi_length" => values::finite => f32;
