@@ -24,7 +24,8 @@ fn refused(mesh: Mesh, words: &str) {
         Err(
             e @ (RenderError::AttributeCount { object: 1, .. }
             | RenderError::IndexCount { object: 1, .. }
-            | RenderError::IndexOutOfRange { object: 1, .. }),
+            | RenderError::IndexOutOfRange { object: 1, .. }
+            | RenderError::NonFinite { object: 1, .. }),
         ) => assert!(e.to_string().contains(words), "{e}"),
         Err(e) => panic!("wrong error: {e}"),
         Ok(_) => panic!("accepted a bad mesh"),
