@@ -11,6 +11,7 @@ pub mod obj_check;
 mod panic_guard;
 pub mod paths;
 pub mod scene_file;
+pub mod stage;
 
 pub use scene_file::{
     LoadedScene, SceneError, SceneFormat, load_scene, load_scene_reporting, load_scene_with, parse_scene,

@@ -51,15 +51,39 @@ impl Scene {
         Scene { inner: Arc::new(chiaro::Scene::default()) }
     }
 
-    /// Loads a scene file (.toml, .json).
+    /// Loads a scene file (.toml, .json), or a bare model (.gltf, .glb, .obj)
+    /// staged as `chiaro render model.glb` stages it: framed by its bounds for
+    /// an image of `width` x `height` (default 960x540) unless it has its own
+    /// camera, its own lights or a default rig, a neutral environment, and a
+    /// shadow-catching ground plane with `ground=True`.
     #[staticmethod]
-    #[pyo3(signature = (path, allow_outside_paths=false))]
-    fn load(py: Python<'_>, path: PathBuf, allow_outside_paths: bool) -> PyResult<Scene> {
+    #[pyo3(signature = (path, allow_outside_paths=false, width=None, height=None, ground=false))]
+    fn load(
+        py: Python<'_>,
+        path: PathBuf,
+        allow_outside_paths: bool,
+        width: Option<u32>,
+        height: Option<u32>,
+        ground: bool,
+    ) -> PyResult<Scene> {
         let options = chiaro_io::gltf::LoadOptions { allow_outside_paths };
         let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
         let scene = py.detach(|| match ext.as_str() {
             "toml" | "json" => chiaro_io::load_scene_with(&path, &options).map_err(|e| e.to_string()),
-            _ => Err(format!("{}: unsupported scene extension '.{ext}' (use .toml or .json)", path.display())),
+            _ if chiaro_io::asset::is_asset_path(&path) => {
+                let asset = chiaro_io::asset::load_asset(&path, &options).map_err(|e| e.to_string())?;
+                let defaults = chiaro::RendererSettings::default();
+                let (w, h) = (width.unwrap_or(defaults.width), height.unwrap_or(defaults.height));
+                let stage =
+                    chiaro_io::stage::StageOptions { ground, aspect: w as f32 / h.max(1) as f32, ..Default::default() };
+                let mut scene = chiaro_io::stage::stage(&asset, &stage).scene;
+                (scene.renderer.width, scene.renderer.height) = (w, h);
+                Ok(scene)
+            }
+            _ => Err(format!(
+                "{}: unsupported extension '.{ext}' (use .toml, .json, .gltf, .glb or .obj)",
+                path.display()
+            )),
         });
         Ok(Scene { inner: Arc::new(scene.map_err(crate::ChiaroError::new_err)?) })
     }

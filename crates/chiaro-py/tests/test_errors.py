@@ -83,7 +83,7 @@ def test_bad_settings_and_files():
         chiaro.Renderer(width=0, height=24).render(chiaro.Scene())
     with pytest.raises(chiaro.ChiaroError, match="cannot read scene file"):
         chiaro.Scene.load(ROOT / "examples" / "missing.toml")
-    with pytest.raises(chiaro.ChiaroError, match="unsupported scene extension '.txt'"):
+    with pytest.raises(chiaro.ChiaroError, match=r"unsupported extension '.txt' \(use .toml, .json, .gltf, .glb or .obj\)"):
         chiaro.Scene.load(ROOT / "README.txt")
     with pytest.raises(ValueError, match="Renderer.width = 64 but the intrinsics camera's image is 32"):
         chiaro.Renderer(width=64).render(chiaro.Scene(), chiaro.Camera.from_intrinsics(K, 32, 24))
@@ -92,7 +92,7 @@ def test_bad_settings_and_files():
 def test_scene_file_errors_name_file_line_and_key(tmp_path):
     path = tmp_path / "bad.toml"
     path.write_text("[renderer]\nwidth = -3\n")
-    with pytest.raises(chiaro.ChiaroError, match=r"bad.toml:2: .*width"):
+    with pytest.raises(chiaro.ChiaroError, match=r"bad.toml:2:(\d+:)? renderer.width: must be"):
         chiaro.Scene.load(path)
 
 

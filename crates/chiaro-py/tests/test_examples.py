@@ -38,3 +38,25 @@ def test_shadows_off_equals_cli_flag(cli_render):
     r = chiaro.Renderer(width=160, height=90)
     r.shadow_map.enabled = False
     assert np.array_equal(r.render(chiaro.Scene.load(path))["color"], expected)
+
+
+MODELS = [
+    ROOT / "crates/chiaro-io/tests/data/gltf/BoxTextured/BoxTextured.glb",
+    ROOT / "crates/chiaro-io/tests/data/gltf/Cameras/Cameras.gltf",
+]
+
+
+@pytest.mark.parametrize("path", MODELS, ids=lambda p: p.name)
+def test_bare_model_equals_cli_png(path, cli_render):
+    # Staged as `chiaro render model.glb` stages it (chiaro_io::stage), at a small size.
+    expected = cli_render(path, "--width", "160", "--height", "120")
+    color = chiaro.Renderer().render(chiaro.Scene.load(path, width=160, height=120))["color"]
+    assert np.array_equal(color, expected)
+
+
+def test_bare_model_with_ground_equals_cli_png(cli_render):
+    path = MODELS[0]
+    expected = cli_render(path, "--width", "96", "--height", "64", "--ground")
+    scene = chiaro.Scene.load(path, width=96, height=64, ground=True)
+    assert scene.object_names[-1] == "ground"
+    assert np.array_equal(chiaro.Renderer().render(scene)["color"], expected)

@@ -255,8 +255,17 @@ class Scene:
     height: int
     def __init__(self) -> None: ...
     @staticmethod
-    def load(path: StrPath, allow_outside_paths: bool = False) -> Scene:
-        """Loads a scene file (.toml, .json); raises ChiaroError with file:line: message."""
+    def load(
+        path: StrPath,
+        allow_outside_paths: bool = False,
+        width: Optional[int] = None,
+        height: Optional[int] = None,
+        ground: bool = False,
+    ) -> Scene:
+        """Loads a scene file (.toml, .json), or a bare model (.gltf, .glb, .obj) staged as
+        `chiaro render model.glb` stages it (framed for width x height, default 960x540;
+        its lights or a default rig; ground=True adds a shadow catcher).
+        Raises ChiaroError with file:line: message."""
     @staticmethod
     def from_trimesh(mesh_or_scene: Any, material: Optional[Material] = None) -> Scene:
         """A scene from a trimesh.Trimesh or trimesh.Scene (duck-typed)."""
