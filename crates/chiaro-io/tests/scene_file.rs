@@ -697,3 +697,45 @@ fn errors_name_the_key_path_line_column_and_what_is_allowed() {
     let json = "{\"lights\": [{\"type\": \"ambient\"},\n {\"type\": \"point\", \"cast_shadow\": \"yes\"}]}";
     refused_at_key(SceneFormat::Json, json, "\"cast_shadow\"", "lights[1].cast_shadow", &["true or false"]);
 }
+
+/// The scene file reads the library's own enums (no mirror copies): every
+/// name, and each alias, maps to its variant; an unknown name lists the names.
+#[test]
+fn enum_keys_use_the_librarys_names() {
+    use chiaro::{NormalMapType, ShadowType, TangentSource, ToneMapping};
+    let dir = test_dir("enum_names");
+    for (name, kind) in [
+        ("basic", ShadowType::Basic),
+        ("pcf-soft", ShadowType::PcfSoft),
+        ("pcf_soft", ShadowType::PcfSoft),
+        ("vsm", ShadowType::Vsm),
+        ("pcss", ShadowType::Pcss),
+    ] {
+        let s = toml_in(&dir, &format!("[renderer]\nshadow_map = {{ enabled = true, type = \"{name}\" }}\n")).unwrap();
+        assert_eq!(s.renderer.shadow_map.kind, kind, "{name}");
+    }
+    for (name, tone) in [
+        ("aces", ToneMapping::Aces),
+        ("agx", ToneMapping::Agx),
+        ("neutral", ToneMapping::Neutral),
+        ("reinhard", ToneMapping::Reinhard),
+    ] {
+        let s = toml_in(&dir, &format!("[renderer]\ntone_mapping = \"{name}\"\n")).unwrap();
+        assert_eq!(s.renderer.tone_mapping, tone, "{name}");
+    }
+    let material = |keys: &str| {
+        let text = format!(
+            "[materials.m]\ntype = \"lambert\"\nside = \"double\"\n{keys}\n[[objects]]\ngeometry = {{ type = \"plane\" }}\nmaterial = \"m\"\n"
+        );
+        toml_in(&dir, &text)
+    };
+    let s = material("normal_map_type = \"object\"\ntangents = \"mikktspace\"\nbump_filter = \"bicubic\"").unwrap();
+    let m = &s.materials[s.objects[0].material];
+    assert_eq!((m.kind, m.side), (MaterialKind::Lambert, Side::Double));
+    assert_eq!((m.normal_map_type, m.tangents), (NormalMapType::Object, TangentSource::MikkTSpace));
+    assert_eq!(m.bump_filter, chiaro::texture::BumpFilter::Bicubic);
+    let s = material("tangents = \"mikkt_space\"").unwrap();
+    assert_eq!(s.materials[s.objects[0].material].tangents, TangentSource::MikkTSpace);
+    let e = material("tangents = \"bitangent\"").unwrap_err().to_string();
+    assert!(e.contains("tangents") && e.contains("mikktspace") && e.contains("derivative"), "{e}");
+}

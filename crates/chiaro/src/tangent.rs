@@ -19,6 +19,7 @@ use crate::mesh::Mesh;
 /// Which tangent frame a material's tangent-space normal map is read in
 /// (material key `tangents`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(rename_all = "snake_case"))]
 pub enum TangentSource {
     /// The mesh's tangents when it has them, else the derivative frame.
     #[default]
@@ -27,6 +28,7 @@ pub enum TangentSource {
     Mesh,
     /// MikkTSpace tangents generated from the mesh at render preparation,
     /// ignoring any the mesh has.
+    #[cfg_attr(feature = "serde", serde(rename = "mikktspace", alias = "mikkt_space"))]
     MikkTSpace,
     /// The screen-derivative frame of position and uv, per pixel.
     Derivative,

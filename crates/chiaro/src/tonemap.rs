@@ -6,6 +6,7 @@
 use glam::{Mat3, Vec3};
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(rename_all = "snake_case"))]
 pub enum ToneMapping {
     /// `NoToneMapping`: values are clamped by the encode (exposure still applies).
     #[default]

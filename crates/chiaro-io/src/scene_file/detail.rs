@@ -4,38 +4,11 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use chiaro::NormalMapType;
 use chiaro::scene::Material;
-use chiaro::tangent::TangentSource;
-use chiaro::texture::{BumpFilter, ColorSpace};
-use serde::Deserialize;
+use chiaro::texture::ColorSpace;
 
 use super::schema::MaterialDesc;
 use super::{Resolver, SceneError};
-
-#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum NormalMapTypeDesc {
-    Tangent,
-    Object,
-}
-
-#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum TangentsDesc {
-    Auto,
-    Mesh,
-    #[serde(alias = "mikkt_space")]
-    Mikktspace,
-    Derivative,
-}
-
-#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum BumpFilterDesc {
-    Bilinear,
-    Bicubic,
-}
 
 impl Resolver<'_> {
     /// Fills the normal/bump fields of `material` from its description. Data
@@ -59,20 +32,9 @@ impl Resolver<'_> {
         if let Some(s) = m.bump_scale {
             material.bump_scale = s;
         }
-        material.normal_map_type = match m.normal_map_type {
-            Some(NormalMapTypeDesc::Object) => NormalMapType::Object,
-            Some(NormalMapTypeDesc::Tangent) | None => NormalMapType::Tangent,
-        };
-        material.tangents = match m.tangents {
-            Some(TangentsDesc::Mesh) => TangentSource::Mesh,
-            Some(TangentsDesc::Mikktspace) => TangentSource::MikkTSpace,
-            Some(TangentsDesc::Derivative) => TangentSource::Derivative,
-            Some(TangentsDesc::Auto) | None => TangentSource::Auto,
-        };
-        material.bump_filter = match m.bump_filter {
-            Some(BumpFilterDesc::Bicubic) => BumpFilter::Bicubic,
-            Some(BumpFilterDesc::Bilinear) | None => BumpFilter::Bilinear,
-        };
+        material.normal_map_type = m.normal_map_type.unwrap_or_default();
+        material.tangents = m.tangents.unwrap_or_default();
+        material.bump_filter = m.bump_filter.unwrap_or_default();
         Ok(())
     }
 

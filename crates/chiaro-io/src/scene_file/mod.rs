@@ -19,11 +19,8 @@ use chiaro::camera::{Camera, Projection};
 use chiaro::primitives::{
     BoxGeometry, CylinderGeometry, PlaneGeometry, Primitive, SphereGeometry, TorusGeometry, TorusKnotGeometry,
 };
-use chiaro::scene::{
-    AlphaMode, Light, LightKind, Material, MaterialKind, Object, RendererSettings, Scene, Side, Transform,
-};
+use chiaro::scene::{AlphaMode, Light, LightKind, Material, Object, RendererSettings, Scene, Transform};
 use chiaro::texture::{ColorSpace, MagFilter, MinFilter, Sampler, Texture, TextureMap, UvTransform, Wrap};
-use chiaro::tonemap::ToneMapping;
 use glam::{Vec2, Vec3};
 
 use schema::*;
@@ -483,24 +480,9 @@ impl Resolver<'_> {
             background: r.background.map_or(Vec3::ZERO, |c| c.0),
             samples: r.samples.unwrap_or(if r.antialias { 4 } else { 1 }),
             perspective_correct: r.perspective_correct,
-            tone_mapping: match r.tone_mapping {
-                ToneMappingDesc::None => ToneMapping::None,
-                ToneMappingDesc::Aces => ToneMapping::Aces,
-                ToneMappingDesc::Agx => ToneMapping::Agx,
-                ToneMappingDesc::Neutral => ToneMapping::Neutral,
-                ToneMappingDesc::Reinhard => ToneMapping::Reinhard,
-            },
+            tone_mapping: r.tone_mapping,
             exposure: r.exposure,
-            shadow_map: chiaro::ShadowMapSettings {
-                enabled: r.shadow_map.enabled,
-                kind: match r.shadow_map.kind {
-                    ShadowTypeDesc::Basic => chiaro::ShadowType::Basic,
-                    ShadowTypeDesc::Pcf => chiaro::ShadowType::Pcf,
-                    ShadowTypeDesc::PcfSoft => chiaro::ShadowType::PcfSoft,
-                    ShadowTypeDesc::Vsm => chiaro::ShadowType::Vsm,
-                    ShadowTypeDesc::Pcss => chiaro::ShadowType::Pcss,
-                },
-            },
+            shadow_map: chiaro::ShadowMapSettings { enabled: r.shadow_map.enabled, kind: r.shadow_map.kind },
         })
     }
 
@@ -558,12 +540,7 @@ impl Resolver<'_> {
 
     fn material(&mut self, name: &str, m: &MaterialDesc, key: &str) -> Result<Material, SceneError> {
         let defaults = Material::default();
-        let kind = match m.kind {
-            MaterialType::Basic => MaterialKind::Basic,
-            MaterialType::Lambert => MaterialKind::Lambert,
-            MaterialType::Phong => MaterialKind::Phong,
-            MaterialType::Standard => MaterialKind::Standard,
-        };
+        let kind = m.kind;
         let data = |this: &mut Self, t: &Option<TextureDesc>, slot: &str| {
             t.as_ref().map(|t| this.texture(t, ColorSpace::Linear, &format!("{key}.{slot}"))).transpose()
         };
@@ -598,11 +575,7 @@ impl Resolver<'_> {
                 .as_ref()
                 .map(|t| self.texture(t, ColorSpace::Srgb, &format!("{key}.emissive_map")))
                 .transpose()?,
-            side: match m.side {
-                SideDesc::Front => Side::Front,
-                SideDesc::Back => Side::Back,
-                SideDesc::Double => Side::Double,
-            },
+            side: m.side,
             standard,
             alpha_mode,
             opacity: m.opacity,
@@ -631,11 +604,7 @@ impl Resolver<'_> {
             },
             TextureDesc::Table(table) => table.clone(),
         };
-        let space = match table.color_space {
-            Some(ColorSpaceDesc::Srgb) => ColorSpace::Srgb,
-            Some(ColorSpaceDesc::Linear) => ColorSpace::Linear,
-            None => default_space,
-        };
+        let space = table.color_space.unwrap_or(default_space);
         let full = self.base_dir.join(&table.path);
         let cache_key = (full.clone(), space == ColorSpace::Srgb);
         let texture = match self.textures.get(&cache_key) {
@@ -650,28 +619,13 @@ impl Resolver<'_> {
                 texture
             }
         };
-        let wrap = |w: Option<WrapDesc>| match w.or(table.wrap) {
-            Some(WrapDesc::Repeat) => Wrap::Repeat,
-            Some(WrapDesc::Mirror) => Wrap::Mirror,
-            Some(WrapDesc::Clamp) | None => Wrap::Clamp,
-        };
+        // Scene files default to clamp (three.js ClampToEdgeWrapping).
+        let wrap = |w: Option<Wrap>| w.or(table.wrap).unwrap_or(Wrap::Clamp);
         let sampler = Sampler {
             wrap_s: wrap(table.wrap_s),
             wrap_t: wrap(table.wrap_t),
-            mag_filter: match table.mag_filter {
-                Some(MagFilterDesc::Nearest) => MagFilter::Nearest,
-                Some(MagFilterDesc::Linear) | None => MagFilter::Linear,
-            },
-            min_filter: match table.min_filter {
-                Some(MinFilterDesc::Nearest) => MinFilter::Nearest,
-                Some(MinFilterDesc::Linear) => MinFilter::Linear,
-                Some(MinFilterDesc::NearestMipmapNearest) => MinFilter::NearestMipmapNearest,
-                Some(MinFilterDesc::LinearMipmapNearest) => MinFilter::LinearMipmapNearest,
-                Some(MinFilterDesc::NearestMipmapLinear) => MinFilter::NearestMipmapLinear,
-                Some(MinFilterDesc::LinearMipmapLinear) | Some(MinFilterDesc::Trilinear) | None => {
-                    MinFilter::LinearMipmapLinear
-                }
-            },
+            mag_filter: table.mag_filter.unwrap_or(MagFilter::Linear),
+            min_filter: table.min_filter.unwrap_or(MinFilter::LinearMipmapLinear),
             anisotropy: table.anisotropy.unwrap_or(1),
         };
         let transform = UvTransform {

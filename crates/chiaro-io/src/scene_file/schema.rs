@@ -38,17 +38,6 @@ pub struct EnvironmentDesc {
     pub background: bool,
 }
 
-#[derive(Deserialize, Debug, Default, Clone, Copy, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum ToneMappingDesc {
-    #[default]
-    None,
-    Aces,
-    Agx,
-    Neutral,
-    Reinhard,
-}
-
 fn yes() -> bool {
     true
 }
@@ -70,7 +59,7 @@ pub struct RendererDesc {
     #[serde(default = "yes", deserialize_with = "values::boolean")]
     pub perspective_correct: bool,
     #[serde(default)]
-    pub tone_mapping: ToneMappingDesc,
+    pub tone_mapping: chiaro::ToneMapping,
     #[serde(default = "one", deserialize_with = "values::non_negative")]
     pub exposure: f32,
     #[serde(default)]
@@ -84,19 +73,7 @@ pub struct ShadowMapDesc {
     #[serde(default, deserialize_with = "values::boolean")]
     pub enabled: bool,
     #[serde(default, rename = "type")]
-    pub kind: ShadowTypeDesc,
-}
-
-#[derive(Deserialize, Debug, Default, Clone, Copy, PartialEq, Eq)]
-#[serde(rename_all = "kebab-case")]
-pub enum ShadowTypeDesc {
-    Basic,
-    #[default]
-    Pcf,
-    #[serde(alias = "pcf_soft")]
-    PcfSoft,
-    Vsm,
-    Pcss,
+    pub kind: chiaro::ShadowType,
 }
 
 /// A light's `shadow = { ... }` (three.js `LightShadow`); defaults in `chiaro::LightShadow`.
@@ -164,7 +141,7 @@ impl Default for RendererDesc {
             antialias: false,
             samples: None,
             perspective_correct: true,
-            tone_mapping: ToneMappingDesc::None,
+            tone_mapping: chiaro::ToneMapping::None,
             exposure: 1.0,
             shadow_map: ShadowMapDesc::default(),
         }
@@ -240,30 +217,11 @@ impl Default for CameraDesc {
     }
 }
 
-#[derive(Deserialize, Debug, Default, Clone, Copy, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum MaterialType {
-    Basic,
-    Lambert,
-    #[default]
-    Phong,
-    Standard,
-}
-
-#[derive(Deserialize, Debug, Default, Clone, Copy, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum SideDesc {
-    #[default]
-    Front,
-    Back,
-    Double,
-}
-
 #[derive(Deserialize, Debug)]
 #[serde(deny_unknown_fields)]
 pub struct MaterialDesc {
     #[serde(default, rename = "type")]
-    pub kind: MaterialType,
+    pub kind: chiaro::MaterialKind,
     #[serde(default)]
     pub color: Option<Color>,
     #[serde(default)]
@@ -277,7 +235,7 @@ pub struct MaterialDesc {
     #[serde(default)]
     pub emissive_map: Option<TextureDesc>,
     #[serde(default)]
-    pub side: SideDesc,
+    pub side: chiaro::Side,
     /// Standard material (three.js defaults: metalness 0, roughness 1).
     #[serde(default, deserialize_with = "values::fraction")]
     pub metalness: f32,
@@ -310,15 +268,15 @@ pub struct MaterialDesc {
     #[serde(default)]
     pub normal_scale: Option<V2>,
     #[serde(default)]
-    pub normal_map_type: Option<super::detail::NormalMapTypeDesc>,
+    pub normal_map_type: Option<chiaro::NormalMapType>,
     #[serde(default)]
-    pub tangents: Option<super::detail::TangentsDesc>,
+    pub tangents: Option<chiaro::TangentSource>,
     #[serde(default)]
     pub bump_map: Option<TextureDesc>,
     #[serde(default, deserialize_with = "opt_finite")]
     pub bump_scale: Option<f32>,
     #[serde(default)]
-    pub bump_filter: Option<super::detail::BumpFilterDesc>,
+    pub bump_filter: Option<chiaro::texture::BumpFilter>,
 }
 
 fn default_shininess() -> f32 {
@@ -377,58 +335,23 @@ where
     d.deserialize_any(V { expecting, from_str, from_table, marker: std::marker::PhantomData })
 }
 
-#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum ColorSpaceDesc {
-    Srgb,
-    Linear,
-}
-
-#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum WrapDesc {
-    Repeat,
-    Clamp,
-    Mirror,
-}
-
-#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum MagFilterDesc {
-    Nearest,
-    Linear,
-}
-
-#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum MinFilterDesc {
-    Nearest,
-    Linear,
-    NearestMipmapNearest,
-    LinearMipmapNearest,
-    NearestMipmapLinear,
-    LinearMipmapLinear,
-    /// Alias of `linear_mipmap_linear`.
-    Trilinear,
-}
-
 #[derive(Deserialize, Debug, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct TextureTable {
     pub path: String,
     #[serde(default)]
-    pub color_space: Option<ColorSpaceDesc>,
+    pub color_space: Option<chiaro::ColorSpace>,
     /// Both axes at once; `wrap_s` / `wrap_t` override it.
     #[serde(default)]
-    pub wrap: Option<WrapDesc>,
+    pub wrap: Option<chiaro::texture::Wrap>,
     #[serde(default)]
-    pub wrap_s: Option<WrapDesc>,
+    pub wrap_s: Option<chiaro::texture::Wrap>,
     #[serde(default)]
-    pub wrap_t: Option<WrapDesc>,
+    pub wrap_t: Option<chiaro::texture::Wrap>,
     #[serde(default)]
-    pub mag_filter: Option<MagFilterDesc>,
+    pub mag_filter: Option<chiaro::texture::MagFilter>,
     #[serde(default)]
-    pub min_filter: Option<MinFilterDesc>,
+    pub min_filter: Option<chiaro::texture::MinFilter>,
     #[serde(default, deserialize_with = "opt_anisotropy")]
     pub anisotropy: Option<u32>,
     #[serde(default)]

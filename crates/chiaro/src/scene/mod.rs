@@ -51,6 +51,7 @@ impl Default for RendererSettings {
 
 /// Which faces of a mesh are drawn (three.js `material.side`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(rename_all = "snake_case"))]
 pub enum Side {
     #[default]
     Front,
@@ -60,6 +61,7 @@ pub enum Side {
 
 /// The shading model (three.js `MeshBasicMaterial`, `MeshLambertMaterial`, `MeshPhongMaterial`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(rename_all = "snake_case"))]
 pub enum MaterialKind {
     /// Unlit: colour times map.
     Basic,
@@ -188,6 +190,7 @@ impl Default for StandardParams {
 
 /// How a normal map's colours are read (material key `normal_map_type`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(rename_all = "snake_case"))]
 pub enum NormalMapType {
     /// Relative to the surface's tangent frame (OpenGL convention, green = +v).
     #[default]

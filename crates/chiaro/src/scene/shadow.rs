@@ -3,6 +3,7 @@
 
 /// How shadow maps are filtered at lookup (three.js `renderer.shadowMap.type`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(rename_all = "kebab-case"))]
 pub enum ShadowType {
     /// One nearest-texel compare: hard edges, only 0 or 1.
     Basic,
@@ -10,6 +11,7 @@ pub enum ShadowType {
     #[default]
     Pcf,
     /// Sixteen bilinear compares on a wider disk (2·radius + 1 texels): softer, less noisy.
+    #[cfg_attr(feature = "serde", serde(alias = "pcf_soft"))]
     PcfSoft,
     /// Variance shadow maps: blurred depth moments and Chebyshev's bound.
     Vsm,

@@ -16,6 +16,7 @@ use super::{Sampler, Texture, TextureMap, sanitize_uv};
 /// How a bump map's height field is reconstructed between texels
 /// (material key `bump_filter`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(rename_all = "snake_case"))]
 pub enum BumpFilter {
     #[default]
     Bilinear,

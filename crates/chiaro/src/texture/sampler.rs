@@ -3,6 +3,7 @@
 
 /// Which colour space 8-bit texel values are in.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(rename_all = "snake_case"))]
 pub enum ColorSpace {
     /// Colour maps: decoded to linear with the exact sRGB EOTF before mips and
     /// filtering, as WebGL does for `SRGB8_ALPHA8` textures.
@@ -14,6 +15,7 @@ pub enum ColorSpace {
 
 /// What happens to texel indices outside the image (GL 4.6 core §8.14.2).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(rename_all = "snake_case"))]
 pub enum Wrap {
     /// `RepeatWrapping` / `GL_REPEAT`: the index modulo the size.
     Repeat,
@@ -26,6 +28,7 @@ pub enum Wrap {
 
 /// Filter used when a texel covers more than a pixel (λ ≤ 0).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(rename_all = "snake_case"))]
 pub enum MagFilter {
     Nearest,
     /// three.js's default `LinearFilter`: bilinear.
@@ -36,6 +39,7 @@ pub enum MagFilter {
 /// Filter used when a pixel covers more than a texel (λ > 0). The first word
 /// is the filter within a level, the second how levels are chosen.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(rename_all = "snake_case"))]
 pub enum MinFilter {
     /// Level 0 only, nearest texel.
     Nearest,
@@ -46,6 +50,7 @@ pub enum MinFilter {
     NearestMipmapLinear,
     /// three.js's default `LinearMipmapLinearFilter`: trilinear.
     #[default]
+    #[cfg_attr(feature = "serde", serde(alias = "trilinear"))]
     LinearMipmapLinear,
 }
 
