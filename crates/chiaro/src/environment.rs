@@ -14,8 +14,11 @@ use glam::Vec3;
 /// A linear RGB equirectangular image, row 0 at the top (+Y).
 #[derive(Clone, Debug)]
 pub struct Equirect {
+    /// Width in texels, covering 360° of longitude (usually 2 × height).
     pub width: u32,
+    /// Height in texels, covering 180° of latitude.
     pub height: u32,
+    /// `width * height` linear RGB radiance values, row-major from the top row.
     pub texels: Vec<Vec3>,
 }
 
@@ -213,8 +216,11 @@ impl Environment {
 /// Maps pixels to world view directions, for an environment background.
 #[derive(Clone, Copy, Debug)]
 pub struct BackgroundRays {
+    /// Inverse of the camera's projection × view matrix (NDC to world).
     pub inv_view_proj: glam::Mat4,
+    /// Image width in pixels.
     pub width: f32,
+    /// Image height in pixels.
     pub height: f32,
 }
 

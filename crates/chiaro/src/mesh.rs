@@ -6,6 +6,7 @@ use glam::{Vec2, Vec3, Vec4};
 /// their front side (three.js / OpenGL convention).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Mesh {
+    /// Object-space vertex positions; every other per-vertex list matches its length.
     pub positions: Vec<Vec3>,
     /// Unit vertex normals, one per position.
     pub normals: Vec<Vec3>,
@@ -26,10 +27,12 @@ pub struct Mesh {
 }
 
 impl Mesh {
+    /// Number of triangles: `indices.len() / 3`.
     pub fn triangle_count(&self) -> usize {
         self.indices.len() / 3
     }
 
+    /// Number of vertices: `positions.len()`.
     pub fn vertex_count(&self) -> usize {
         self.positions.len()
     }

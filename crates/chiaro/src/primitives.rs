@@ -33,6 +33,7 @@ pub struct PrimitiveError {
     pub geometry: &'static str,
     /// Field name (or names, for a product of segment counts).
     pub parameter: &'static str,
+    /// What is wrong, with the value given, e.g. "must be finite, got NaN".
     pub reason: String,
 }
 
@@ -161,9 +162,13 @@ impl Builder {
 /// A flat rectangle in the xy plane facing +z; follows three.js's `PlaneGeometry`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlaneGeometry {
+    /// Size along x in world units, > 0 (three.js default 1).
     pub width: f32,
+    /// Size along y in world units, > 0 (default 1).
     pub height: f32,
+    /// Cells along x, ≥ 1 (default 1).
     pub width_segments: u32,
+    /// Cells along y, ≥ 1 (default 1).
     pub height_segments: u32,
 }
 
@@ -176,6 +181,8 @@ impl Default for PlaneGeometry {
 impl PlaneGeometry {
     const NAME: &'static str = "PlaneGeometry";
 
+    /// Checks the fields against the ranges documented on them and the
+    /// [`MAX_TRIANGLES`] budget, without allocating.
     pub fn validate(&self) -> Result<(), PrimitiveError> {
         check_size(Self::NAME, "width", self.width, false)?;
         check_size(Self::NAME, "height", self.height, false)?;
@@ -189,6 +196,8 @@ impl PlaneGeometry {
         2 * self.width_segments as u128 * self.height_segments as u128
     }
 
+    /// Builds the mesh: positions, normals, uvs and analytic tangents, in
+    /// three.js's vertex and index order. Assumes `validate` passed.
     pub fn mesh(&self) -> Mesh {
         let (gx, gy) = (self.width_segments, self.height_segments);
         let (width, height) = (self.width as f64, self.height as f64);
@@ -216,11 +225,17 @@ impl PlaneGeometry {
 /// negative axis, which only differs in that degenerate case).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BoxGeometry {
+    /// Size along x in world units, ≥ 0 (three.js default 1).
     pub width: f32,
+    /// Size along y in world units, ≥ 0 (default 1).
     pub height: f32,
+    /// Size along z in world units, ≥ 0 (default 1).
     pub depth: f32,
+    /// Cells along x on the faces that span it, ≥ 1 (default 1).
     pub width_segments: u32,
+    /// Cells along y, ≥ 1 (default 1).
     pub height_segments: u32,
+    /// Cells along z, ≥ 1 (default 1).
     pub depth_segments: u32,
 }
 
@@ -251,6 +266,8 @@ struct BoxFace {
 impl BoxGeometry {
     const NAME: &'static str = "BoxGeometry";
 
+    /// Checks the fields against the ranges documented on them and the
+    /// [`MAX_TRIANGLES`] budget, without allocating.
     pub fn validate(&self) -> Result<(), PrimitiveError> {
         check_size(Self::NAME, "width", self.width, true)?;
         check_size(Self::NAME, "height", self.height, true)?;
@@ -305,6 +322,8 @@ impl BoxGeometry {
         ]
     }
 
+    /// Builds the mesh: positions, normals, uvs and analytic tangents, in
+    /// three.js's vertex and index order. Assumes `validate` passed.
     pub fn mesh(&self) -> Mesh {
         let faces = self.faces();
         let vertices: usize = faces.iter().map(|f| (f.grid_x as usize + 1) * (f.grid_y as usize + 1)).sum();
@@ -346,12 +365,19 @@ impl BoxGeometry {
 /// triangles are left out, as in three.js.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SphereGeometry {
+    /// Radius in world units, > 0 (three.js default 1).
     pub radius: f32,
+    /// Segments around y; fewer than 3 count as 3 (default 32).
     pub width_segments: u32,
+    /// Segments from pole to pole; fewer than 2 count as 2 (default 16).
     pub height_segments: u32,
+    /// Where the sweep around y starts, radians (default 0).
     pub phi_start: f32,
+    /// How far it sweeps around y, radians (default 2π).
     pub phi_length: f32,
+    /// Where the sweep down from the north pole starts, radians (default 0).
     pub theta_start: f32,
+    /// How far it sweeps down, radians (default π: to the south pole).
     pub theta_length: f32,
 }
 
@@ -381,6 +407,8 @@ impl SphereGeometry {
         (self.width_segments.max(3), self.height_segments.max(2))
     }
 
+    /// Checks the fields against the ranges documented on them and the
+    /// [`MAX_TRIANGLES`] budget, without allocating.
     pub fn validate(&self) -> Result<(), PrimitiveError> {
         check_size(Self::NAME, "radius", self.radius, false)?;
         check_angle(Self::NAME, "phi_start", self.phi_start)?;
@@ -396,6 +424,8 @@ impl SphereGeometry {
         2 * ws as u128 * hs as u128
     }
 
+    /// Builds the mesh: positions, normals, uvs and analytic tangents, in
+    /// three.js's vertex and index order. Assumes `validate` passed.
     pub fn mesh(&self) -> Mesh {
         let (ws, hs) = self.segments();
         let radius = self.radius as f64;
@@ -454,13 +484,21 @@ impl SphereGeometry {
 /// side, increasing towards +x.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CylinderGeometry {
+    /// Radius at y = +height/2 in world units, ≥ 0 (three.js default 1; 0 makes a cone).
     pub radius_top: f32,
+    /// Radius at y = -height/2, ≥ 0, not both radii 0 (default 1).
     pub radius_bottom: f32,
+    /// Length along y in world units, > 0 (default 1).
     pub height: f32,
+    /// Segments around y, ≥ 1 (default 32).
     pub radial_segments: u32,
+    /// Rows along y, ≥ 1 (default 1).
     pub height_segments: u32,
+    /// Leave out both caps (default `false`).
     pub open_ended: bool,
+    /// Where the sweep around y starts, radians from +z (default 0).
     pub theta_start: f32,
+    /// How far it sweeps, radians (default 2π).
     pub theta_length: f32,
 }
 
@@ -482,6 +520,8 @@ impl Default for CylinderGeometry {
 impl CylinderGeometry {
     const NAME: &'static str = "CylinderGeometry";
 
+    /// Checks the fields against the ranges documented on them and the
+    /// [`MAX_TRIANGLES`] budget, without allocating.
     pub fn validate(&self) -> Result<(), PrimitiveError> {
         check_size(Self::NAME, "radius_top", self.radius_top, true)?;
         check_size(Self::NAME, "radius_bottom", self.radius_bottom, true)?;
@@ -509,6 +549,8 @@ impl CylinderGeometry {
         2 * rs * hs + 2 * rs
     }
 
+    /// Builds the mesh: positions, normals, uvs and analytic tangents, in
+    /// three.js's vertex and index order. Assumes `validate` passed.
     pub fn mesh(&self) -> Mesh {
         let (rs, hs) = (self.radial_segments, self.height_segments);
         let (radius_top, radius_bottom) = (self.radius_top as f64, self.radius_bottom as f64);
@@ -605,10 +647,16 @@ impl CylinderGeometry {
 /// towards +y.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TorusGeometry {
+    /// Distance from the centre to the tube's centre line, world units, ≥ 0
+    /// (three.js default 1).
     pub radius: f32,
+    /// Radius of the tube, > 0 (default 0.4).
     pub tube: f32,
+    /// Segments around the tube's cross-section, ≥ 2 (default 12).
     pub radial_segments: u32,
+    /// Segments along the ring, ≥ 1 (default 48).
     pub tubular_segments: u32,
+    /// Angle the ring covers, radians (default 2π).
     pub arc: f32,
 }
 
@@ -621,6 +669,8 @@ impl Default for TorusGeometry {
 impl TorusGeometry {
     const NAME: &'static str = "TorusGeometry";
 
+    /// Checks the fields against the ranges documented on them and the
+    /// [`MAX_TRIANGLES`] budget, without allocating.
     pub fn validate(&self) -> Result<(), PrimitiveError> {
         check_size(Self::NAME, "radius", self.radius, true)?;
         check_size(Self::NAME, "tube", self.tube, false)?;
@@ -637,6 +687,8 @@ impl TorusGeometry {
         2 * self.radial_segments as u128 * self.tubular_segments as u128
     }
 
+    /// Builds the mesh: positions, normals, uvs and analytic tangents, in
+    /// three.js's vertex and index order. Assumes `validate` passed.
     pub fn mesh(&self) -> Mesh {
         let (rs, ts) = (self.radial_segments, self.tubular_segments);
         let (radius, tube, arc) = (self.radius as f64, self.tube as f64, self.arc as f64);
@@ -679,11 +731,17 @@ impl TorusGeometry {
 /// `T = P2 - P1` of two nearby curve points and their sum `P2 + P1`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TorusKnotGeometry {
+    /// Overall radius of the knot in world units, > 0 (three.js default 1).
     pub radius: f32,
+    /// Radius of the tube, > 0 (default 0.4).
     pub tube: f32,
+    /// Segments along the curve, ≥ 2 (default 64).
     pub tubular_segments: u32,
+    /// Segments around the tube's cross-section, ≥ 2 (default 8).
     pub radial_segments: u32,
+    /// Turns around the z axis, ≥ 1 (default 2).
     pub p: u32,
+    /// Turns through the hole (default 3).
     pub q: u32,
 }
 
@@ -704,6 +762,8 @@ fn torus_knot_curve(u: f64, p: f64, q: f64, radius: f64) -> DVec3 {
 impl TorusKnotGeometry {
     const NAME: &'static str = "TorusKnotGeometry";
 
+    /// Checks the fields against the ranges documented on them and the
+    /// [`MAX_TRIANGLES`] budget, without allocating.
     pub fn validate(&self) -> Result<(), PrimitiveError> {
         check_size(Self::NAME, "radius", self.radius, false)?;
         check_size(Self::NAME, "tube", self.tube, false)?;
@@ -722,6 +782,9 @@ impl TorusKnotGeometry {
         2 * self.tubular_segments as u128 * self.radial_segments as u128
     }
 
+    /// Builds the mesh: positions, normals and uvs (no tangents;
+    /// [`Primitive::mesh`] adds MikkTSpace ones), in three.js's vertex and
+    /// index order. Assumes `validate` passed.
     pub fn mesh(&self) -> Mesh {
         let (ts, rs) = (self.tubular_segments, self.radial_segments);
         let (radius, tube) = (self.radius as f64, self.tube as f64);
@@ -777,11 +840,17 @@ impl TorusKnotGeometry {
 /// Any of the three.js primitive geometries.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Primitive {
+    /// A [`PlaneGeometry`].
     Plane(PlaneGeometry),
+    /// A [`BoxGeometry`].
     Box(BoxGeometry),
+    /// A [`SphereGeometry`].
     Sphere(SphereGeometry),
+    /// A [`CylinderGeometry`].
     Cylinder(CylinderGeometry),
+    /// A [`TorusGeometry`].
     Torus(TorusGeometry),
+    /// A [`TorusKnotGeometry`].
     TorusKnot(TorusKnotGeometry),
 }
 
@@ -821,7 +890,6 @@ impl Primitive {
         }
     }
 
-    /// three.js's class name, e.g. `"BoxGeometry"`.
     /// An upper bound on the triangle count, known before building.
     pub fn triangle_bound(&self) -> u128 {
         match self {
@@ -834,6 +902,7 @@ impl Primitive {
         }
     }
 
+    /// three.js's class name, e.g. `"BoxGeometry"`.
     pub fn type_name(&self) -> &'static str {
         match self {
             Primitive::Plane(_) => PlaneGeometry::NAME,

@@ -14,8 +14,9 @@ use crate::shade::lights::LightSetup;
 use crate::shade::packet::shade_tile_packets;
 use crate::shade::{ImagePointers, PassSet, ShadeContext, TileOutput, shade_tile};
 
-/// Largest image side and pixel count accepted (about 8k x 8k): bounds memory.
+/// Largest image side accepted, in pixels.
 pub const MAX_IMAGE_SIDE: u32 = 16384;
+/// Largest image accepted, in pixels (2^26, about 8k x 8k): bounds memory.
 pub const MAX_IMAGE_PIXELS: u64 = 1 << 26;
 /// Most shadow-map texels a frame may hold, all casting lights together.
 pub const MAX_SHADOW_TEXELS: u64 = 1 << 28;
@@ -150,31 +151,52 @@ pub enum RenderError {
 /// Counts that describe a frame's work, for metadata and benchmarks.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct RenderStats {
+    /// Triangles of the visible objects, before culling and clipping.
     pub input_triangles: usize,
+    /// Triangles set up for rasterization: after culling, with clipped
+    /// triangles counted once per piece.
     pub raster_triangles: usize,
+    /// Screen tiles of 64x64 pixels the image is binned into.
     pub tiles: usize,
 }
 
 /// A rendered frame: linear colour and the requested passes, row 0 at the top.
 pub struct Frame {
+    /// Image width in pixels (the scene's `renderer.width`).
     pub width: u32,
+    /// Image height in pixels.
     pub height: u32,
+    /// Linear RGB radiance per pixel, row-major, before tone mapping and exposure.
     pub color: Vec<Vec3>,
+    /// The `depth` pass: distance along the camera's viewing axis in world
+    /// units; `f32::INFINITY` where no surface was hit.
     pub depth: Option<Vec<f32>>,
+    /// The `uv` pass: the first uv set before any texture transform; NaN
+    /// where no surface was hit.
     pub uv: Option<Vec<Vec2>>,
+    /// The `normal` pass: world-space unit shading normal (after normal and
+    /// bump maps), facing the viewer; NaN where no surface was hit.
     pub normal: Option<Vec<Vec3>>,
+    /// The `object_id` pass: index into `Scene::objects` of the surface
+    /// seen; `u32::MAX` for background.
     pub object_id: Option<Vec<u32>>,
+    /// The `albedo` pass: linear diffuse colour (material colour × map ×
+    /// vertex colour), coverage-weighted under MSAA; 0 for background.
     pub albedo: Option<Vec<Vec3>>,
     /// The `shadow` pass: `shadow_channels` values per pixel (one per
     /// shadow-casting light, scene order), 1 lit, 0 shadowed.
     pub shadow: Option<Vec<f32>>,
+    /// Number of shadow-casting lights: values per pixel in `shadow`.
     pub shadow_channels: usize,
     /// The `light_depth` pass per shadow-casting light: (width, height, depth
     /// 0..1); empty entries where shadows are off.
     pub light_depth: Vec<Option<(u32, u32, Vec<f32>)>>,
+    /// Work counts for this frame.
     pub stats: RenderStats,
     /// Applied by [`Frame::to_srgb8`]; `color` stays linear.
     pub tone_mapping: crate::tonemap::ToneMapping,
+    /// Multiplies `color` before tone mapping (three.js
+    /// `toneMappingExposure`), from the scene's `renderer.exposure`.
     pub exposure: f32,
     /// `color` as 8-bit sRGB, encoded by the tile tasks with the tone mapping
     /// and exposure in `srgb8_encoding` (see [`Frame::srgb8`]).

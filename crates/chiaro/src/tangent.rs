@@ -32,12 +32,16 @@ pub enum TangentSource {
     Derivative,
 }
 
+/// Why MikkTSpace tangents could not be generated for a mesh.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum TangentError {
+    /// The mesh has no uv per vertex (tangents follow increasing u).
     #[error("the mesh has no uvs, so it has no tangent frame")]
     NoUvs,
+    /// The mesh has no normal per vertex.
     #[error("the mesh has no normals")]
     NoNormals,
+    /// MikkTSpace gave up, e.g. on degenerate triangles.
     #[error("MikkTSpace could not build tangents (degenerate mesh)")]
     Failed,
 }

@@ -5,6 +5,8 @@
 
 use glam::{Mat3, Vec3};
 
+/// The tone-mapping operator (three.js `renderer.toneMapping`, default
+/// `NoToneMapping`), applied after exposure and before the sRGB encode.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum ToneMapping {
     /// `NoToneMapping`: values are clamped by the encode (exposure still applies).
@@ -21,6 +23,8 @@ pub enum ToneMapping {
 }
 
 impl ToneMapping {
+    /// The operator for a scene-file name: `none`, `reinhard`, `aces`, `agx`
+    /// or `neutral` (lowercase); `None` for anything else.
     pub fn parse(name: &str) -> Option<ToneMapping> {
         Some(match name {
             "none" => ToneMapping::None,

@@ -15,22 +15,29 @@ use crate::mesh::Mesh;
 use crate::shade::normal_map::{encode8, mesh_frame};
 use crate::tangent::with_mikktspace;
 
+/// Which space baked normals are written in.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum BakeSpace {
+    /// The low mesh's MikkTSpace tangent frame (default; for
+    /// [`NormalMapType::Tangent`](crate::NormalMapType::Tangent)).
     #[default]
     Tangent,
+    /// The mesh's object space (for [`NormalMapType::Object`](crate::NormalMapType::Object)).
     Object,
 }
 
+/// Options for [`bake_normals`]; `Default` is a 1024² tangent-space map,
+/// automatic search distance, 4 texels of dilation.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BakeOptions {
-    /// Map width and height in texels.
+    /// Map width and height in texels, 1..=16384 (default 1024).
     pub size: u32,
     /// How far from the low surface the high one is searched; `None` = 10% of
     /// the low mesh's bounding-box diagonal.
     pub max_distance: Option<f32>,
+    /// Tangent or object space (default tangent).
     pub space: BakeSpace,
-    /// Texels of dilation around each uv island.
+    /// Texels of dilation around each uv island (default 4).
     pub dilate: u32,
 }
 
@@ -40,24 +47,47 @@ impl Default for BakeOptions {
     }
 }
 
+/// Why a bake could not run.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum BakeError {
+    /// One mesh (`"high-poly"` or `"low-poly"`) has no triangles.
     #[error("the {0} mesh has no triangles")]
     Empty(&'static str),
+    /// The low mesh has no uvs to lay the map out with.
     #[error("the low-poly mesh has no uvs; baking needs a uv layout")]
     NoUvs,
+    /// The low mesh has no vertex normals to cast rays along.
     #[error("the low-poly mesh has no normals")]
     NoNormals,
+    /// A low-mesh uv lies outside the unit square.
     #[error("low-poly uv {uv} of triangle {triangle} is outside [0, 1]; baking needs uvs inside the unit square")]
-    UvOutside { triangle: usize, uv: Vec2 },
+    UvOutside {
+        /// Index of the low-mesh triangle.
+        triangle: usize,
+        /// The offending uv.
+        uv: Vec2,
+    },
+    /// Two low-mesh triangles cover the same texel centre.
     #[error(
         "low-poly uvs overlap: triangles {first} and {second} both cover texel ({x}, {y}); baking needs a non-overlapping layout"
     )]
-    UvOverlap { first: usize, second: usize, x: u32, y: u32 },
+    UvOverlap {
+        /// The triangle that covered the texel first.
+        first: usize,
+        /// The triangle that covers it again.
+        second: usize,
+        /// Texel column.
+        x: u32,
+        /// Texel row, from the top.
+        y: u32,
+    },
+    /// `BakeOptions::size` outside 1..=16384.
     #[error("map size {0}: must be 1..=16384")]
     Size(u32),
+    /// `BakeOptions::max_distance` is not positive and finite.
     #[error("max distance {0}: must be a positive finite number")]
     Distance(f32),
+    /// MikkTSpace could not build the low mesh's tangents (tangent-space bakes).
     #[error("low-poly tangents: {0}")]
     Tangents(#[from] crate::tangent::TangentError),
 }
@@ -65,12 +95,16 @@ pub enum BakeError {
 /// A baked map: `size * size` unit normals (row 0 at the top of the image)
 /// and which texels the low mesh covers (before dilation).
 pub struct BakedMap {
+    /// Width and height in texels.
     pub size: u32,
+    /// `size * size` unit normals in the chosen space, row-major from the top row.
     pub normals: Vec<Vec3>,
+    /// Per texel: whether a low triangle covers its centre (before dilation).
     pub covered: Vec<bool>,
-    /// Covered texels whose ray found the high mesh, and those that did not
-    /// (these keep the low mesh's own normal).
+    /// Covered texels whose ray found the high mesh; the others (`misses`)
+    /// keep the low mesh's own normal.
     pub hits: usize,
+    /// Covered texels whose ray missed the high mesh.
     pub misses: usize,
 }
 

@@ -27,15 +27,21 @@ pub struct Bvh<'a> {
 /// (of vertices 1 and 2; vertex 0 gets 1 - u - v).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Hit {
+    /// Index of the triangle hit (indices `3 * triangle ..` in the mesh).
     pub triangle: u32,
+    /// Ray parameter: the hit is at `origin + t * dir`, in units of `dir`'s length.
     pub t: f32,
+    /// Barycentric weight of the triangle's vertex 1.
     pub u: f32,
+    /// Barycentric weight of the triangle's vertex 2.
     pub v: f32,
 }
 
 const LEAF_SIZE: usize = 4;
 
 impl<'a> Bvh<'a> {
+    /// Builds the hierarchy over every triangle of `mesh` (leaves of up to
+    /// 4 triangles), borrowing the mesh for the queries.
     pub fn new(mesh: &'a Mesh) -> Bvh<'a> {
         let tri = |i: u32| {
             let k = i as usize * 3;

@@ -19,11 +19,16 @@ pub enum GreenAxis {
     Down,
 }
 
+/// Options for [`height_to_normal`]; `Default` is strength 1, no wrap,
+/// green up (OpenGL).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HeightToNormal {
     /// Slope multiplier: heights are in [0, 1] and one texel is one unit.
     pub strength: f32,
+    /// Take border neighbours from the opposite edge (tiling textures);
+    /// `false` uses one-sided differences at the borders.
     pub wrap: bool,
+    /// Which way the written map's green channel points.
     pub green: GreenAxis,
 }
 

@@ -17,17 +17,25 @@ pub use shadow::{LightShadow, ShadowFrustum, ShadowMapSettings, ShadowType};
 /// Renderer-wide settings (three.js `WebGLRenderer` and its `shadowMap`).
 #[derive(Clone, Debug)]
 pub struct RendererSettings {
+    /// Image width in pixels, 1..=16384 (default 960); width × height is at
+    /// most [`MAX_IMAGE_PIXELS`](crate::MAX_IMAGE_PIXELS).
     pub width: u32,
+    /// Image height in pixels, 1..=16384 (default 540).
     pub height: u32,
-    /// Linear RGB background.
+    /// Linear RGB background where no surface is hit (default black, as
+    /// three.js clears); a scene environment with `show_background` replaces it.
     pub background: Vec3,
-    /// Samples per pixel: 1 (no anti-aliasing), 4, 8 or 16 (MSAA).
+    /// Samples per pixel: 1 (no anti-aliasing, the default and three.js's
+    /// `antialias: false`), 4, 8 or 16 (MSAA).
     pub samples: u32,
-    /// Interpolate attributes perspective-correctly (`false` = the affine artifact).
+    /// Interpolate attributes perspective-correctly (default `true`; `false`
+    /// = the affine artifact, for teaching).
     pub perspective_correct: bool,
-    /// Applied before the sRGB encode of 8-bit output (the colour pass stays linear).
+    /// Applied before the sRGB encode of 8-bit output (the colour pass stays
+    /// linear); three.js `toneMapping`, default none.
     pub tone_mapping: crate::tonemap::ToneMapping,
-    /// three.js `toneMappingExposure`.
+    /// Multiplies colour before tone mapping (three.js
+    /// `toneMappingExposure`, default 1).
     pub exposure: f32,
     /// three.js `renderer.shadowMap`: `enabled` (default off) and `type` (default PCF).
     pub shadow_map: ShadowMapSettings,
@@ -52,9 +60,12 @@ impl Default for RendererSettings {
 /// Which faces of a mesh are drawn (three.js `material.side`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Side {
+    /// `FrontSide` (default): only faces wound counter-clockwise on screen.
     #[default]
     Front,
+    /// `BackSide`: only back faces, shaded with the normal negated.
     Back,
+    /// `DoubleSide`: both, the normal flipped on back faces.
     Double,
 }
 
@@ -69,7 +80,8 @@ pub enum MaterialKind {
     #[default]
     Phong,
     /// three.js `MeshStandardMaterial`: metalness / roughness with GGX specular
-    /// (see [`crate::shade::standard`]); its parameters are `Material::standard`.
+    /// and the split-sum environment lookup; its parameters are
+    /// [`Material::standard`].
     Standard,
 }
 
@@ -81,42 +93,65 @@ pub enum AlphaMode {
     #[default]
     Opaque,
     /// Fragments with alpha below the cutoff are discarded.
-    Mask { cutoff: f32 },
+    Mask {
+        /// Alpha threshold in [0, 1] (three.js `alphaTest`; glTF
+        /// `alphaCutoff`, default 0.5 there).
+        cutoff: f32,
+    },
     /// Blended over what is behind, drawn after the opaque pass, back to front.
     Blend,
 }
 
+/// A surface's look: three.js's `MeshPhongMaterial` (the default) and its
+/// basic, Lambert and standard siblings, with the same parameter names and
+/// defaults. Objects refer to materials by index into `Scene::materials`.
 #[derive(Clone, Debug)]
 pub struct Material {
+    /// Name for messages and scene files; not used in rendering.
     pub name: String,
+    /// Shading model (default [`MaterialKind::Phong`]).
     pub kind: MaterialKind,
-    /// Linear base colour, multiplied with `map`.
+    /// Linear base colour, multiplied with `map` (three.js `color`, default white).
     pub color: Vec3,
+    /// Colour map (three.js `map`): RGB multiplies `color`, A multiplies alpha.
+    /// Make its texture with [`ColorSpace::Srgb`](crate::ColorSpace::Srgb).
     pub map: Option<TextureMap>,
-    /// Linear specular colour (Phong's f0).
+    /// Linear specular colour, Phong's f0 (three.js `specular`, default
+    /// 0x111111 = 0.0056 linear).
     pub specular: Vec3,
+    /// Blinn-Phong exponent (three.js `shininess`, default 30); values below
+    /// 1e-4 act as 1e-4.
     pub shininess: f32,
-    /// Linear emissive colour, multiplied with `emissive_map`.
+    /// Linear emissive colour, multiplied with `emissive_map` (default black).
     pub emissive: Vec3,
+    /// Emissive map (three.js `emissiveMap`): RGB multiplies `emissive`.
     pub emissive_map: Option<TextureMap>,
+    /// Which faces are drawn and lit (three.js `side`, default front).
     pub side: Side,
     /// Metalness / roughness, AO and emissive intensity, read by `MaterialKind::Standard`.
     pub standard: StandardParams,
+    /// How alpha is used (default opaque).
     pub alpha_mode: AlphaMode,
-    /// three.js `opacity`, multiplied into alpha.
+    /// three.js `opacity` in [0, 1] (default 1), multiplied into alpha.
     pub opacity: f32,
     // Surface detail (normal and bump maps; see `shade::normal_map`, `shade::bump`).
     /// A normal map (linear data); wins over `bump_map` when both are set.
     pub normal_map: Option<TextureMap>,
-    /// Scales the tangent-space x and y (y = -1 reads DirectX maps).
+    /// Scales the tangent-space x and y (three.js `normalScale`, default
+    /// (1, 1); y = -1 reads DirectX maps).
     pub normal_scale: glam::Vec2,
+    /// Tangent- or object-space normal map (three.js `normalMapType`,
+    /// default tangent space).
     pub normal_map_type: NormalMapType,
-    /// Where tangent-space maps get their tangent frame.
+    /// Where tangent-space maps get their tangent frame (default
+    /// [`TangentSource::Auto`](crate::TangentSource::Auto)).
     pub tangents: crate::tangent::TangentSource,
     /// A height map (red channel, linear data).
     pub bump_map: Option<TextureMap>,
-    /// World units of displacement per unit of map value.
+    /// World units of displacement per unit of map value (three.js
+    /// `bumpScale`, default 1).
     pub bump_scale: f32,
+    /// How the bump map's height is reconstructed between texels (default bilinear).
     pub bump_filter: crate::texture::BumpFilter,
 }
 
@@ -152,7 +187,10 @@ impl Default for Material {
 /// roughness 1, ao intensity 1, emissive intensity 1).
 #[derive(Clone, Debug)]
 pub struct StandardParams {
+    /// 0 dielectric .. 1 metal (three.js `metalness`, default 0).
     pub metalness: f32,
+    /// Perceptual roughness, 0 mirror .. 1 fully rough (three.js `roughness`,
+    /// default 1).
     pub roughness: f32,
     /// Metalness is read from the blue channel (glTF `metallicRoughnessTexture`).
     pub metalness_map: Option<TextureMap>,
@@ -160,6 +198,8 @@ pub struct StandardParams {
     pub roughness_map: Option<TextureMap>,
     /// Ambient occlusion from the red channel; darkens indirect light only.
     pub ao_map: Option<TextureMap>,
+    /// Strength of `ao_map`, 0 (none) .. 1 (full, the default; three.js
+    /// `aoMapIntensity`).
     pub ao_map_intensity: f32,
     /// The uv set the AO map reads: 0 = `Mesh::uvs`, 1 = `Mesh::uvs1` (three.js
     /// `Texture.channel`; glTF occlusion textures often use `TEXCOORD_1`).
@@ -199,8 +239,11 @@ pub enum NormalMapType {
 /// Position, Euler XYZ rotation (radians) and scale, composed as three.js does: T * R * S.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Transform {
+    /// Translation in world units (three.js `position`, default 0).
     pub position: Vec3,
+    /// Euler angles in radians, order XYZ (three.js `rotation`, default 0).
     pub rotation: Vec3,
+    /// Scale per axis (three.js `scale`, default 1); negative mirrors.
     pub scale: Vec3,
 }
 
@@ -211,6 +254,8 @@ impl Default for Transform {
 }
 
 impl Transform {
+    /// The object-to-world matrix T * R * S (three.js `matrixWorld` of an
+    /// object without a parent).
     pub fn matrix(&self) -> Mat4 {
         // three.js Euler order 'XYZ' means the matrix is Rx * Ry * Rz.
         let q = Quat::from_euler(EulerRot::XYZ, self.rotation.x, self.rotation.y, self.rotation.z);
@@ -218,15 +263,22 @@ impl Transform {
     }
 }
 
+/// One drawable: a mesh with a material and a transform (three.js `Mesh`).
 #[derive(Clone, Debug)]
 pub struct Object {
+    /// Name for messages and scene files; not used in rendering.
     pub name: String,
+    /// The geometry, in object space; shareable between objects.
     pub mesh: Arc<Mesh>,
     /// Index into `Scene::materials`.
     pub material: usize,
+    /// Placement in the world (default identity).
     pub transform: Transform,
+    /// Drawn into shadow maps (three.js `castShadow`, default `false`).
     pub cast_shadow: bool,
+    /// Darkened by shadow maps (three.js `receiveShadow`, default `false`).
     pub receive_shadow: bool,
+    /// Drawn at all (three.js `visible`, default `true`).
     pub visible: bool,
 }
 
@@ -249,38 +301,61 @@ impl Object {
 /// Light types and their own parameters (three.js lights, physical units).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum LightKind {
+    /// `AmbientLight`: constant irradiance from all directions; position unused.
     Ambient,
-    /// Sky colour is the light's `color`; the sky direction is the normalised position.
+    /// `HemisphereLight`: sky colour is the light's `color`; the sky direction
+    /// is the normalised position.
     Hemisphere {
+        /// Linear colour from below (three.js `groundColor`).
         ground_color: Vec3,
     },
+    /// `DirectionalLight`: parallel rays from `position` towards `target`.
     Directional {
+        /// World point the light shines at (three.js `target.position`,
+        /// default the origin).
         target: Vec3,
     },
-    /// `distance` 0 means no cut-off.
+    /// `PointLight` at `position`.
     Point {
+        /// Range in world units where the light falls to 0; 0 (three.js's
+        /// default) means no cut-off.
         distance: f32,
+        /// Distance falloff exponent (three.js default 2, physical).
         decay: f32,
     },
-    /// `angle` in radians (cone half-angle), `penumbra` in [0, 1].
+    /// `SpotLight` at `position`, pointing at `target`.
     Spot {
+        /// World point the cone's axis goes through.
         target: Vec3,
+        /// Cone half-angle in radians, in (0, π/2] (three.js default π/3).
         angle: f32,
+        /// Fraction of the cone that fades out, in [0, 1] (default 0: a hard edge).
         penumbra: f32,
+        /// Range in world units; 0 means no cut-off.
         distance: f32,
+        /// Distance falloff exponent (three.js default 2).
         decay: f32,
     },
 }
 
+/// A light: its kind, colour, strength and placement (three.js lights).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Light {
+    /// Type and type-specific parameters.
     pub kind: LightKind,
-    /// Linear colour.
+    /// Linear colour (three.js `color`).
     pub color: Vec3,
+    /// Multiplies `color` (three.js `intensity`; candela for point and spot
+    /// lights). A white directional light at 1 on a white surface facing it
+    /// gives linear 1/π.
     pub intensity: f32,
+    /// World position; for directional and hemisphere lights only its
+    /// direction matters.
     pub position: Vec3,
     /// three.js `light.castShadow` (directional, point and spot lights only).
     pub cast_shadow: bool,
+    /// Shadow-map parameters (three.js `light.shadow`), used when
+    /// `cast_shadow` and `RendererSettings::shadow_map.enabled` are on.
     pub shadow: LightShadow,
 }
 
@@ -291,12 +366,19 @@ impl Light {
     }
 }
 
+/// Everything one frame needs: image settings, the camera, materials,
+/// objects and lights. Plain data: build it, change it and render it again.
 #[derive(Clone, Debug, Default)]
 pub struct Scene {
+    /// Image size, anti-aliasing, tone mapping and shadow settings.
     pub renderer: RendererSettings,
+    /// The default view; [`crate::Renderer::render`] takes any camera.
     pub camera: Camera,
+    /// Materials, referred to by `Object::material`.
     pub materials: Vec<Material>,
+    /// Objects, drawn in order (later ones win depth ties).
     pub objects: Vec<Object>,
+    /// Lights; shadow-casting ones give the frame's shadow channels, in order.
     pub lights: Vec<Light>,
     /// Image-based light (three.js `scene.environment`), read by the standard material.
     pub environment: Option<Arc<crate::environment::Environment>>,

@@ -228,13 +228,18 @@ pub(crate) fn geometric_normal(vb: &VertexBuffer, [i0, i1, i2]: [usize; 3]) -> V
     (vb.world[i1] - vb.world[i0]).cross(vb.world[i2] - vb.world[i0]).normalize_or_zero()
 }
 
-/// Which render passes a tile fills besides colour.
+/// Which render passes a frame fills besides colour; `Default` is none.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct PassSet {
+    /// Fill [`Frame::depth`](crate::Frame::depth): view-axis distance.
     pub depth: bool,
+    /// Fill [`Frame::uv`](crate::Frame::uv): the first uv set.
     pub uv: bool,
+    /// Fill [`Frame::normal`](crate::Frame::normal): world-space shading normals.
     pub normal: bool,
+    /// Fill [`Frame::object_id`](crate::Frame::object_id): indices into `Scene::objects`.
     pub object_id: bool,
+    /// Fill [`Frame::albedo`](crate::Frame::albedo): linear diffuse colour.
     pub albedo: bool,
     /// Per shadow-casting light: 1 lit, 0 shadowed.
     pub shadow: bool,

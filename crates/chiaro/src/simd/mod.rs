@@ -33,8 +33,11 @@ pub enum SimdPath {
 /// A resolved path: one the running CPU can execute.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Isa {
+    /// Portable code for the build's baseline target, 4 lanes.
     Scalar,
+    /// AVX2 kernels, 8 lanes (the CPU must also have FMA, BMI1/2, LZCNT, POPCNT).
     Avx2,
+    /// AVX-512 F/BW/DQ/VL kernels, 16 lanes.
     Avx512,
 }
 
@@ -132,10 +135,13 @@ impl From<Isa> for SimdPath {
 /// Why a path cannot be used.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum SimdError {
+    /// A path name that is not `auto`, `scalar`, `avx2` or `avx512` (the name given).
     #[error("unknown SIMD path '{0}' (expected auto, scalar, avx2 or avx512)")]
     Unknown(String),
+    /// The `CHIARO_SIMD` environment variable holds an unknown path name (its value).
     #[error("CHIARO_SIMD={0}: unknown SIMD path (expected auto, scalar, avx2 or avx512)")]
     Environment(String),
+    /// The path asked for, and the paths this CPU supports, comma-separated.
     #[error("this CPU does not support the {0} path (available: {1})")]
     Unsupported(SimdPath, String),
 }

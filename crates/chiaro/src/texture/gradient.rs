@@ -17,8 +17,12 @@ use super::{Sampler, Texture, TextureMap, sanitize_uv};
 /// (material key `bump_filter`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum BumpFilter {
+    /// Bilinear patch: continuous height, gradient steps at texel edges
+    /// (the default).
     #[default]
     Bilinear,
+    /// Uniform cubic B-spline over 4x4 texels: smooth height and gradient,
+    /// so magnified bumps shade without texel-sized facets.
     Bicubic,
 }
 

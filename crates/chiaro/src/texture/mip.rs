@@ -10,7 +10,9 @@ use super::sampler::{Wrap, wrap_index};
 /// row 0 = the image's top row (uv v = 1 with three.js `flipY`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct MipLevel {
+    /// Width in texels: max(1, level 0's width >> level).
     pub width: u32,
+    /// Height in texels: max(1, level 0's height >> level).
     pub height: u32,
     texels: Vec<Vec4>,
 }

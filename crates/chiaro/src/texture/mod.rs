@@ -10,7 +10,7 @@
 
 mod gradient;
 mod mip;
-pub mod sample_simd;
+pub(crate) mod sample_simd;
 mod sampler;
 mod transform;
 
@@ -27,12 +27,36 @@ pub use transform::UvTransform;
 /// Why a texture could not be made.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum TextureError {
+    /// Width or height is 0.
     #[error("texture size {width}x{height} has a zero side")]
-    ZeroSize { width: u32, height: u32 },
+    ZeroSize {
+        /// Requested width in texels.
+        width: u32,
+        /// Requested height in texels.
+        height: u32,
+    },
+    /// A side exceeds [`Texture::MAX_SIZE`].
     #[error("texture size {width}x{height} exceeds the maximum of {max} texels per side")]
-    TooLarge { width: u32, height: u32, max: u32 },
+    TooLarge {
+        /// Requested width in texels.
+        width: u32,
+        /// Requested height in texels.
+        height: u32,
+        /// The largest side accepted ([`Texture::MAX_SIZE`]).
+        max: u32,
+    },
+    /// The buffer does not hold `width * height` texels (times 4 for RGBA8 bytes).
     #[error("texture {width}x{height} needs {expected} values but was given {actual}")]
-    BufferLength { width: u32, height: u32, expected: usize, actual: usize },
+    BufferLength {
+        /// Width in texels.
+        width: u32,
+        /// Height in texels.
+        height: u32,
+        /// Values the size needs: texels, or bytes for [`Texture::from_rgba8`].
+        expected: usize,
+        /// Values given.
+        actual: usize,
+    },
 }
 
 /// An image with its mip chain, ready to sample. Texels are linear RGBA f32.
@@ -272,8 +296,11 @@ fn check_size(width: u32, height: u32) -> Result<usize, TextureError> {
 /// sampler state and uv transform (three.js keeps both on the `Texture`).
 #[derive(Clone, Debug)]
 pub struct TextureMap {
+    /// The image and its mip chain, shared between maps and materials.
     pub texture: Arc<Texture>,
+    /// Wrap and filter state; default three.js's (clamp, linear, trilinear).
     pub sampler: Sampler,
+    /// Offset, repeat, rotation and center applied to mesh uv; default identity.
     pub transform: UvTransform,
 }
 

@@ -27,6 +27,7 @@ pub enum Wrap {
 /// Filter used when a texel covers more than a pixel (λ ≤ 0).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum MagFilter {
+    /// three.js `NearestFilter`: the texel the point falls in (blocky).
     Nearest,
     /// three.js's default `LinearFilter`: bilinear.
     #[default]
@@ -41,8 +42,12 @@ pub enum MinFilter {
     Nearest,
     /// Level 0 only, bilinear.
     Linear,
+    /// three.js `NearestMipmapNearestFilter`: nearest texel of the nearest level.
     NearestMipmapNearest,
+    /// three.js `LinearMipmapNearestFilter`: bilinear within the nearest level.
     LinearMipmapNearest,
+    /// three.js `NearestMipmapLinearFilter`: nearest texel of the two nearest
+    /// levels, blended.
     NearestMipmapLinear,
     /// three.js's default `LinearMipmapLinearFilter`: trilinear.
     #[default]
@@ -66,7 +71,10 @@ pub struct Sampler {
     pub wrap_s: Wrap,
     /// Wrap along v (three.js `wrapT`).
     pub wrap_t: Wrap,
+    /// Filter when magnified (three.js `magFilter`, default [`MagFilter::Linear`]).
     pub mag_filter: MagFilter,
+    /// Filter when minified (three.js `minFilter`, default
+    /// [`MinFilter::LinearMipmapLinear`]).
     pub min_filter: MinFilter,
     /// Maximum anisotropic probes, 1..=16 (three.js `anisotropy`); used only
     /// with [`MinFilter::LinearMipmapLinear`]. Values outside are clamped.
