@@ -32,6 +32,13 @@
 //! Loading scene files, glTF and OBJ assets and writing images is the
 //! `chiaro-io` crate's job; the `chiaro` command line sits on both.
 //!
+//! Two examples in `crates/chiaro/examples/` show the whole path:
+//! `build_scene.rs` builds a scene with [`primitives`], a procedural
+//! checker [`Texture`] and a shadow-casting directional light, and writes a
+//! PNG; `gltf_views.rs` loads a glTF with `chiaro-io` and renders several
+//! views around it with one [`Renderer`]. Run them with
+//! `cargo run -p chiaro --example build_scene --release -- OUT_DIR`.
+//!
 //! The pipeline stages follow one frame (see `docs/architecture.md`):
 //! scene -> `geometry` (transform, clip) -> `setup` (fixed point, planes) ->
 //! `bin` (tiles) -> `raster` (visibility buffer) -> `shadow` (depth maps,
