@@ -46,7 +46,12 @@ pub enum TangentError {
     Failed,
     /// MikkTSpace panics on infinite uvs and loops forever on NaN positions.
     #[error("vertex {vertex} has a non-finite {attribute}; tangents need finite positions, normals and uvs")]
-    NotFinite { attribute: &'static str, vertex: usize },
+    NotFinite {
+        /// The attribute, as [`first_non_finite`] names it (`"position"`, `"uv"`, ...).
+        attribute: &'static str,
+        /// Index of the first such vertex.
+        vertex: usize,
+    },
 }
 
 /// The first vertex whose position, normal, uv, tangent or colour is not
