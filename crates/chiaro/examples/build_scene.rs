@@ -26,7 +26,7 @@ fn checker(size: u32, cells: u32) -> Vec<u8> {
     let mut rgba = Vec::with_capacity((size * size * 4) as usize);
     for y in 0..size {
         for x in 0..size {
-            let light = (x / cell + y / cell) % 2 == 0;
+            let light = (x / cell + y / cell).is_multiple_of(2);
             rgba.extend_from_slice(if light { &[235, 235, 225, 255] } else { &[40, 48, 64, 255] });
         }
     }
