@@ -349,8 +349,9 @@ pub struct Light {
     /// lights). A white directional light at 1 on a white surface facing it
     /// gives linear 1/π.
     pub intensity: f32,
-    /// World position; for directional and hemisphere lights only its
-    /// direction matters.
+    /// World position. Directional lights shine from here towards `target`
+    /// (their shadow camera sits here); for hemisphere lights only its
+    /// direction matters (the sky's up); ambient lights ignore it.
     pub position: Vec3,
     /// three.js `light.castShadow` (directional, point and spot lights only).
     pub cast_shadow: bool,
