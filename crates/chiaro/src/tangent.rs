@@ -34,17 +34,26 @@ pub enum TangentSource {
     Derivative,
 }
 
+/// Why MikkTSpace tangents could not be generated for a mesh.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum TangentError {
+    /// The mesh has no uv per vertex (tangents follow increasing u).
     #[error("the mesh has no uvs, so it has no tangent frame")]
     NoUvs,
+    /// The mesh has no normal per vertex.
     #[error("the mesh has no normals")]
     NoNormals,
+    /// MikkTSpace gave up, e.g. on degenerate triangles.
     #[error("MikkTSpace could not build tangents (degenerate mesh)")]
     Failed,
     /// MikkTSpace panics on infinite uvs and loops forever on NaN positions.
     #[error("vertex {vertex} has a non-finite {attribute}; tangents need finite positions, normals and uvs")]
-    NotFinite { attribute: &'static str, vertex: usize },
+    NotFinite {
+        /// The attribute, as [`first_non_finite`] names it (`"position"`, `"uv"`, ...).
+        attribute: &'static str,
+        /// Index of the first such vertex.
+        vertex: usize,
+    },
 }
 
 /// The first vertex whose position, normal, uv, tangent or colour is not
