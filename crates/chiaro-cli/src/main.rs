@@ -4,6 +4,7 @@ mod asset_cmd;
 mod bench;
 mod demo;
 mod maps_cmd;
+mod outputs;
 mod peer;
 mod render_cmd;
 mod stone_wall;

@@ -7,6 +7,8 @@ use anyhow::{Context, Result, bail};
 use chiaro::{Frame, PassSet, RenderOptions, Scene};
 use chiaro_io::image::{Pass, PassData, PassKind, write_pass};
 
+use crate::outputs::Outputs;
+
 #[derive(clap::Args)]
 pub struct RenderArgs {
     /// Scene file (.toml, or .json with the same structure), or a model
@@ -233,6 +235,21 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     {
         bail!("--metadata '{}': must end in .json", m.display());
     }
+    let mut outputs = Outputs::default();
+    let image = outputs.plan("the output image", &output)?;
+    let aov_files = aovs
+        .iter()
+        .zip(&args.aovs)
+        .map(|(a, spec)| outputs.plan(&format!("--aov {spec}"), &a.path))
+        .collect::<Result<Vec<_>>>()?;
+    let metadata_file = args.metadata.as_ref().map(|m| outputs.plan("--metadata", m)).transpose()?;
+    if args.asset.transparent
+        && !output.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("png"))
+    {
+        bail!("--transparent needs a .png output");
+    }
+    // Before the scene is read: an unwritable folder fails first.
+    outputs.prepare()?;
     let mut scene = if chiaro_io::asset::is_asset_path(&args.scene) {
         crate::asset_cmd::asset_scene(args)?
     } else {
@@ -258,34 +275,23 @@ pub fn run(args: &RenderArgs) -> Result<()> {
 
     // Every pass is built before anything is written, so a bad request writes nothing.
     let passes = aovs.iter().map(|a| request_pass(&frame, a)).collect::<Result<Vec<_>>>()?;
-    // Each file is written atomically; if a later one fails, the ones already
-    // written are removed, so a failed run leaves no partial set of outputs.
-    let mut written: Vec<&Path> = Vec::new();
-    let result = (|| -> Result<()> {
-        if args.asset.transparent {
-            write_transparent(&output, &frame)?;
-        } else {
-            write_color(&output, &frame)?;
-        }
-        written.push(&output);
-        for (a, pass) in aovs.iter().zip(&passes) {
-            write_pass(&a.path, pass)?;
-            written.push(&a.path);
-        }
-        if let Some(m) = &args.metadata {
-            let json = metadata(&scene, &frame, elapsed.as_secs_f64() * 1e3, &aovs, &output);
-            let text = serde_json::to_string_pretty(&json)?;
-            chiaro_io::image::write_atomic(m, |w| w.write_all(text.as_bytes()))
-                .with_context(|| format!("writing {}", m.display()))?;
-        }
-        Ok(())
-    })();
-    if result.is_err() {
-        for p in written {
-            let _ = std::fs::remove_file(p);
-        }
+    // Every output is written to its temporary, and all are moved into place
+    // only if all were written: a failed run leaves every existing file as it was.
+    let written = if args.asset.transparent {
+        write_transparent(outputs.staged(image), &frame)
+    } else {
+        write_color(outputs.staged(image), &frame)
+    };
+    written.with_context(|| format!("writing {}", output.display()))?;
+    for ((a, pass), &i) in aovs.iter().zip(&passes).zip(&aov_files) {
+        write_pass(outputs.staged(i), pass).with_context(|| format!("writing {}", a.path.display()))?;
     }
-    result?;
+    if let (Some(m), Some(i)) = (&args.metadata, metadata_file) {
+        let json = metadata(&scene, &frame, elapsed.as_secs_f64() * 1e3, &aovs, &output);
+        let text = serde_json::to_string_pretty(&json)?;
+        std::fs::write(outputs.staged(i), text).with_context(|| format!("writing {}", m.display()))?;
+    }
+    outputs.commit()?;
     eprintln!(
         "{}: {}x{} in {:.1} ms ({} triangles) -> {}",
         args.scene.display(),

@@ -237,8 +237,8 @@ fn bad_arguments_write_nothing() {
     expect_arg_refusal("out-ext", &["-o", "image.jpg"], &["image.jpg"]);
     expect_arg_refusal("meta-ext", &["--metadata", "meta.txt"], &["meta.txt"]);
 
-    // A pass that cannot be written (its folder is missing) fails the run after
-    // rendering: the image and passes already written are removed again.
+    // A pass that cannot be written (its folder is missing) fails the run
+    // before rendering (tests/hostile.rs: existing files are kept too).
     expect_arg_refusal("aov-unwritable", &["--aov", "depth=d.npy", "--aov", "uv=no/such/dir/uv.npy"], &["uv.npy"]);
     expect_arg_refusal("meta-unwritable", &["--aov", "depth=d.npy", "--metadata", "no/such/meta.json"], &["meta.json"]);
 
