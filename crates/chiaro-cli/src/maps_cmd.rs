@@ -5,8 +5,8 @@
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
+use chiaro::bake::encode_normal8;
 use chiaro::bake::{BakeOptions, BakeSpace, GreenAxis, HeightToNormal, bake_normals, height_to_normal};
-use chiaro::shade::normal_map::encode8;
 use chiaro_io::image::{read_image, write_png_rgb8};
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -48,7 +48,7 @@ pub fn run_height_to_normal(args: &HeightToNormalArgs) -> Result<()> {
         green: if args.green == Green::Up { GreenAxis::Up } else { GreenAxis::Down },
     };
     let normals = height_to_normal(image.width as usize, image.height as usize, &heights, options);
-    let rgb: Vec<u8> = normals.iter().flat_map(|&n| encode8(n)).collect();
+    let rgb: Vec<u8> = normals.iter().flat_map(|&n| encode_normal8(n)).collect();
     write_png_rgb8(&args.output, image.width, image.height, &rgb)
         .with_context(|| format!("writing {}", args.output.display()))?;
     Ok(())
@@ -82,11 +82,24 @@ pub struct BakeNormalsArgs {
     /// Worker threads (0 = one per core).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
+    /// The memory the bake may take (each mesh, and the map): 4G, 512M, or bytes.
+    #[arg(long, value_name = "SIZE", default_value = "4G", value_parser = crate::asset_cmd::parse_memory)]
+    pub max_memory: u64,
 }
 
 pub fn run_bake_normals(args: &BakeNormalsArgs) -> Result<()> {
-    let high = chiaro_io::obj::load_obj(&args.high).context("high-poly mesh")?;
-    let low = chiaro_io::obj::load_obj(&args.low).context("low-poly mesh")?;
+    if args.threads > chiaro::MAX_THREADS {
+        bail!("--threads {}: at most {} threads", args.threads, chiaro::MAX_THREADS);
+    }
+    if args.size == 0 || args.size > 16384 {
+        bail!("--size {}: must be 1..=16384", args.size);
+    }
+    // The map, its hit mask and the dilation's copy: 32 bytes a texel.
+    let budget = chiaro_io::memory_budget::MemoryBudget::new(args.max_memory);
+    let texels = u64::from(args.size) * u64::from(args.size);
+    budget.charge(&format!("a {0}x{0} baked map (--size)", args.size), texels * 32).map_err(anyhow::Error::msg)?;
+    let high = chiaro_io::obj::load_obj_within(&args.high, args.max_memory).context("high-poly mesh")?;
+    let low = chiaro_io::obj::load_obj_within(&args.low, args.max_memory).context("low-poly mesh")?;
     let options = BakeOptions {
         size: args.size,
         max_distance: args.max_distance,

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use chiaro::{Frame, PassSet, RenderOptions, Scene};
+use chiaro::{Frame, PassSet, Scene};
 use chiaro_io::image::{Pass, PassData, PassKind, write_pass};
 
 use crate::outputs::Outputs;
@@ -31,7 +31,7 @@ pub struct RenderArgs {
     /// variable, else AVX2 where the CPU has it, else scalar), scalar, avx2 or
     /// avx512. Every path writes the same bytes.
     #[arg(long, value_name = "PATH", default_value = "auto")]
-    pub simd: chiaro::simd::SimdPath,
+    pub simd: chiaro::SimdPath,
     /// Interpolate attributes affinely in screen space (the lecture's artifact).
     #[arg(long)]
     pub affine: bool,
@@ -253,7 +253,10 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     let mut scene = if chiaro_io::asset::is_asset_path(&args.scene) {
         crate::asset_cmd::asset_scene(args)?
     } else {
-        let options = chiaro_io::gltf::LoadOptions { allow_outside_paths: args.asset.allow_outside_paths };
+        let options = chiaro_io::gltf::LoadOptions {
+            allow_outside_paths: args.asset.allow_outside_paths,
+            max_memory: args.asset.max_memory,
+        };
         let loaded = chiaro_io::load_scene_reporting(&args.scene, &options)?;
         for w in &loaded.warnings {
             eprintln!("warning: {w}");
@@ -268,9 +271,21 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     if args.asset.transparent {
         passes.object_id = true;
     }
-    let options = RenderOptions { threads: args.threads, passes, simd: args.simd, ..Default::default() };
+    // The loaded scene and the frame's buffers, charged before the render.
+    let budget = chiaro_io::memory_budget::MemoryBudget::new(args.asset.max_memory);
+    budget.charge("the scene's meshes", chiaro_io::memory_budget::mesh_bytes(&scene)).map_err(anyhow::Error::msg)?;
+    let (w, h) = (scene.renderer.width, scene.renderer.height);
+    budget
+        .charge(
+            &format!("a {w}x{h} frame with its passes and shadow maps"),
+            chiaro_io::memory_budget::frame_bytes(&scene, &passes),
+        )
+        .map_err(anyhow::Error::msg)?;
+    let renderer = chiaro::Renderer::builder().threads(args.threads).simd(args.simd).build()?;
     let start = Instant::now();
-    let frame = chiaro::render(&scene, &options).with_context(|| format!("rendering {}", args.scene.display()))?;
+    let frame = renderer
+        .render(&scene, &scene.camera, passes)
+        .with_context(|| format!("rendering {}", args.scene.display()))?;
     let elapsed = start.elapsed();
 
     // Every pass is built before anything is written, so a bad request writes nothing.

@@ -141,3 +141,31 @@ fn non_finite_models_are_refused_by_render_and_bake_normals() {
     assert_eq!(entries(&dir), ["good.obj", "inf.obj", "nan.obj"]);
     fs::remove_dir_all(dir).unwrap();
 }
+
+#[test]
+fn budgets_refuse_what_is_too_big_and_say_by_how_much() {
+    let dir = test_dir("budget");
+    fs::write(dir.join("good.obj"), TRIANGLE_OBJ).unwrap();
+    fs::write(dir.join("scene.toml"), SCENE).unwrap();
+    let bake = |extra: &[&str]| {
+        chiaro()
+            .current_dir(&dir)
+            .args(["bake-normals", "--high", "good.obj", "--low", "good.obj", "-o", "n.png"])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    refused(&bake(&["--size", "16384"]), &["a 16384x16384 baked map (--size) needs 8.0 GiB", "by 4.0 GiB"]);
+    refused(&bake(&["--threads", "100000"]), &["--threads 100000: at most 1024 threads"]);
+    refused(&bake(&["--size", "1024", "--max-memory", "1M"]), &["needs 32.0 MiB", "budget of 1.0 MiB by 31.0 MiB"]);
+    let o = chiaro()
+        .current_dir(&dir)
+        .args(["render", "scene.toml", "-o", "x.png", "--width", "4096", "--height", "4096", "--max-memory", "64M"])
+        .output()
+        .unwrap();
+    refused(&o, &["a 4096x4096 frame with its passes and shadow maps needs", "passes the memory budget of 64.0 MiB"]);
+    let o = chiaro().current_dir(&dir).args(["render", "scene.toml", "--max-memory", "lots"]).output().unwrap();
+    assert!(!o.status.success() && stderr(&o).contains("'lots' is not a size"), "{}", stderr(&o));
+    assert_eq!(entries(&dir), ["good.obj", "scene.toml"]);
+    fs::remove_dir_all(dir).unwrap();
+}

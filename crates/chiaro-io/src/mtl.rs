@@ -27,6 +27,7 @@ use chiaro::texture::{ColorSpace, Sampler, Texture, TextureMap, UvTransform, Wra
 use glam::{Vec2, Vec3};
 
 use crate::gltf::{Asset, AssetError, LoadOptions, Part};
+use crate::memory_budget::MemoryBudget;
 use crate::paths::{OpenError, Opened};
 
 /// Largest OBJ or MTL file read (bytes).
@@ -89,7 +90,11 @@ pub fn load_obj_asset(path: &Path, options: &LoadOptions) -> Result<Asset, Asset
 
 fn load_obj_and_mtl(path: &Path, options: &LoadOptions) -> Result<Asset, AssetError> {
     let text = read_text(path, "OBJ")?;
-    crate::obj_check::check_obj_text(&text).map_err(|e| AssetError::new(path, e))?;
+    let counts = crate::obj_check::check_obj_text(&text).map_err(|e| AssetError::new(path, e))?;
+    let budget = MemoryBudget::new(options.max_memory);
+    budget
+        .charge(&format!("the OBJ's {} triangles", counts.triangles), counts.mesh_bytes())
+        .map_err(|e| AssetError::new(path, e))?;
     let root = folder_of(path);
     let state = RefCell::new(MtlState::default());
     let load_options =
@@ -145,7 +150,7 @@ fn load_obj_and_mtl(path: &Path, options: &LoadOptions) -> Result<Asset, AssetEr
     for (i, m) in materials.iter().enumerate() {
         let file = state.files.iter().find(|f| (f.first..f.first + f.count).contains(&i));
         let material = match file {
-            Some(f) => mtl_material(m, f, &root, options, &mut textures, &mut asset.warnings)?,
+            Some(f) => mtl_material(m, f, &root, options, &mut textures, &mut asset.warnings, &budget)?,
             None => Material { name: m.name.clone(), ..Material::default() },
         };
         asset.materials.push(material);
@@ -282,6 +287,7 @@ fn mtl_material(
     options: &LoadOptions,
     textures: &mut HashMap<(PathBuf, bool), Arc<Texture>>,
     warnings: &mut Vec<String>,
+    budget: &MemoryBudget,
 ) -> Result<Material, AssetError> {
     let mut out = Material { name: m.name.clone(), ..Material::default() };
     // Lines are searched after the material's `newmtl`.
@@ -336,8 +342,8 @@ fn mtl_material(
             None => {
                 let name = opened.path.display().to_string();
                 let bytes = opened.read(crate::input_file::MAX_INPUT_BYTES).map_err(err)?;
-                let image =
-                    crate::image::decode_image(&bytes, &name).map_err(|e| err(format!("cannot use texture: {e}")))?;
+                let image = crate::image::decode_image_within(&bytes, &name, budget)
+                    .map_err(|e| err(format!("cannot use texture: {e}")))?;
                 let t = Texture::from_rgba8(image.width, image.height, &image.pixels, space)
                     .map_err(|e| err(format!("texture '{}': {e}", st.file)))?;
                 let t = Arc::new(t);

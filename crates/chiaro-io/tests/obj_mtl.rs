@@ -4,9 +4,8 @@
 
 use std::path::{Path, PathBuf};
 
+use chiaro::PassSet;
 use chiaro::color::srgb_to_linear;
-use chiaro::render::RenderOptions;
-use chiaro::shade::PassSet;
 use chiaro_io::asset::{LoadOptions, load_asset};
 use glam::Vec3;
 
@@ -51,12 +50,12 @@ fn scene_text(material: Option<&str>) -> String {
 }
 
 /// Renders the scene in `d` with the normal and albedo passes.
-fn render(d: &Path, material: Option<&str>) -> chiaro::render::Frame {
+fn render(d: &Path, material: Option<&str>) -> chiaro::Frame {
     let path = d.join("scene.toml");
     std::fs::write(&path, scene_text(material)).unwrap();
     let scene = chiaro_io::load_scene(&path).unwrap();
     let passes = PassSet { normal: true, albedo: true, ..PassSet::default() };
-    chiaro::render(&scene, &RenderOptions { threads: 1, passes, ..Default::default() }).unwrap()
+    chiaro::Renderer::builder().threads(1).build().and_then(|r| r.render(&scene, &scene.camera, passes)).unwrap()
 }
 
 fn at(v: &[Vec3], x: u32, y: u32) -> Vec3 {
@@ -234,7 +233,8 @@ fn paths_escaping_the_folder_are_refused_unless_allowed() {
     std::fs::write(inner.join("quad.obj"), quad_obj("../outside.mtl")).unwrap();
     let err = load_asset(&inner.join("quad.obj"), &LoadOptions::default()).unwrap_err().to_string();
     assert!(err.contains("line 2") && err.contains("../outside.mtl") && err.contains("leaves"), "{err}");
-    let allowed = load_asset(&inner.join("quad.obj"), &LoadOptions { allow_outside_paths: true }).unwrap();
+    let allowed =
+        load_asset(&inner.join("quad.obj"), &LoadOptions { allow_outside_paths: true, ..Default::default() }).unwrap();
     assert_eq!(allowed.materials[0].color, Vec3::X);
     // A texture path leaving the folder is refused too, and an absolute one.
     png(&d.join("t.png"), 2, 2, |_, _| [255; 4]);

@@ -42,7 +42,12 @@ pub enum TangentError {
     Failed,
     /// MikkTSpace panics on infinite uvs and loops forever on NaN positions.
     #[error("vertex {vertex} has a non-finite {attribute}; tangents need finite positions, normals and uvs")]
-    NotFinite { attribute: &'static str, vertex: usize },
+    NotFinite {
+        /// "position", "normal", "uv", ...
+        attribute: &'static str,
+        /// The first such vertex.
+        vertex: usize,
+    },
 }
 
 /// The first vertex whose position, normal, uv, tangent or colour is not

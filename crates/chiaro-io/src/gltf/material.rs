@@ -3,8 +3,8 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
+use chiaro::StandardParams;
 use chiaro::scene::{AlphaMode, Material, MaterialKind, Side};
-use chiaro::shade::standard::StandardParams;
 use chiaro::texture::{ColorSpace, MagFilter, MinFilter, Sampler, Texture, TextureMap, UvTransform, Wrap};
 use glam::{Affine2, Mat2, Vec2, Vec3};
 
@@ -34,7 +34,8 @@ impl Loader<'_> {
         let what = format!("images[{}]", image.index());
         let bytes = self.image_bytes(&image).map_err(|e| self.error(format!("{what}: {e}")))?;
         let name = format!("{}#{what}", self.file.display());
-        let decoded = crate::image::decode_image(&bytes, &name).map_err(|e| self.error(format!("{what}: {e}")))?;
+        let decoded = crate::image::decode_image_within(&bytes, &name, &self.budget)
+            .map_err(|e| self.error(format!("{what}: {e}")))?;
         let t = Texture::from_rgba8(decoded.width, decoded.height, &decoded.pixels, space)
             .map_err(|e| self.error(format!("{what}: {e}")))?;
         let t = Arc::new(t);

@@ -21,7 +21,7 @@ use std::io;
 use std::path::{Path, PathBuf};
 
 pub use self::atomic::write_atomic;
-pub use self::decode::{decode_image, read_image};
+pub use self::decode::{decode_image, decode_image_within, read_image, texture_bytes};
 pub use self::exr::{ExrChannel, ExrCompression, ExrSamples, write_exr, write_exr_with};
 pub use self::npy::{write_npy_f32, write_npy_u32};
 pub use self::pass::{Pass, PassData, PassKind, object_id_color, write_pass};
