@@ -471,10 +471,10 @@ fn camera(cam: &gltf::Camera, world: Mat4) -> Result<Camera, String> {
             }
         }
     };
-    if !(camera.position.is_finite() && camera.look_at.is_finite() && camera.up.is_finite()) {
-        return Err("its node's transform places it at a non-finite position or direction".into());
+    match camera.validate() {
+        Err(e) => Err(format!("placed by its node: {}", e.to_string().trim_start_matches("invalid render settings: "))),
+        Ok(()) => Ok(camera),
     }
-    Ok(camera)
 }
 
 /// KHR_lights_punctual as three.js's GLTFLoader maps it (decay 2, distance = range).
