@@ -5,6 +5,7 @@ mod bench;
 mod demo;
 mod maps_cmd;
 mod output_format;
+mod outputs;
 mod peer;
 mod render_cmd;
 mod stone_wall;

@@ -105,12 +105,25 @@ pub struct BakeNormalsArgs {
     /// Worker threads (0 = one per core).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
+    /// The memory the bake may take (each mesh, and the map): 4G, 512M, or bytes.
+    #[arg(long, value_name = "SIZE", default_value = "4G", value_parser = crate::asset_cmd::parse_memory)]
+    pub max_memory: u64,
 }
 
 pub fn run_bake_normals(args: &BakeNormalsArgs) -> Result<()> {
+    if args.threads > chiaro::MAX_THREADS {
+        bail!("--threads {}: at most {} threads", args.threads, chiaro::MAX_THREADS);
+    }
+    if args.size == 0 || args.size > 16384 {
+        bail!("--size {}: must be 1..=16384", args.size);
+    }
+    // The map, its hit mask and the dilation's copy: 32 bytes a texel.
+    let budget = chiaro_io::memory_budget::MemoryBudget::new(args.max_memory);
+    let texels = u64::from(args.size) * u64::from(args.size);
+    budget.charge(&format!("a {0}x{0} baked map (--size)", args.size), texels * 32).map_err(anyhow::Error::msg)?;
     let format = OutputFormat::of(&args.output, "--output")?;
-    let high = chiaro_io::obj::load_obj(&args.high).context("high-poly mesh")?;
-    let low = chiaro_io::obj::load_obj(&args.low).context("low-poly mesh")?;
+    let high = chiaro_io::obj::load_obj_within(&args.high, args.max_memory).context("high-poly mesh")?;
+    let low = chiaro_io::obj::load_obj_within(&args.low, args.max_memory).context("low-poly mesh")?;
     let options = BakeOptions {
         size: args.size,
         max_distance: args.max_distance,

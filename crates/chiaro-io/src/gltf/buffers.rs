@@ -91,6 +91,7 @@ pub fn load_buffers(
     base: &Path,
     options: &LoadOptions,
     file: &Path,
+    budget: &crate::memory_budget::MemoryBudget,
 ) -> Result<Vec<Vec<u8>>, AssetError> {
     let mut out = Vec::new();
     for buffer in doc.buffers() {
@@ -99,6 +100,7 @@ pub fn load_buffers(
         if declared > MAX_BYTES {
             return Err(err(format!("byteLength {declared} exceeds the limit of {MAX_BYTES} bytes")));
         }
+        budget.charge(&format!("buffers[{}] ({declared} bytes)", buffer.index()), declared).map_err(err)?;
         let bytes = match buffer.source() {
             gltf::buffer::Source::Bin => match blob {
                 Some(b) => b.to_vec(),

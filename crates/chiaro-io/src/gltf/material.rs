@@ -34,7 +34,8 @@ impl Loader<'_> {
         let what = format!("images[{}]", image.index());
         let bytes = self.image_bytes(&image).map_err(|e| self.error(format!("{what}: {e}")))?;
         let name = format!("{}#{what}", self.file.display());
-        let decoded = crate::image::decode_image(&bytes, &name).map_err(|e| self.error(format!("{what}: {e}")))?;
+        let decoded = crate::image::decode_image_within(&bytes, &name, &self.budget)
+            .map_err(|e| self.error(format!("{what}: {e}")))?;
         let t = Texture::from_rgba8(decoded.width, decoded.height, &decoded.pixels, space)
             .map_err(|e| self.error(format!("{what}: {e}")))?;
         let t = Arc::new(t);

@@ -11,6 +11,7 @@ use zune_jpeg::zune_core::colorspace::ColorSpace;
 use zune_jpeg::zune_core::options::DecoderOptions;
 
 use super::{ImageError, Rgba8Image, check_size, expected_len};
+use crate::memory_budget::MemoryBudget;
 
 const PNG_MAGIC: &[u8] = b"\x89PNG\r\n\x1a\n";
 const JPEG_MAGIC: &[u8] = &[0xFF, 0xD8, 0xFF];
@@ -23,20 +24,43 @@ const JPEG_MAGIC: &[u8] = &[0xFF, 0xD8, 0xFF];
 pub fn read_image(path: &Path) -> Result<Rgba8Image, ImageError> {
     let bytes = crate::input_file::read_regular(path, crate::input_file::MAX_INPUT_BYTES)
         .map_err(|cause| ImageError::Io { path: path.to_path_buf(), action: "read", cause })?;
-    decode(&bytes, path)
+    decode(&bytes, path, None)
 }
 
 /// Decodes a PNG or JPEG held in memory (e.g. embedded in a glTF file);
 /// `name` stands for the file in error messages. Otherwise as [`read_image`].
 pub fn decode_image(bytes: &[u8], name: &str) -> Result<Rgba8Image, ImageError> {
-    decode(bytes, Path::new(name))
+    decode(bytes, Path::new(name), None)
 }
 
-fn decode(bytes: &[u8], path: &Path) -> Result<Rgba8Image, ImageError> {
+/// Bytes a decoded image takes as a texture: the RGBA8 decode plus the
+/// linear f32 RGBA mip chain (4/3 of the base level).
+pub fn texture_bytes(width: u32, height: u32) -> u64 {
+    u64::from(width) * u64::from(height) * (4 + 16 * 4 / 3)
+}
+
+/// [`decode_image`] that charges the texture the image becomes
+/// ([`texture_bytes`]) to `budget` once the header gives its size, before
+/// the pixels are allocated.
+pub fn decode_image_within(bytes: &[u8], name: &str, budget: &MemoryBudget) -> Result<Rgba8Image, ImageError> {
+    decode(bytes, Path::new(name), Some(budget))
+}
+
+/// The size check, and the budget's charge when there is one.
+fn check_size_within(path: &Path, width: u32, height: u32, budget: Option<&MemoryBudget>) -> Result<(), ImageError> {
+    check_size(path, width, height)?;
+    if let Some(b) = budget {
+        b.charge(&format!("a {width}x{height} texture"), texture_bytes(width, height))
+            .map_err(|m| ImageError::invalid(path, m))?;
+    }
+    Ok(())
+}
+
+fn decode(bytes: &[u8], path: &Path, budget: Option<&MemoryBudget>) -> Result<Rgba8Image, ImageError> {
     let (format, result) = if bytes.starts_with(PNG_MAGIC) {
-        ("PNG", catch_unwind(AssertUnwindSafe(|| decode_png(bytes, path))))
+        ("PNG", catch_unwind(AssertUnwindSafe(|| decode_png(bytes, path, budget))))
     } else if bytes.starts_with(JPEG_MAGIC) {
-        ("JPEG", catch_unwind(AssertUnwindSafe(|| decode_jpeg(bytes, path))))
+        ("JPEG", catch_unwind(AssertUnwindSafe(|| decode_jpeg(bytes, path, budget))))
     } else {
         let why = if bytes.is_empty() { "the file is empty" } else { "it starts with neither signature" };
         return Err(ImageError::UnknownFormat { path: path.to_path_buf(), why: why.into() });
@@ -55,7 +79,7 @@ fn u16_to_u8(v: u16) -> u8 {
     ((u32::from(v) * 255 + 32767) / 65535) as u8
 }
 
-fn decode_png(bytes: &[u8], path: &Path) -> Result<Rgba8Image, ImageError> {
+fn decode_png(bytes: &[u8], path: &Path, budget: Option<&MemoryBudget>) -> Result<Rgba8Image, ImageError> {
     let err = |e: png::DecodingError| {
         let message = match e {
             png::DecodingError::IoError(ref io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
@@ -73,7 +97,7 @@ fn decode_png(bytes: &[u8], path: &Path) -> Result<Rgba8Image, ImageError> {
         let info = decoder.read_header_info().map_err(err)?;
         (info.width, info.height)
     };
-    check_size(path, width, height)?;
+    check_size_within(path, width, height, budget)?;
 
     let mut reader = decoder.read_info().map_err(err)?;
     let size =
@@ -125,7 +149,7 @@ fn decode_png(bytes: &[u8], path: &Path) -> Result<Rgba8Image, ImageError> {
     Ok(Rgba8Image { width, height, pixels })
 }
 
-fn decode_jpeg(bytes: &[u8], path: &Path) -> Result<Rgba8Image, ImageError> {
+fn decode_jpeg(bytes: &[u8], path: &Path, budget: Option<&MemoryBudget>) -> Result<Rgba8Image, ImageError> {
     let err = |e: zune_jpeg::errors::DecodeErrors| {
         let message = match e {
             // Reading past the end of the data.
@@ -146,7 +170,7 @@ fn decode_jpeg(bytes: &[u8], path: &Path) -> Result<Rgba8Image, ImageError> {
     decoder.decode_headers().map_err(err)?;
     let info = decoder.info().ok_or_else(|| decode_error(path, "JPEG", "no frame header"))?;
     let (width, height) = (u32::from(info.width), u32::from(info.height));
-    check_size(path, width, height)?;
+    check_size_within(path, width, height, budget)?;
     // zune-jpeg fills in missing data rather than failing; a complete file
     // ends with an EOI marker after its scans.
     check_jpeg_complete(bytes).map_err(|m| decode_error(path, "JPEG", m))?;
