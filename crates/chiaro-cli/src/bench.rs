@@ -10,7 +10,7 @@ use anyhow::Result;
 use chiaro::primitives::PlaneGeometry;
 use chiaro::scene::{Material, MaterialKind, Object, Transform};
 use chiaro::texture::{ColorSpace, Sampler, Texture, TextureMap, UvTransform, Wrap};
-use chiaro::{Camera, PassSet, Projection, RenderOptions, Scene};
+use chiaro::{Camera, PassSet, Projection, Scene};
 use glam::Vec3;
 
 #[derive(clap::Args)]
@@ -111,7 +111,7 @@ pub fn heavy_scene(width: u32, height: u32) -> Scene {
     let material = Material {
         kind: MaterialKind::Standard,
         color: Vec3::new(0.9, 0.6, 0.3),
-        standard: chiaro::shade::standard::StandardParams { metalness: 0.7, roughness: 0.35, ..Default::default() },
+        standard: chiaro::StandardParams { metalness: 0.7, roughness: 0.35, ..Default::default() },
         ..Material::default()
     };
     let mut scene = Scene {
@@ -148,12 +148,13 @@ pub fn heavy_scene(width: u32, height: u32) -> Scene {
 }
 
 fn time(scene: &Scene, threads: usize, frames: usize) -> Result<f64> {
-    let options = RenderOptions { threads, passes: PassSet::default(), ..Default::default() };
-    chiaro::render(scene, &options)?;
+    let renderer = chiaro::Renderer::builder().threads(threads).build()?;
+    let render = || renderer.render(scene, &scene.camera, PassSet::default());
+    render()?;
     let mut ms: Vec<f64> = (0..frames.max(1))
         .map(|_| {
             let start = Instant::now();
-            chiaro::render(scene, &options).map(|_| start.elapsed().as_secs_f64() * 1e3)
+            render().map(|_| start.elapsed().as_secs_f64() * 1e3)
         })
         .collect::<Result<_, _>>()?;
     ms.sort_by(f64::total_cmp);
@@ -215,7 +216,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         .push(("heavy: torus knot, 1M triangles, standard + environment".into(), heavy_scene(args.width, args.height)));
 
     let cpu = cpu_name();
-    let isa = chiaro::simd::SimdPath::Auto.resolve()?;
+    let isa = chiaro::SimdPath::Auto.resolve()?;
     println!(
         "{}x{}, median of {} frames, {cpu}, {} cores, {isa} packet shader\n",
         args.width,

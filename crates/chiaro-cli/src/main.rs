@@ -3,6 +3,7 @@
 mod asset_cmd;
 mod bench;
 mod demo;
+mod label;
 mod maps_cmd;
 mod output_format;
 mod peer;

@@ -5,8 +5,8 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
+use chiaro::bake::encode_normal8;
 use chiaro::bake::{BakeOptions, BakeSpace, GreenAxis, HeightToNormal, bake_normals, height_to_normal};
-use chiaro::shade::normal_map::encode8;
 use chiaro_io::image::{Pass, PassData, PassKind, read_image, write_pass, write_png_rgb8};
 use glam::Vec3;
 
@@ -17,7 +17,7 @@ use crate::output_format::OutputFormat;
 fn write_normal_map(path: &Path, format: OutputFormat, width: u32, height: u32, normals: &[Vec3]) -> Result<()> {
     match format {
         OutputFormat::Png => {
-            let rgb: Vec<u8> = normals.iter().flat_map(|&n| encode8(n)).collect();
+            let rgb: Vec<u8> = normals.iter().flat_map(|&n| encode_normal8(n)).collect();
             write_png_rgb8(path, width, height, &rgb)?;
         }
         OutputFormat::Exr | OutputFormat::Npy => {

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use chiaro::{Frame, PassSet, RenderOptions, Scene};
+use chiaro::{Frame, PassSet, Scene};
 use chiaro_io::image::{Pass, PassData, PassKind, write_pass};
 
 #[derive(clap::Args)]
@@ -32,7 +32,7 @@ pub struct RenderArgs {
     /// variable, else AVX2 where the CPU has it, else scalar), scalar, avx2 or
     /// avx512. Every path writes the same bytes.
     #[arg(long, value_name = "PATH", default_value = "auto")]
-    pub simd: chiaro::simd::SimdPath,
+    pub simd: chiaro::SimdPath,
     /// Interpolate attributes affinely in screen space (the lecture's artifact).
     #[arg(long)]
     pub affine: bool,
@@ -289,9 +289,11 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         passes.object_id = true;
         passes.shadow |= catcher.is_some();
     }
-    let options = RenderOptions { threads: args.threads, passes, simd: args.simd, ..Default::default() };
+    let renderer = chiaro::Renderer::builder().threads(args.threads).simd(args.simd).build()?;
     let start = Instant::now();
-    let frame = chiaro::render(&scene, &options).with_context(|| format!("rendering {}", args.scene.display()))?;
+    let frame = renderer
+        .render(&scene, &scene.camera, passes)
+        .with_context(|| format!("rendering {}", args.scene.display()))?;
     let elapsed = start.elapsed();
 
     // Every pass is built before anything is written, so a bad request writes nothing.

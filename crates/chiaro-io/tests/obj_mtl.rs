@@ -4,9 +4,8 @@
 
 use std::path::{Path, PathBuf};
 
+use chiaro::PassSet;
 use chiaro::color::srgb_to_linear;
-use chiaro::render::RenderOptions;
-use chiaro::shade::PassSet;
 use chiaro_io::asset::{LoadOptions, load_asset};
 use glam::Vec3;
 
@@ -51,12 +50,12 @@ fn scene_text(material: Option<&str>) -> String {
 }
 
 /// Renders the scene in `d` with the normal and albedo passes.
-fn render(d: &Path, material: Option<&str>) -> chiaro::render::Frame {
+fn render(d: &Path, material: Option<&str>) -> chiaro::Frame {
     let path = d.join("scene.toml");
     std::fs::write(&path, scene_text(material)).unwrap();
     let scene = chiaro_io::load_scene(&path).unwrap();
     let passes = PassSet { normal: true, albedo: true, ..PassSet::default() };
-    chiaro::render(&scene, &RenderOptions { threads: 1, passes, ..Default::default() }).unwrap()
+    chiaro::Renderer::builder().threads(1).build().and_then(|r| r.render(&scene, &scene.camera, passes)).unwrap()
 }
 
 fn at(v: &[Vec3], x: u32, y: u32) -> Vec3 {
