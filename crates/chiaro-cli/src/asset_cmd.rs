@@ -48,6 +48,12 @@ pub struct AssetArgs {
     /// Let asset URIs point outside the asset's folder.
     #[arg(long)]
     pub allow_outside_paths: bool,
+    /// The memory a run may take for what its inputs make big (each file's
+    /// arrays and textures as it loads; the loaded scene and the frame's
+    /// buffers before rendering): 4G, 512M, or bytes. Over it is an error
+    /// that says what was too big and by how much.
+    #[arg(long, value_name = "SIZE", default_value = "4G", value_parser = parse_memory)]
+    pub max_memory: u64,
     /// Environment light: "neutral", "none" or an equirectangular .hdr path
     /// relative to the current folder (bare models default to neutral; a
     /// scene's `[environment]` intensity and background are kept).
@@ -170,10 +176,15 @@ pub fn apply_lighting_overrides(scene: &mut Scene, a: &AssetArgs) -> Result<()> 
     Ok(())
 }
 
+/// `--max-memory`'s value.
+pub fn parse_memory(text: &str) -> Result<u64, String> {
+    chiaro_io::memory_budget::parse_size(text)
+}
+
 /// Builds the scene for a bare model file (staged by [`chiaro_io::stage`]).
 pub fn asset_scene(args: &RenderArgs) -> Result<Staged> {
     let a = &args.asset;
-    let options = LoadOptions { allow_outside_paths: a.allow_outside_paths };
+    let options = LoadOptions { allow_outside_paths: a.allow_outside_paths, max_memory: a.max_memory };
     let asset = load_asset(&args.scene, &options)?;
     for w in &asset.warnings {
         eprintln!("warning: {}: {w}", args.scene.display());

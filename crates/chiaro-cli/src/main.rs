@@ -3,8 +3,10 @@
 mod asset_cmd;
 mod bench;
 mod demo;
+mod label;
 mod maps_cmd;
 mod output_format;
+mod outputs;
 mod peer;
 mod render_cmd;
 mod stone_wall;

@@ -237,8 +237,8 @@ fn bad_arguments_write_nothing() {
     expect_arg_refusal("out-ext", &["-o", "image.jpg"], &["image.jpg"]);
     expect_arg_refusal("meta-ext", &["--metadata", "meta.txt"], &["meta.txt"]);
 
-    // A pass that cannot be written (its folder is missing) fails the run after
-    // rendering: the image and passes already written are removed again.
+    // A pass that cannot be written (its folder is missing) fails the run
+    // before rendering (tests/hostile.rs: existing files are kept too).
     expect_arg_refusal("aov-unwritable", &["--aov", "depth=d.npy", "--aov", "uv=no/such/dir/uv.npy"], &["uv.npy"]);
     expect_arg_refusal("meta-unwritable", &["--aov", "depth=d.npy", "--metadata", "no/such/meta.json"], &["meta.json"]);
 
@@ -436,6 +436,46 @@ fn overrides_take_effect() {
     fs::remove_dir_all(dir).unwrap();
 }
 
+/// Mean absolute difference of two equally sized regions' RGB values.
+fn mean_difference(a: &Rgba8Image, ax: u32, b: &Rgba8Image, bx: u32, y: std::ops::Range<u32>, w: u32) -> f64 {
+    let mut sum = 0u64;
+    let mut n = 0u64;
+    for yy in y {
+        for x in 0..w {
+            let (p, q) = (a.pixel(ax + x, yy), b.pixel(bx + x, yy));
+            sum += (0..3).map(|c| (p[c] as i64 - q[c] as i64).unsigned_abs()).sum::<u64>();
+            n += 3;
+        }
+    }
+    sum as f64 / n as f64
+}
+
+fn lecture_figures_show_what_they_teach(dir: &Path) {
+    // Perspective vs affine: two labelled halves (the label's dark box at the
+    // top left of each), and the affine half differs wholesale (its checker
+    // lines bend at the diagonal).
+    let pa = read_image(&dir.join("texture-perspective-vs-affine.png")).unwrap();
+    let half = (pa.width - 8) / 2;
+    assert_eq!(&pa.pixel(9, 9)[..3], &[20, 20, 24]);
+    assert_eq!(&pa.pixel(half + 8 + 9, 9)[..3], &[20, 20, 24]);
+    let d = mean_difference(&pa, 0, &pa, half + 8, 40..pa.height, half);
+    assert!(d > 10.0, "affine and perspective halves differ by only {d}");
+    // Stone wall: the light's sweep changes the mapped cubes' shading.
+    let (first, last) =
+        (read_image(&dir.join("stone-wall-0.png")).unwrap(), read_image(&dir.join("stone-wall-3.png")).unwrap());
+    for (name, x) in [("bump", 400), ("normal map", 620)] {
+        let d = mean_difference(&first, x, &last, x, 120..300, 160);
+        assert!(d > 5.0, "{name} cube: frames 0 and 3 differ by only {d}");
+    }
+    // The filter contact sheet: five labelled 400x300 tiles, three and two.
+    let sheet = read_image(&dir.join("shadows-filters.png")).unwrap();
+    assert_eq!((sheet.width, sheet.height), (3 * 400 + 16, 2 * 300 + 8));
+    for i in 0..5 {
+        let (x, y) = ((i % 3) * 408, (i / 3) * 308);
+        assert_eq!(&sheet.pixel(x + 7, y + 7)[..3], &[20, 20, 24], "tile {i} has no label");
+    }
+}
+
 /// Every file under `dir` (relative path, bytes), sorted.
 fn tree(dir: &Path) -> Vec<(String, Vec<u8>)> {
     fn walk(root: &Path, dir: &Path, out: &mut Vec<(String, Vec<u8>)>) {
@@ -479,6 +519,7 @@ fn demo_is_deterministic_and_matches_the_examples() {
     }
     // No temporary files left behind.
     assert!(names(&one).iter().all(|n| !n.contains(".tmp")), "{:?}", names(&one));
+    lecture_figures_show_what_they_teach(&dir.join("t1"));
 
     // The committed textures and scene files are exactly what the demo writes.
     let examples = repo().join("examples");

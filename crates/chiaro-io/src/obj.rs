@@ -19,17 +19,25 @@ pub struct ObjError {
 /// (see [`crate::mtl::load_obj_asset`] for those). `Mesh::uvs` is empty when
 /// any part of the file lacks texture coordinates (and then so are tangents).
 pub fn load_obj(path: &Path) -> Result<Mesh, ObjError> {
-    let file = path.display().to_string();
-    crate::panic_guard::guard(|| load_obj_mesh(path), |message| ObjError { file, message })
+    load_obj_within(path, crate::memory_budget::DEFAULT_MAX_MEMORY)
 }
 
-fn load_obj_mesh(path: &Path) -> Result<Mesh, ObjError> {
+/// [`load_obj`] with the memory the mesh may take (`--max-memory`).
+pub fn load_obj_within(path: &Path, max_memory: u64) -> Result<Mesh, ObjError> {
+    let file = path.display().to_string();
+    crate::panic_guard::guard(|| load_obj_mesh(path, max_memory), |message| ObjError { file, message })
+}
+
+fn load_obj_mesh(path: &Path, max_memory: u64) -> Result<Mesh, ObjError> {
     let file = path.display().to_string();
     let error = |message: String| ObjError { file: file.clone(), message };
     let options = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
     let bytes = crate::input_file::read_regular(path, crate::input_file::MAX_INPUT_BYTES)
         .map_err(|e| error(format!("cannot read OBJ file: {e}")))?;
-    crate::obj_check::check_obj_text(&String::from_utf8_lossy(&bytes)).map_err(error)?;
+    let counts = crate::obj_check::check_obj_text(&String::from_utf8_lossy(&bytes)).map_err(error)?;
+    crate::memory_budget::MemoryBudget::new(max_memory)
+        .charge(&format!("the OBJ's {} triangles", counts.triangles), counts.mesh_bytes())
+        .map_err(error)?;
     // Material libraries are not read here (nor their paths followed).
     let (models, _materials) =
         tobj::load_obj_buf(&mut bytes.as_slice(), &options, |_| Err(tobj::LoadError::OpenFileFailed))

@@ -15,6 +15,16 @@ pub struct ObjCounts {
     pub triangles: u64,
 }
 
+impl ObjCounts {
+    /// Bytes the mesh may take once read: tobj's copy and ours, with every
+    /// triangle corner possibly its own vertex (position, normal, uv,
+    /// tangent: 48 bytes) and index (4 bytes).
+    pub fn mesh_bytes(&self) -> u64 {
+        let corners = self.triangles * 3;
+        2 * corners * (48 + 4) + (self.positions * 12 + self.uvs * 8 + self.normals * 12)
+    }
+}
+
 /// The numbers of a `v`, `vt` or `vn` statement must be finite; faces must
 /// refer to elements the file has; the triangle total must stay within
 /// [`MAX_OBJ_TRIANGLES`]. Errors read "line N: ...".

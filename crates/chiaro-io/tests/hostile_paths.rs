@@ -64,7 +64,7 @@ fn a_link_out_of_the_folder_is_refused() {
     let e = load_err(&asset.join("a.gltf"));
     assert!(e.contains("buffers[0]: URI 'data.bin' resolves outside the asset's folder (through a link)"), "{e}");
     // Allowed explicitly, the same file is read.
-    assert!(load_gltf(&asset.join("a.gltf"), &LoadOptions { allow_outside_paths: true }).is_ok());
+    assert!(load_gltf(&asset.join("a.gltf"), &LoadOptions { allow_outside_paths: true, ..Default::default() }).is_ok());
 }
 
 #[test]
@@ -138,7 +138,9 @@ fn devices_and_fifos_are_refused_without_reading() {
     let e = load_err(&asset.join("fifo.gltf"));
     assert!(e.contains("pipe.bin: it is not a regular file"), "{e}");
     std::fs::write(asset.join("zero.gltf"), gltf_with_buffer("/dev/zero")).unwrap();
-    let e = load_gltf(&asset.join("zero.gltf"), &LoadOptions { allow_outside_paths: true }).unwrap_err().to_string();
+    let e = load_gltf(&asset.join("zero.gltf"), &LoadOptions { allow_outside_paths: true, ..Default::default() })
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("/dev/zero: it is not a regular file"), "{e}");
     let e = load_gltf(Path::new("/dev/zero"), &LoadOptions::default()).unwrap_err().to_string();
     assert!(e.contains("not a regular file"), "{e}");
@@ -157,7 +159,9 @@ fn mtl_files_and_maps_follow_the_same_rule() {
     assert!(e.contains("line 2: map_Kd") && e.contains("resolves outside the asset's folder (through a link)"), "{e}");
     assert!(!e.contains("SECRET"), "{e}");
     // Allowed, it is read, and the message does not quote its bytes.
-    let e = load_obj_asset(&asset.join("m.obj"), &LoadOptions { allow_outside_paths: true }).unwrap_err().to_string();
+    let e = load_obj_asset(&asset.join("m.obj"), &LoadOptions { allow_outside_paths: true, ..Default::default() })
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("not a PNG or JPEG file") && !e.contains("SECRET") && !e.contains("53 45"), "{e}");
     // The MTL itself through a link out.
     std::fs::remove_file(asset.join("m.mtl")).unwrap();
@@ -172,7 +176,9 @@ fn mtllib_naming_a_device_is_refused_not_missing() {
     std::fs::write(asset.join("m.obj"), OBJ.replace("m.mtl", "/dev/zero")).unwrap();
     let e = load_obj_asset(&asset.join("m.obj"), &LoadOptions::default()).unwrap_err().to_string();
     assert!(e.contains("mtllib: path '/dev/zero' is an absolute path"), "{e}");
-    let e = load_obj_asset(&asset.join("m.obj"), &LoadOptions { allow_outside_paths: true }).unwrap_err().to_string();
+    let e = load_obj_asset(&asset.join("m.obj"), &LoadOptions { allow_outside_paths: true, ..Default::default() })
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("/dev/zero: it is not a regular file"), "{e}");
     // A missing one stays a warning.
     std::fs::write(asset.join("m.obj"), OBJ.replace("m.mtl", "none.mtl")).unwrap();

@@ -233,7 +233,8 @@ fn paths_escaping_the_folder_are_refused_unless_allowed() {
     std::fs::write(inner.join("quad.obj"), quad_obj("../outside.mtl")).unwrap();
     let err = load_asset(&inner.join("quad.obj"), &LoadOptions::default()).unwrap_err().to_string();
     assert!(err.contains("line 2") && err.contains("../outside.mtl") && err.contains("leaves"), "{err}");
-    let allowed = load_asset(&inner.join("quad.obj"), &LoadOptions { allow_outside_paths: true }).unwrap();
+    let allowed =
+        load_asset(&inner.join("quad.obj"), &LoadOptions { allow_outside_paths: true, ..Default::default() }).unwrap();
     assert_eq!(allowed.materials[0].color, Vec3::X);
     // A texture path leaving the folder is refused too, and an absolute one.
     png(&d.join("t.png"), 2, 2, |_, _| [255; 4]);

@@ -14,11 +14,21 @@ use crate::shade::lights::LightSetup;
 use crate::shade::packet::shade_tile_packets;
 use crate::shade::{ImagePointers, PassSet, ShadeContext, TileOutput, shade_tile};
 
-/// Largest image side and pixel count accepted (about 8k x 8k): bounds memory.
+/// Largest image side accepted, in pixels.
 pub const MAX_IMAGE_SIDE: u32 = 16384;
+/// Largest image accepted, in pixels (2^26, about 8k x 8k): bounds memory.
 pub const MAX_IMAGE_PIXELS: u64 = 1 << 26;
-/// Most shadow-map texels a frame may hold, all casting lights together.
+/// Most shadow-map texels a frame may hold, all casting lights together
+/// (a VSM texel counts as [`VSM_TEXEL_WEIGHT`]).
 pub const MAX_SHADOW_TEXELS: u64 = 1 << 28;
+
+/// What one VSM texel costs in depth texels: its depth plus two f32 moments
+/// in each of the three buffers of the blur.
+pub const VSM_TEXEL_WEIGHT: u64 = 7;
+
+/// Most texel reads the VSM blur may make in a frame, all lights together
+/// (about 2 s of one core): 8192² maps with 64 samples each took 40 s.
+pub const MAX_VSM_BLUR_TAPS: u64 = 1 << 32;
 /// More worker threads than this is a mistake, not a speed-up.
 pub const MAX_THREADS: usize = 1024;
 
@@ -144,6 +154,16 @@ pub enum RenderError {
         /// The total so far.
         texels: u64,
     },
+    /// The VSM blur would read more than [`MAX_VSM_BLUR_TAPS`] texels.
+    #[error(
+        "invalid render settings: lights[{light}]: the VSM blur would read {taps} texels; the limit is {MAX_VSM_BLUR_TAPS} (lower shadow.map_size or shadow.blur_samples)"
+    )]
+    VsmBlur {
+        /// The light whose blur passes the limit.
+        light: usize,
+        /// The total so far.
+        taps: u64,
+    },
     /// More vertices than 32-bit indices can address.
     #[error("invalid render settings: the scene has {0} vertices; the limit is 2^32")]
     TooManyVertices(u64),
@@ -171,31 +191,52 @@ pub enum RenderError {
 /// Counts that describe a frame's work, for metadata and benchmarks.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct RenderStats {
+    /// Triangles of the visible objects, before culling and clipping.
     pub input_triangles: usize,
+    /// Triangles set up for rasterization: after culling, with clipped
+    /// triangles counted once per piece.
     pub raster_triangles: usize,
+    /// Screen tiles of 64x64 pixels the image is binned into.
     pub tiles: usize,
 }
 
 /// A rendered frame: linear colour and the requested passes, row 0 at the top.
 pub struct Frame {
+    /// Image width in pixels (the scene's `renderer.width`).
     pub width: u32,
+    /// Image height in pixels.
     pub height: u32,
+    /// Linear RGB radiance per pixel, row-major, before tone mapping and exposure.
     pub color: Vec<Vec3>,
+    /// The `depth` pass: distance along the camera's viewing axis in world
+    /// units; `f32::INFINITY` where no surface was hit.
     pub depth: Option<Vec<f32>>,
+    /// The `uv` pass: the first uv set before any texture transform; NaN
+    /// where no surface was hit.
     pub uv: Option<Vec<Vec2>>,
+    /// The `normal` pass: world-space unit shading normal (after normal and
+    /// bump maps), facing the viewer; NaN where no surface was hit.
     pub normal: Option<Vec<Vec3>>,
+    /// The `object_id` pass: index into `Scene::objects` of the surface
+    /// seen; `u32::MAX` for background.
     pub object_id: Option<Vec<u32>>,
+    /// The `albedo` pass: linear diffuse colour (material colour × map ×
+    /// vertex colour), coverage-weighted under MSAA; 0 for background.
     pub albedo: Option<Vec<Vec3>>,
     /// The `shadow` pass: `shadow_channels` values per pixel (one per
     /// shadow-casting light, scene order), 1 lit, 0 shadowed.
     pub shadow: Option<Vec<f32>>,
+    /// Number of shadow-casting lights: values per pixel in `shadow`.
     pub shadow_channels: usize,
     /// The `light_depth` pass per shadow-casting light: (width, height, depth
     /// 0..1); empty entries where shadows are off.
     pub light_depth: Vec<Option<(u32, u32, Vec<f32>)>>,
+    /// Work counts for this frame.
     pub stats: RenderStats,
     /// Applied by [`Frame::to_srgb8`]; `color` stays linear.
     pub tone_mapping: crate::tonemap::ToneMapping,
+    /// Multiplies `color` before tone mapping (three.js
+    /// `toneMappingExposure`), from the scene's `renderer.exposure`.
     pub exposure: f32,
     /// `color` as 8-bit sRGB, encoded by the tile tasks with the tone mapping
     /// and exposure in `srgb8_encoding` (see [`Frame::srgb8`]).
@@ -310,9 +351,13 @@ pub(crate) fn validate_settings(scene: &Scene) -> Result<(), RenderError> {
         }
     }
     // Shadow maps live for the whole frame: bound their total size (1 GiB of
-    // f32 depth), counting a point light's six faces.
+    // f32 depth), counting a point light's six faces; a VSM texel also holds
+    // two f32 moments in three buffers while they blur (7 depth texels' worth).
     if scene.renderer.shadow_map.enabled {
+        let vsm = scene.renderer.shadow_map.kind == crate::ShadowType::Vsm;
+        let weight = if vsm { VSM_TEXEL_WEIGHT } else { 1 };
         let mut texels = 0u64;
+        let mut blur_taps = 0u64;
         for (i, l) in scene.lights.iter().enumerate() {
             if !l.cast_shadow || !crate::shadow::can_cast(&l.kind) {
                 continue;
@@ -322,9 +367,16 @@ pub(crate) fn validate_settings(scene: &Scene) -> Result<(), RenderError> {
                 return Err(RenderError::ShadowMapSize { light: i, size });
             }
             let faces = if matches!(l.kind, crate::scene::LightKind::Point { .. }) { 6 } else { 1 };
-            texels += faces * size as u64 * size as u64;
+            texels += weight * faces * size as u64 * size as u64;
             if texels > MAX_SHADOW_TEXELS {
                 return Err(RenderError::ShadowTexels { light: i, texels });
+            }
+            if vsm {
+                // The separable blur reads every texel `blur_samples` times, twice.
+                blur_taps += 2 * u64::from(l.shadow.blur_samples.max(1)) * faces * size as u64 * size as u64;
+                if blur_taps > MAX_VSM_BLUR_TAPS {
+                    return Err(RenderError::VsmBlur { light: i, taps: blur_taps });
+                }
             }
         }
     }

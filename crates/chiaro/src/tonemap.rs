@@ -5,7 +5,10 @@
 
 use glam::{Mat3, Vec3};
 
+/// The tone-mapping operator (three.js `renderer.toneMapping`, default
+/// `NoToneMapping`), applied after exposure and before the sRGB encode.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(rename_all = "snake_case"))]
 pub enum ToneMapping {
     /// `NoToneMapping`: values are clamped by the encode (exposure still applies).
     #[default]
@@ -21,6 +24,8 @@ pub enum ToneMapping {
 }
 
 impl ToneMapping {
+    /// The operator for a scene-file name: `none`, `reinhard`, `aces`, `agx`
+    /// or `neutral` (lowercase); `None` for anything else.
     pub fn parse(name: &str) -> Option<ToneMapping> {
         Some(match name {
             "none" => ToneMapping::None,

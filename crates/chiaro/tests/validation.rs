@@ -150,3 +150,30 @@ fn cameras_that_render_nothing_are_errors() {
         "left != right",
     );
 }
+
+#[test]
+fn vsm_moments_and_blur_are_in_the_shadow_budget() {
+    let with_lights = |n: usize, size: u32, samples: u32| {
+        let mut scene = scene_with(plane_mesh(1.0, 1.0));
+        scene.renderer.shadow_map.enabled = true;
+        scene.renderer.shadow_map.kind = chiaro::ShadowType::Vsm;
+        for i in 0..n {
+            let mut l = light(
+                chiaro::LightKind::Spot { target: Vec3::ZERO, angle: 0.5, penumbra: 0.0, distance: 0.0, decay: 2.0 },
+                1.0,
+                Vec3::new(i as f32, 3.0, 0.0),
+            );
+            l.cast_shadow = true;
+            l.shadow.map_size = size;
+            l.shadow.blur_samples = samples;
+            scene.lights.push(l);
+        }
+        render(&scene).err().map(|e| e.to_string())
+    };
+    // 4 x 8192² VSM maps hold 4.3 GB with their moments: refused.
+    let e = with_lights(4, 8192, 8).expect("refused");
+    assert!(e.contains("lights[0]: shadow maps would total"), "{e}");
+    // Two 4096² maps fit, but 128 blur samples each would read 8.6 G texels.
+    let e = with_lights(2, 4096, 128).expect("refused");
+    assert!(e.contains("lights[1]: the VSM blur would read 8589934592 texels"), "{e}");
+}

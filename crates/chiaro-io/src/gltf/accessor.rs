@@ -6,6 +6,7 @@
 use gltf::accessor::{DataType, Dimensions};
 
 use super::buffers::view_bytes;
+use crate::memory_budget::MemoryBudget;
 
 /// Most elements one accessor may have (bounds memory: 2^26 × 16 floats).
 pub const MAX_COUNT: usize = 1 << 26;
@@ -89,7 +90,13 @@ fn check_range(what: &str, offset: usize, stride: usize, elem: usize, count: usi
 }
 
 /// Reads an accessor as `count × N` floats. `N` must be its component count.
-pub fn read_f32<const N: usize>(accessor: &gltf::Accessor, buffers: &[Vec<u8>]) -> Result<Vec<[f32; N]>, String> {
+/// The array's bytes (and a copy's) are charged to `budget` before it is allocated (a sparse
+/// accessor of 2^26 elements needs no data in the file).
+pub fn read_f32<const N: usize>(
+    accessor: &gltf::Accessor,
+    buffers: &[Vec<u8>],
+    budget: &MemoryBudget,
+) -> Result<Vec<[f32; N]>, String> {
     let name = format!("accessors[{}]", accessor.index());
     let n = components(accessor.dimensions());
     if n != N {
@@ -103,6 +110,8 @@ pub fn read_f32<const N: usize>(accessor: &gltf::Accessor, buffers: &[Vec<u8>]) 
     let normalized = accessor.normalized();
     let cs = component_size(t);
     let elem = cs * N;
+    // Twice: this array and the loader's converted copy of it.
+    budget.charge(&format!("{name} ({count} elements of {N} floats)"), 2 * (count * N * 4) as u64)?;
     let mut out = vec![[0.0f32; N]; count];
     if let Some(view) = accessor.view() {
         let bytes = view_bytes(&view, buffers).map_err(|e| format!("{name}: {e}"))?;
@@ -154,8 +163,9 @@ pub fn read_finite<const N: usize>(
     accessor: &gltf::Accessor,
     buffers: &[Vec<u8>],
     semantic: &str,
+    budget: &MemoryBudget,
 ) -> Result<Vec<[f32; N]>, String> {
-    let values = read_f32::<N>(accessor, buffers)?;
+    let values = read_f32::<N>(accessor, buffers, budget)?;
     if let Some(k) = values.iter().position(|v| v.iter().any(|c| !c.is_finite())) {
         return Err(format!(
             "{semantic} (accessors[{}]) element {k} is {:?}; vertex attributes must be finite",
@@ -167,7 +177,7 @@ pub fn read_finite<const N: usize>(
 }
 
 /// Reads an index accessor (unsigned scalar) as u32.
-pub fn read_indices(accessor: &gltf::Accessor, buffers: &[Vec<u8>]) -> Result<Vec<u32>, String> {
+pub fn read_indices(accessor: &gltf::Accessor, buffers: &[Vec<u8>], budget: &MemoryBudget) -> Result<Vec<u32>, String> {
     let name = format!("accessors[{}]", accessor.index());
     if accessor.dimensions() != Dimensions::Scalar
         || !matches!(accessor.data_type(), DataType::U8 | DataType::U16 | DataType::U32)
@@ -176,7 +186,8 @@ pub fn read_indices(accessor: &gltf::Accessor, buffers: &[Vec<u8>]) -> Result<Ve
         return Err(format!("{name}: indices must be unsigned integer scalars"));
     }
     // Unsigned integers below 2^24 are exact in f32; read through the same checks.
-    let values = read_f32::<1>(accessor, buffers)?;
+    let values = read_f32::<1>(accessor, buffers, budget)?;
+    budget.charge(&format!("{name} ({} indices)", values.len()), values.len() as u64 * 4)?;
     if accessor.data_type() == DataType::U32 {
         // Re-read exactly: f32 loses precision past 2^24.
         if let Some(view) = accessor.view()

@@ -45,10 +45,19 @@ impl AssetError {
     }
 }
 
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug)]
 pub struct LoadOptions {
     /// Let URIs point outside the asset's folder (absolute paths, `..`).
     pub allow_outside_paths: bool,
+    /// The memory one file's loading may take (`--max-memory`): accessor
+    /// arrays, meshes and decoded textures are charged before they are made.
+    pub max_memory: u64,
+}
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        LoadOptions { allow_outside_paths: false, max_memory: crate::memory_budget::DEFAULT_MAX_MEMORY }
+    }
 }
 
 /// One drawable piece of an asset: a primitive in the asset's world space.
@@ -124,9 +133,10 @@ fn load_document(bytes: &[u8], base: &Path, file: &Path, options: &LoadOptions) 
             return Err(AssetError::new(file, format!("requires extension {ext}, which is not supported")));
         }
     }
-    let buffers = buffers::load_buffers(&gltf.document, gltf.blob.as_deref(), base, options, file)?;
+    let budget = crate::memory_budget::MemoryBudget::new(options.max_memory);
+    let buffers = buffers::load_buffers(&gltf.document, gltf.blob.as_deref(), base, options, file, &budget)?;
     let mut loader =
-        Loader { file, base, options, buffers: &buffers, textures: Default::default(), warnings: Vec::new() };
+        Loader { file, base, options, buffers: &buffers, textures: Default::default(), warnings: Vec::new(), budget };
     loader.asset(&gltf.document)
 }
 
@@ -137,6 +147,8 @@ pub(crate) struct Loader<'a> {
     buffers: &'a [Vec<u8>],
     textures: material::TextureCache,
     warnings: Vec<String>,
+    /// What this file's arrays and textures may take, charged before allocation.
+    budget: crate::memory_budget::MemoryBudget,
 }
 
 /// Deepest node hierarchy followed.
@@ -226,7 +238,7 @@ impl Loader<'_> {
         }
         let positions = prim.get(&gltf::Semantic::Positions).ok_or("has no POSITION attribute")?;
         let position_accessor = positions.index();
-        let positions: Vec<Vec3> = accessor::read_finite::<3>(&positions, self.buffers, "POSITION")?
+        let positions: Vec<Vec3> = accessor::read_finite::<3>(&positions, self.buffers, "POSITION", &self.budget)?
             .into_iter()
             .map(Vec3::from_array)
             .collect();
@@ -237,8 +249,10 @@ impl Loader<'_> {
         };
         let normals = match attr(gltf::Semantic::Normals) {
             Some(a) => {
-                let v: Vec<Vec3> =
-                    accessor::read_finite::<3>(&a, self.buffers, "NORMAL")?.into_iter().map(Vec3::from_array).collect();
+                let v: Vec<Vec3> = accessor::read_finite::<3>(&a, self.buffers, "NORMAL", &self.budget)?
+                    .into_iter()
+                    .map(Vec3::from_array)
+                    .collect();
                 check_count("NORMAL", v.len())?;
                 Some(v)
             }
@@ -246,7 +260,7 @@ impl Loader<'_> {
         };
         let uvs = match attr(gltf::Semantic::TexCoords(0)) {
             Some(a) => {
-                let v: Vec<Vec2> = accessor::read_finite::<2>(&a, self.buffers, "TEXCOORD_0")?
+                let v: Vec<Vec2> = accessor::read_finite::<2>(&a, self.buffers, "TEXCOORD_0", &self.budget)?
                     .into_iter()
                     .map(|[u, v]| Vec2::new(u, 1.0 - v))
                     .collect();
@@ -257,7 +271,7 @@ impl Loader<'_> {
         };
         let uvs1 = match attr(gltf::Semantic::TexCoords(1)) {
             Some(a) => {
-                let v: Vec<Vec2> = accessor::read_finite::<2>(&a, self.buffers, "TEXCOORD_1")?
+                let v: Vec<Vec2> = accessor::read_finite::<2>(&a, self.buffers, "TEXCOORD_1", &self.budget)?
                     .into_iter()
                     .map(|[u, v]| Vec2::new(u, 1.0 - v))
                     .collect();
@@ -268,7 +282,7 @@ impl Loader<'_> {
         };
         let tangents = match attr(gltf::Semantic::Tangents) {
             Some(a) => {
-                let v: Vec<Vec4> = accessor::read_finite::<4>(&a, self.buffers, "TANGENT")?
+                let v: Vec<Vec4> = accessor::read_finite::<4>(&a, self.buffers, "TANGENT", &self.budget)?
                     .into_iter()
                     .map(Vec4::from_array)
                     .collect();
@@ -280,11 +294,13 @@ impl Loader<'_> {
         let colors = match attr(gltf::Semantic::Colors(0)) {
             Some(a) => {
                 let v: Vec<Vec4> = match a.dimensions() {
-                    gltf::accessor::Dimensions::Vec3 => accessor::read_finite::<3>(&a, self.buffers, "COLOR_0")?
-                        .into_iter()
-                        .map(|c| Vec3::from_array(c).extend(1.0))
-                        .collect(),
-                    _ => accessor::read_finite::<4>(&a, self.buffers, "COLOR_0")?
+                    gltf::accessor::Dimensions::Vec3 => {
+                        accessor::read_finite::<3>(&a, self.buffers, "COLOR_0", &self.budget)?
+                            .into_iter()
+                            .map(|c| Vec3::from_array(c).extend(1.0))
+                            .collect()
+                    }
+                    _ => accessor::read_finite::<4>(&a, self.buffers, "COLOR_0", &self.budget)?
                         .into_iter()
                         .map(Vec4::from_array)
                         .collect(),
@@ -295,12 +311,16 @@ impl Loader<'_> {
             None => Vec::new(),
         };
         let raw: Vec<u32> = match prim.indices() {
-            Some(a) => accessor::read_indices(&a, self.buffers)?,
+            Some(a) => accessor::read_indices(&a, self.buffers, &self.budget)?,
             None => (0..n as u32).collect(),
         };
         if let Some(bad) = raw.iter().find(|&&i| i as usize >= n) {
             return Err(format!("index {bad} is past the {n} vertices"));
         }
+        // Strips and fans become up to three indices per element; flat normals
+        // then split every corner into a vertex (position, normal, uvs, colour).
+        let corners = if mode == Mode::Triangles { raw.len() } else { raw.len().saturating_sub(2) * 3 };
+        self.budget.charge(&format!("{} triangle corners", corners), corners as u64 * (4 + 60))?;
         let mut indices = Vec::with_capacity(raw.len());
         match mode {
             Mode::Triangles => indices.extend_from_slice(&raw[..raw.len() / 3 * 3]),
