@@ -124,3 +124,22 @@ fn obj_meshes_are_charged_before_tobj_reads_them() {
     assert!(chiaro_io::obj::load_obj(&path).is_ok());
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+#[test]
+fn scene_file_textures_are_charged_too() {
+    let dir = std::env::temp_dir().join(format!("chiaro-budget-scene-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("big.png"), png_header(8192, 8192)).unwrap();
+    let text = "[materials.tex]\ntype = \"lambert\"\nmap = \"big.png\"\n\n[[objects]]\ngeometry = { type = \"box\" }\nmaterial = \"tex\"\n";
+    let options = LoadOptions { max_memory: 512 << 20, ..Default::default() };
+    let e = chiaro_io::parse_scene_with(text, chiaro_io::SceneFormat::Toml, &dir, "s.toml", &options)
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(
+        e.contains("s.toml:3")
+            && e.contains("a 8192x8192 texture needs 1.6 GiB, which passes the memory budget of 512.0 MiB"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(dir).unwrap();
+}

@@ -192,6 +192,7 @@ fn parse_and_resolve(
         assets: HashMap::new(),
         options: *options,
         warnings: Vec::new(),
+        budget: crate::memory_budget::MemoryBudget::new(options.max_memory),
     };
     let scene = resolver.scene(desc)?;
     Ok(LoadedScene { scene, warnings: resolver.warnings })
@@ -316,6 +317,8 @@ struct Resolver<'a> {
     options: crate::gltf::LoadOptions,
     assets: HashMap<PathBuf, Arc<crate::asset::Asset>>,
     warnings: Vec<String>,
+    /// What the scene file's own textures may take (`--max-memory`).
+    budget: crate::memory_budget::MemoryBudget,
 }
 
 impl Resolver<'_> {
@@ -641,7 +644,11 @@ impl Resolver<'_> {
         let texture = match self.textures.get(&cache_key) {
             Some(t) => t.clone(),
             None => {
-                let image = crate::image::read_image(&full)
+                let image = crate::input_file::read_regular(&full, crate::input_file::MAX_INPUT_BYTES)
+                    .map_err(|cause| crate::image::ImageError::Io { path: full.clone(), action: "read", cause })
+                    .and_then(|bytes| {
+                        crate::image::decode_image_within(&bytes, &full.display().to_string(), &self.budget)
+                    })
                     .map_err(|e| self.error_at(&table.path, format!("{key}: cannot use texture: {e}")))?;
                 let texture = Texture::from_rgba8(image.width, image.height, &image.pixels, space)
                     .map_err(|e| self.error_at(&table.path, format!("{key}: {e}")))?;
