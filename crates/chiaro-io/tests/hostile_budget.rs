@@ -132,10 +132,10 @@ fn scene_file_textures_are_charged_too() {
     std::fs::write(dir.join("big.png"), png_header(8192, 8192)).unwrap();
     let text = "[materials.tex]\ntype = \"lambert\"\nmap = \"big.png\"\n\n[[objects]]\ngeometry = { type = \"box\" }\nmaterial = \"tex\"\n";
     let options = LoadOptions { max_memory: 512 << 20, ..Default::default() };
-    let e = chiaro_io::parse_scene_with(text, chiaro_io::SceneFormat::Toml, &dir, "s.toml", &options)
-        .err()
-        .expect("refused")
-        .to_string();
+    let Err(e) = chiaro_io::parse_scene_with(text, chiaro_io::SceneFormat::Toml, &dir, "s.toml", &options) else {
+        panic!("accepted a texture past the budget");
+    };
+    let e = e.to_string();
     assert!(
         e.contains("s.toml:3")
             && e.contains("a 8192x8192 texture needs 1.6 GiB, which passes the memory budget of 512.0 MiB"),
