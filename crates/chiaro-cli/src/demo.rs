@@ -10,13 +10,130 @@ use anyhow::{Context, Result};
 use chiaro::PassSet;
 use chiaro_io::image::{PassKind, write_pass, write_png_rgb8, write_png_rgba8};
 
+use crate::label::{Rgb8, draw_label, draw_label_centred, text_height};
 use crate::render_cmd::frame_pass;
 
+/// Azimuths (degrees, 0 = in front of the cubes) of the stone wall's moving light, one per frame.
+pub const STONE_WALL_LIGHT: [f32; 4] = [-75.0, -30.0, 30.0, 75.0];
+
+fn write_rgb8(path: &Path, img: &Rgb8) -> Result<()> {
+    write_png_rgb8(path, img.width as u32, img.height as u32, &img.pixels)?;
+    Ok(())
+}
+
+/// Images side by side with a gap, each labelled at its top left.
+fn labelled_row(images: &[(Rgb8, &str)], scale: usize) -> Rgb8 {
+    let gap = 8;
+    let h = images.iter().map(|(i, _)| i.height).max().unwrap_or(0);
+    let w = images.iter().map(|(i, _)| i.width).sum::<usize>() + gap * images.len().saturating_sub(1);
+    let mut out = Rgb8::new(w, h, [255, 255, 255]);
+    let mut x = 0;
+    for (img, label) in images {
+        out.blit(img, x, 0);
+        draw_label(&mut out, x + 8, 8, label, scale);
+        x += img.width + gap;
+    }
+    out
+}
+
+/// The pixel column and row of world point `p` in the scene's camera.
+fn project(scene: &chiaro::Scene, p: glam::Vec3) -> (usize, usize) {
+    let cam = &scene.camera;
+    let (w, h) = (scene.renderer.width as f32, scene.renderer.height as f32);
+    let fov = match cam.projection {
+        chiaro::Projection::Perspective { fov_y } => fov_y,
+        _ => 1.0,
+    };
+    // The pinhole projection in the camera's basis (forward, right, up).
+    let forward = (cam.look_at - cam.position).normalize();
+    let right = forward.cross(cam.up).normalize();
+    let up = right.cross(forward);
+    let d = p - cam.position;
+    let t = (fov * 0.5).tan() * d.dot(forward);
+    let (nx, ny) = (d.dot(right) / (t * w / h), d.dot(up) / t);
+    (((nx * 0.5 + 0.5) * w).clamp(0.0, w - 1.0) as usize, ((0.5 - ny * 0.5) * h).clamp(0.0, h - 1.0) as usize)
+}
+
+/// The filter settings of the contact sheet: VSM with a wider blur, so its
+/// softness shows (three.js users set `shadow.radius` and `blurSamples`).
+pub fn sheet_settings(scene: &mut chiaro::Scene, kind: chiaro::ShadowType) {
+    scene.renderer.shadow_map.kind = kind;
+    for l in scene.lights.iter_mut().filter(|l| l.cast_shadow) {
+        (l.shadow.radius, l.shadow.blur_samples) = if kind == chiaro::ShadowType::Vsm { (4.0, 16) } else { (1.0, 8) };
+    }
+}
+
+/// A point on the ground's penumbra (object 0): the first pixel, scanning
+/// rows from the middle down, where the shadow pass crosses 0.5 between two
+/// ground pixels.
+fn penumbra_point(frame: &chiaro::Frame) -> (usize, usize) {
+    let (w, h) = (frame.width as usize, frame.height as usize);
+    let shadow = frame.shadow.as_deref().unwrap_or_default();
+    let ids = frame.object_id.as_deref().unwrap_or_default();
+    let c = frame.shadow_channels.max(1);
+    for y in (h / 2..h * 5 / 6).step_by(2) {
+        for x in w / 3..w - 1 {
+            let (i, j) = (y * w + x, y * w + x + 1);
+            let on_ground = ids.get(i) == Some(&0) && ids.get(j) == Some(&0);
+            if let (true, Some(&a), Some(&b)) = (on_ground, shadow.get(i * c), shadow.get(j * c))
+                && (a - 0.5) * (b - 0.5) <= 0.0
+                && a != b
+            {
+                return (x, y);
+            }
+        }
+    }
+    (w / 2, h * 2 / 3)
+}
+
+/// A labelled contact sheet of the five filters (basic, PCF, PCF-soft, VSM,
+/// PCSS): each render with a magnified inset of the same penumbra region.
+pub fn filter_sheet(scene: &chiaro::Scene, renderer: &chiaro::Renderer) -> Result<Rgb8> {
+    let mut scene = scene.clone();
+    let mut tiles = Vec::new();
+    let mut focus = None;
+    for kind in chiaro::ShadowType::ALL {
+        sheet_settings(&mut scene, kind);
+        let passes = PassSet { shadow: true, object_id: true, ..PassSet::default() };
+        let frame = renderer.render(&scene, &scene.camera, passes)?;
+        let (fx, fy) = *focus.get_or_insert_with(|| penumbra_point(&frame));
+        let mut img = Rgb8::from_pixels(frame.width, frame.height, &frame.srgb8());
+        // A 32x24 region around the penumbra, 4x, in the bottom right corner.
+        let (rw, rh, k) = (32, 24, 4);
+        let (rx, ry) = (fx.saturating_sub(rw / 2).min(img.width - rw), fy.saturating_sub(rh / 2).min(img.height - rh));
+        let inset = img.magnified(rx, ry, rw, rh, k);
+        img.outline(rx.saturating_sub(1), ry.saturating_sub(1), rw + 2, rh + 2, 1, [255, 220, 40]);
+        let (ix, iy) = (img.width - inset.width - 6, img.height - inset.height - 6);
+        img.blit(&inset, ix, iy);
+        img.outline(ix - 2, iy - 2, inset.width + 4, inset.height + 4, 2, [255, 220, 40]);
+        let label = match kind {
+            chiaro::ShadowType::Basic => "BASIC",
+            chiaro::ShadowType::Pcf => "PCF",
+            chiaro::ShadowType::PcfSoft => "PCF-SOFT",
+            chiaro::ShadowType::Vsm => "VSM (RADIUS 4)",
+            chiaro::ShadowType::Pcss => "PCSS",
+        };
+        tiles.push((img, label));
+    }
+    // Three on top, two below, on white.
+    let (tw, th, gap) = (tiles[0].0.width, tiles[0].0.height, 8);
+    let mut sheet = Rgb8::new(3 * tw + 2 * gap, 2 * th + gap, [255, 255, 255]);
+    for (i, (img, label)) in tiles.iter().enumerate() {
+        let (x, y) = ((i % 3) * (tw + gap), (i / 3) * (th + gap));
+        sheet.blit(img, x, y);
+        draw_label(&mut sheet, x + 6, y + 6, label, 2);
+    }
+    let note = "INSETS: THE OUTLINED REGION, 4X";
+    draw_label(&mut sheet, 2 * (tw + gap) + 6, th + gap + th / 2 - text_height(2), note, 2);
+    Ok(sheet)
+}
+
 /// Embedded example scenes: (file name, text).
-pub const SCENES: [(&str, &str); 4] = [
+pub const SCENES: [(&str, &str); 5] = [
     ("checker-floor.toml", include_str!("../../../examples/checker-floor.toml")),
     ("primitives.toml", include_str!("../../../examples/primitives.toml")),
     ("shadows.toml", include_str!("../../../examples/shadows.toml")),
+    ("shadow-filters.toml", include_str!("../../../examples/shadow-filters.toml")),
     ("stone-wall.toml", include_str!("../../../examples/stone-wall.toml")),
 ];
 
@@ -102,16 +219,11 @@ pub fn run(out: &Path, threads: usize) -> Result<()> {
     write_png_rgb8(&out.join("texture-affine.png"), affine.width, affine.height, &affine.srgb8())?;
     write_pass(&out.join("uv-perspective.png"), &frame_pass(&correct, PassKind::Uv))?;
     write_pass(&out.join("uv-affine.png"), &frame_pass(&affine, PassKind::Uv))?;
-    let (w, h) = (correct.width as usize, correct.height as usize);
-    let (a, b) = (correct.srgb8(), affine.srgb8());
-    let gap = 8;
-    let cw = 2 * w + gap;
-    let mut side = vec![255u8; cw * h * 3];
-    for y in 0..h {
-        side[y * cw * 3..][..w * 3].copy_from_slice(&a[y * w * 3..][..w * 3]);
-        side[(y * cw + w + gap) * 3..][..w * 3].copy_from_slice(&b[y * w * 3..][..w * 3]);
-    }
-    write_png_rgb8(&out.join("texture-perspective-vs-affine.png"), cw as u32, h as u32, &side)?;
+    let halves = [
+        (Rgb8::from_pixels(correct.width, correct.height, &correct.srgb8()), "PERSPECTIVE-CORRECT (U/Z, 1/Z)"),
+        (Rgb8::from_pixels(affine.width, affine.height, &affine.srgb8()), "AFFINE (U, V IN SCREEN SPACE)"),
+    ];
+    write_rgb8(&out.join("texture-perspective-vs-affine.png"), &labelled_row(&halves, 2))?;
 
     let scene = chiaro_io::load_scene(&out.join("primitives.toml"))?;
     let frame = render(&scene, PassSet::default())?;
@@ -136,17 +248,68 @@ pub fn run(out: &Path, threads: usize) -> Result<()> {
         write_png_rgb8(&path, frame.width, frame.height, &frame.srgb8())?;
     }
 
-    // The stone wall under a point light circling the cubes.
+    // The five filters on one caster, labelled, each with its penumbra magnified.
+    let scene = chiaro_io::load_scene(&out.join("shadow-filters.toml"))?;
+    write_rgb8(&out.join("shadows-filters.png"), &filter_sheet(&scene, &renderer)?)?;
+
+    // The stone wall under a point light sweeping low across the cubes, so
+    // the relief of the bump- and normal-mapped cubes visibly turns with it.
     let mut scene = chiaro_io::load_scene(&out.join("stone-wall.toml"))?;
     let moving = scene.lights.len() - 1;
-    for frame in 0..4 {
-        let angle = frame as f32 * std::f32::consts::FRAC_PI_2 - 0.6;
-        scene.lights[moving].position = glam::Vec3::new(3.0 * angle.sin(), 1.5, 3.0 * angle.cos());
+    for (frame, degrees) in STONE_WALL_LIGHT.iter().enumerate() {
+        let angle = degrees.to_radians();
+        scene.lights[moving].position = glam::Vec3::new(3.2 * angle.sin(), 0.6, 3.2 * angle.cos());
         let image = render(&scene, PassSet::default())?;
-        let path = out.join(format!("stone-wall-{frame}.png"));
-        write_png_rgb8(&path, image.width, image.height, &image.srgb8())?;
+        let mut img = Rgb8::from_pixels(image.width, image.height, &image.srgb8());
+        for (object, label) in scene.objects.iter().zip(["TEXTURE", "+ BUMP MAP", "+ NORMAL MAP"]) {
+            let (x, _) = project(&scene, object.transform.position);
+            let y = img.height - 34;
+            draw_label_centred(&mut img, x, y, label, 2);
+        }
+        draw_label(&mut img, 8, 8, &format!("LIGHT AT {degrees:+.0} DEG", degrees = degrees), 2);
+        write_rgb8(&out.join(format!("stone-wall-{frame}.png")), &img)?;
     }
 
     eprintln!("demo images written to {}", out.display());
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Pixels of the shadow pass inside a penumbra (neither lit nor shadowed).
+    fn penumbra_pixels(kind: chiaro::ShadowType) -> usize {
+        let text = SCENES.iter().find(|(n, _)| *n == "shadow-filters.toml").unwrap().1;
+        let mut scene =
+            chiaro_io::parse_scene(text, chiaro_io::SceneFormat::Toml, Path::new("."), "shadow-filters.toml").unwrap();
+        sheet_settings(&mut scene, kind);
+        let renderer = chiaro::Renderer::builder().threads(2).build().unwrap();
+        let frame = renderer.render(&scene, &scene.camera, PassSet { shadow: true, ..PassSet::default() }).unwrap();
+        frame.shadow.unwrap().iter().filter(|&&s| s > 0.05 && s < 0.95).count()
+    }
+
+    #[test]
+    fn the_five_filters_differ_as_three_js_filters_do() {
+        let [basic, pcf, soft, vsm, pcss] = chiaro::ShadowType::ALL.map(penumbra_pixels);
+        // basic is a hard edge: one compare per pixel, no penumbra at all.
+        assert_eq!(basic, 0);
+        // PCF-soft's wider disk and PCSS's light size widen PCF's penumbra.
+        assert!(pcf > 0 && soft > pcf, "pcf {pcf}, pcf-soft {soft}");
+        assert!(pcss > pcf, "pcss {pcss}, pcf {pcf}");
+        // VSM has a penumbra, but (issue 12) not yet a wider one than PCF's,
+        // even at radius 4: its blur is for the library to widen.
+        assert!(vsm > 0, "vsm {vsm}");
+    }
+
+    #[test]
+    fn projection_puts_the_look_at_point_in_the_middle_and_right_to_the_right() {
+        let mut scene = chiaro::Scene::default();
+        scene.camera.position = glam::Vec3::new(0.0, 1.2, 4.2);
+        scene.camera.look_at = glam::Vec3::ZERO;
+        (scene.renderer.width, scene.renderer.height) = (960, 400);
+        assert_eq!(project(&scene, glam::Vec3::ZERO), (480, 200));
+        let (x, _) = project(&scene, glam::Vec3::new(1.5, 0.0, 0.0));
+        assert!(x > 600 && x < 959, "{x}");
+    }
 }

@@ -19,6 +19,7 @@ use crate::mesh::Mesh;
 /// Which tangent frame a material's tangent-space normal map is read in
 /// (material key `tangents`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(rename_all = "snake_case"))]
 pub enum TangentSource {
     /// The mesh's tangents when it has them, else the derivative frame.
     #[default]
@@ -27,25 +28,30 @@ pub enum TangentSource {
     Mesh,
     /// MikkTSpace tangents generated from the mesh at render preparation,
     /// ignoring any the mesh has.
+    #[cfg_attr(feature = "serde", serde(rename = "mikktspace", alias = "mikkt_space"))]
     MikkTSpace,
     /// The screen-derivative frame of position and uv, per pixel.
     Derivative,
 }
 
+/// Why MikkTSpace tangents could not be generated for a mesh.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum TangentError {
+    /// The mesh has no uv per vertex (tangents follow increasing u).
     #[error("the mesh has no uvs, so it has no tangent frame")]
     NoUvs,
+    /// The mesh has no normal per vertex.
     #[error("the mesh has no normals")]
     NoNormals,
+    /// MikkTSpace gave up, e.g. on degenerate triangles.
     #[error("MikkTSpace could not build tangents (degenerate mesh)")]
     Failed,
     /// MikkTSpace panics on infinite uvs and loops forever on NaN positions.
     #[error("vertex {vertex} has a non-finite {attribute}; tangents need finite positions, normals and uvs")]
     NotFinite {
-        /// "position", "normal", "uv", ...
+        /// The attribute, as [`first_non_finite`] names it (`"position"`, `"uv"`, ...).
         attribute: &'static str,
-        /// The first such vertex.
+        /// Index of the first such vertex.
         vertex: usize,
     },
 }

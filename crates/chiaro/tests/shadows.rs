@@ -270,6 +270,46 @@ fn no_acne_on_a_self_shadowing_plane_at_grazing_incidence() {
 }
 
 #[test]
+fn no_acne_on_a_coarse_sphere_lit_at_a_low_angle() {
+    // A convex body cannot shadow a facet that faces the light. On a 16x8
+    // sphere a facet's normal is within 17° of the smooth normals over it, so
+    // wherever the shading normal has n·l > sin 17° + margin (0.35) the facet
+    // faces the light and must be lit, under every filter, also near the
+    // terminator of a light 8° above the horizon.
+    let sphere = chiaro::primitives::SphereGeometry {
+        radius: 1.0,
+        width_segments: 16,
+        height_segments: 8,
+        ..Default::default()
+    };
+    let t = 8f32.to_radians();
+    let to_light = Vec3::new(t.cos() * 0.8, t.sin(), t.cos() * 0.6).normalize();
+    for kind in ShadowType::ALL {
+        let mut s = empty_scene(160, 160, ortho(Vec3::new(0.0, 0.6, 5.0), Vec3::ZERO, Vec3::Y, 1.3));
+        s.renderer.shadow_map.enabled = true;
+        s.renderer.shadow_map.kind = kind;
+        let m = add_material(&mut s, material(MaterialKind::Lambert, Vec3::ONE, Side::Front));
+        let o = add_object(&mut s, sphere.mesh(), m, Transform::default());
+        s.objects[o].cast_shadow = true;
+        s.objects[o].receive_shadow = true;
+        let mut l = light(LightKind::Directional { target: Vec3::ZERO }, 1.0, to_light * 10.0);
+        l.cast_shadow = true;
+        l.shadow.camera =
+            chiaro::ShadowFrustum { left: -2.0, right: 2.0, top: 2.0, bottom: -2.0, near: 0.5, far: 20.0 };
+        l.shadow.map_size = 512;
+        s.lights.push(l);
+        let passes = PassSet { shadow: true, normal: true, ..Default::default() };
+        let frame =
+            chiaro::Renderer::builder().threads(2).build().and_then(|r| r.render(&s, &s.camera, passes)).unwrap();
+        let (shadow, normal) = (frame.shadow.as_ref().unwrap(), frame.normal.as_ref().unwrap());
+        let facing: Vec<usize> = (0..normal.len()).filter(|&i| normal[i].dot(to_light) > 0.35).collect();
+        let acne = facing.iter().filter(|&&i| shadow[i] < 0.99).count();
+        assert!(facing.len() > 3000, "{}", facing.len());
+        assert_eq!(acne, 0, "{}: {acne} of {} light-facing pixels shadowed", kind.name(), facing.len());
+    }
+}
+
+#[test]
 fn a_box_resting_on_the_plane_has_no_lit_gap_at_its_base() {
     let r = ground();
     let to_light = Vec3::new(1.0, 1.0, 0.4).normalize();

@@ -16,9 +16,14 @@ use super::{Sampler, Texture, TextureMap, sanitize_uv};
 /// How a bump map's height field is reconstructed between texels
 /// (material key `bump_filter`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(rename_all = "snake_case"))]
 pub enum BumpFilter {
+    /// Bilinear patch: continuous height, gradient steps at texel edges
+    /// (the default).
     #[default]
     Bilinear,
+    /// Uniform cubic B-spline over 4x4 texels: smooth height and gradient,
+    /// so magnified bumps shade without texel-sized facets.
     Bicubic,
 }
 

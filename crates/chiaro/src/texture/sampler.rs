@@ -3,6 +3,7 @@
 
 /// Which colour space 8-bit texel values are in.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(rename_all = "snake_case"))]
 pub enum ColorSpace {
     /// Colour maps: decoded to linear with the exact sRGB EOTF before mips and
     /// filtering, as WebGL does for `SRGB8_ALPHA8` textures.
@@ -14,6 +15,7 @@ pub enum ColorSpace {
 
 /// What happens to texel indices outside the image (GL 4.6 core §8.14.2).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(rename_all = "snake_case"))]
 pub enum Wrap {
     /// `RepeatWrapping` / `GL_REPEAT`: the index modulo the size.
     Repeat,
@@ -26,7 +28,9 @@ pub enum Wrap {
 
 /// Filter used when a texel covers more than a pixel (λ ≤ 0).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(rename_all = "snake_case"))]
 pub enum MagFilter {
+    /// three.js `NearestFilter`: the texel the point falls in (blocky).
     Nearest,
     /// three.js's default `LinearFilter`: bilinear.
     #[default]
@@ -36,16 +40,22 @@ pub enum MagFilter {
 /// Filter used when a pixel covers more than a texel (λ > 0). The first word
 /// is the filter within a level, the second how levels are chosen.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize), serde(rename_all = "snake_case"))]
 pub enum MinFilter {
     /// Level 0 only, nearest texel.
     Nearest,
     /// Level 0 only, bilinear.
     Linear,
+    /// three.js `NearestMipmapNearestFilter`: nearest texel of the nearest level.
     NearestMipmapNearest,
+    /// three.js `LinearMipmapNearestFilter`: bilinear within the nearest level.
     LinearMipmapNearest,
+    /// three.js `NearestMipmapLinearFilter`: nearest texel of the two nearest
+    /// levels, blended.
     NearestMipmapLinear,
     /// three.js's default `LinearMipmapLinearFilter`: trilinear.
     #[default]
+    #[cfg_attr(feature = "serde", serde(alias = "trilinear"))]
     LinearMipmapLinear,
 }
 
@@ -66,7 +76,10 @@ pub struct Sampler {
     pub wrap_s: Wrap,
     /// Wrap along v (three.js `wrapT`).
     pub wrap_t: Wrap,
+    /// Filter when magnified (three.js `magFilter`, default [`MagFilter::Linear`]).
     pub mag_filter: MagFilter,
+    /// Filter when minified (three.js `minFilter`, default
+    /// [`MinFilter::LinearMipmapLinear`]).
     pub min_filter: MinFilter,
     /// Maximum anisotropic probes, 1..=16 (three.js `anisotropy`); used only
     /// with [`MinFilter::LinearMipmapLinear`]. Values outside are clamped.
