@@ -55,7 +55,7 @@ impl Scene {
     #[staticmethod]
     #[pyo3(signature = (path, allow_outside_paths=false))]
     fn load(py: Python<'_>, path: PathBuf, allow_outside_paths: bool) -> PyResult<Scene> {
-        let options = chiaro_io::gltf::LoadOptions { allow_outside_paths };
+        let options = chiaro_io::gltf::LoadOptions { allow_outside_paths, ..Default::default() };
         let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
         let scene = py.detach(|| match ext.as_str() {
             "toml" | "json" => chiaro_io::load_scene_with(&path, &options).map_err(|e| e.to_string()),
