@@ -146,11 +146,8 @@ fn range_from_depth(depth: &[f32], width: u32, k: Option<[f64; 4]>) -> Vec<f32> 
 }
 
 impl Stack {
-    fn push(&mut self, frame: Frame, wanted: &[&str], k: Option<[f64; 4]>) {
+    fn push(&mut self, mut frame: Frame, wanted: &[&str], k: Option<[f64; 4]>) {
         let want = |p: &str| wanted.contains(&p);
-        if want("color") {
-            append(&mut self.color, frame.srgb8().into_owned());
-        }
         if want("rgba") {
             let ids = frame.object_id.as_deref().unwrap_or_default();
             let rgba = frame
@@ -160,6 +157,10 @@ impl Stack {
                 .flat_map(|(c, &id)| [c[0], c[1], c[2], if id == u32::MAX { 0 } else { 255 }])
                 .collect();
             append(&mut self.rgba, rgba);
+        }
+        // After `rgba`, which reads the same bytes: moved out of the frame, no copy.
+        if want("color") {
+            append(&mut self.color, frame.take_srgb8());
         }
         if want("range") {
             let r = range_from_depth(frame.depth.as_deref().unwrap_or_default(), frame.width, k);

@@ -253,6 +253,14 @@ impl Frame {
         if self.srgb8_current() { std::borrow::Cow::Borrowed(&self.srgb8) } else { self.to_srgb8().into() }
     }
 
+    /// The colour image as 8-bit sRGB RGB, moved out of the frame without a
+    /// copy when the bytes encoded at render time are current (else encoded
+    /// afresh, as [`Frame::to_srgb8`]). Later calls to [`Frame::srgb8`]
+    /// encode again.
+    pub fn take_srgb8(&mut self) -> Vec<u8> {
+        if self.srgb8_current() { std::mem::take(&mut self.srgb8) } else { self.to_srgb8() }
+    }
+
     /// Whether the bytes encoded at render time are those of the current
     /// tone mapping and exposure.
     fn srgb8_current(&self) -> bool {

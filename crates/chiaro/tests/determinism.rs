@@ -101,6 +101,9 @@ fn tile_encoded_srgb8_matches_to_srgb8() {
         for threads in [1, 3] {
             let mut f = frame(&scene, threads);
             assert!(*f.srgb8() == *f.to_srgb8(), "{tone:?} x{exposure}, {threads} threads");
+            // Moved out: the same bytes, and the frame still answers afterwards.
+            let taken = f.take_srgb8();
+            assert!(taken == f.to_srgb8() && *f.srgb8() == *taken, "take_srgb8");
             f.tone_mapping = chiaro::tonemap::ToneMapping::Reinhard;
             assert!(*f.srgb8() == *f.to_srgb8(), "after changing the tone mapping");
         }
