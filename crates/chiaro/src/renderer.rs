@@ -122,6 +122,12 @@ impl Renderer {
     }
 }
 
+// One renderer serves several threads: fails to compile if that stops being true.
+const _: () = {
+    const fn send_sync<T: Send + Sync>() {}
+    send_sync::<Renderer>();
+};
+
 impl std::fmt::Debug for Renderer {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Renderer").field("threads", &self.threads).field("isa", &self.mode.isa).finish()

@@ -135,3 +135,20 @@ fn reference_shading_fills_every_pass() {
         assert!(a == b || (a - b).abs() <= 1e-3 * a.abs().max(1.0), "depth {a} vs {b}");
     }
 }
+
+/// One `Renderer` shared by several threads rendering at once gives each the
+/// image a lone render gives (the kept setup lists go to one render at a time).
+#[test]
+fn one_renderer_renders_from_several_threads_at_once() {
+    let scene = busy_scene();
+    let renderer = chiaro::Renderer::builder().threads(2).build().unwrap();
+    let alone = renderer.render(&scene, &scene.camera, PassSet::default()).unwrap().to_srgb8();
+    std::thread::scope(|s| {
+        let handles: Vec<_> = (0..4)
+            .map(|_| s.spawn(|| renderer.render(&scene, &scene.camera, PassSet::default()).unwrap().to_srgb8()))
+            .collect();
+        for h in handles {
+            assert!(h.join().unwrap() == alone, "a concurrent render differs");
+        }
+    });
+}
