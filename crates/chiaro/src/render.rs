@@ -50,7 +50,7 @@ pub enum RenderError {
     #[error("invalid render settings: samples = {0}: must be 1, 4, 8 or 16")]
     Samples(u32),
     /// The camera's clip range is empty or not finite.
-    #[error("invalid render settings: camera near {near} / far {far}: need 0 < near < far (orthographic: near < far)")]
+    #[error("camera near {near} / far {far}: need 0 < near < far (orthographic: near < far)")]
     CameraRange {
         /// Near plane distance.
         near: f32,
@@ -60,11 +60,11 @@ pub enum RenderError {
     /// The camera's projection cannot form an image (field of view outside
     /// (0, π), an empty orthographic box, or intrinsics that are not positive
     /// and finite).
-    #[error("invalid render settings: camera: {1}; got {0:?}")]
+    #[error("camera: {1}; got {0:?}")]
     CameraProjection(crate::camera::Projection, &'static str),
     /// The camera's position, look-at point or up vector is not finite, or
     /// it looks at its own position.
-    #[error("invalid render settings: camera: {0}")]
+    #[error("camera: {0}")]
     CameraPose(&'static str),
     /// An object names a material the scene does not have.
     #[error("object {object} ('{name}') refers to material {material}, but the scene has {count}")]

@@ -28,7 +28,6 @@ use crate::simd::{Isa, SimdPath};
 /// ```
 pub struct Renderer {
     pool: rayon::ThreadPool,
-    threads: usize,
     mode: ShadeMode,
     buffers: SetupBufferSlot,
 }
@@ -76,7 +75,6 @@ impl RendererBuilder {
             .build()
             .map_err(|e| RenderError::Threads { requested: self.threads, source: e })?;
         Ok(Renderer {
-            threads: pool.current_num_threads(),
             pool,
             mode: ShadeMode { isa, reference: self.reference_shading },
             buffers: SetupBufferSlot::default(),
@@ -97,7 +95,7 @@ impl Renderer {
 
     /// The number of worker threads.
     pub fn threads(&self) -> usize {
-        self.threads
+        self.pool.current_num_threads()
     }
 
     /// The instruction set the packet shader runs on.
@@ -130,6 +128,6 @@ const _: () = {
 
 impl std::fmt::Debug for Renderer {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Renderer").field("threads", &self.threads).field("isa", &self.mode.isa).finish()
+        f.debug_struct("Renderer").field("threads", &self.threads()).field("isa", &self.mode.isa).finish()
     }
 }

@@ -6,7 +6,7 @@ mod common;
 
 use chiaro::{Camera, Frame, Intrinsics, MaterialKind, PassSet, PoseConvention, Scene, Side, Transform};
 use common::*;
-use glam::{DMat3, DVec3, Mat3, Mat4, Vec3};
+use glam::{DMat3, DVec3, Mat4, Vec3};
 
 const W: u32 = 160;
 const H: u32 = 120;
@@ -31,7 +31,7 @@ fn opencv_pose() -> Mat4 {
 /// OpenCV's projection, written out in f64: X_c = Rᵀ (X - t), (u, v) = K X_c / z.
 fn project(k: Intrinsics, pose: Mat4, p: Vec3) -> (f64, f64, f64) {
     let pose = pose.as_dmat4();
-    let r = Mat3::from_mat4(pose.as_mat4()).as_dmat3();
+    let r = DMat3::from_mat4(pose);
     let c = r.transpose() * (p.as_dvec3() - pose.w_axis.truncate());
     (k.fx as f64 * c.x / c.z + k.cx as f64, k.fy as f64 * c.y / c.z + k.cy as f64, c.z)
 }

@@ -66,31 +66,26 @@ fn shadow_maps_have_a_frame_budget() {
     assert!(render(&scene).is_ok());
 }
 
+/// The camera passed to `Renderer::render` (not only `scene.camera`) is
+/// checked, with a typed error: the checks of `cameras_that_render_nothing_are_errors`
+/// below, plus what only an intrinsics camera or a far plane can get wrong.
 #[test]
-fn cameras_that_cannot_form_an_image_are_errors() {
+fn the_camera_passed_to_render_is_checked() {
     use chiaro::{Intrinsics, Projection};
     let scene = scene_with(plane_mesh(1.0, 1.0));
-    let refused = |camera: chiaro::Camera, words: &str| {
-        let r = chiaro::Renderer::builder().threads(1).build().unwrap();
-        match r.render(&scene, &camera, chiaro::PassSet::default()) {
-            Err(
-                e @ (RenderError::CameraProjection(..) | RenderError::CameraRange { .. } | RenderError::CameraPose(_)),
-            ) => {
-                assert!(e.to_string().contains(words), "{e}")
-            }
-            Err(e) => panic!("wrong error: {e}"),
-            Ok(_) => panic!("rendered from a camera that cannot form an image"),
+    let r = chiaro::Renderer::builder().threads(1).build().unwrap();
+    let refused = |camera: chiaro::Camera, words: &str| match r.render(&scene, &camera, chiaro::PassSet::default()) {
+        Err(e @ (RenderError::CameraProjection(..) | RenderError::CameraRange { .. } | RenderError::CameraPose(_))) => {
+            assert!(e.to_string().contains(words), "{e}")
         }
+        Err(e) => panic!("wrong error: {e}"),
+        Ok(_) => panic!("rendered from a camera that cannot form an image"),
     };
     let c = scene.camera;
     refused(chiaro::Camera { projection: Projection::Perspective { fov_y: 0.0 }, ..c }, "field of view");
-    refused(chiaro::Camera { projection: Projection::Perspective { fov_y: 3.2 }, ..c }, "field of view");
-    let flat = Projection::Orthographic { left: 0.0, right: 0.0, top: 1.0, bottom: -1.0 };
-    refused(chiaro::Camera { projection: flat, ..c }, "left != right");
     let k = Intrinsics { fx: 0.0, fy: 10.0, cx: 16.0, cy: 16.0 };
     refused(chiaro::Camera { projection: Projection::Intrinsics(k), ..c }, "fx, fy > 0");
     refused(chiaro::Camera { far: f32::INFINITY, ..c }, "near");
-    refused(chiaro::Camera { position: Vec3::NAN, ..c }, "finite");
 }
 
 #[test]

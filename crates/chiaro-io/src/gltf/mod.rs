@@ -472,7 +472,7 @@ fn camera(cam: &gltf::Camera, world: Mat4) -> Result<Camera, String> {
         }
     };
     match camera.validate() {
-        Err(e) => Err(format!("placed by its node: {}", e.to_string().trim_start_matches("invalid render settings: "))),
+        Err(e) => Err(format!("placed by its node: {e}")),
         Ok(()) => Ok(camera),
     }
 }
