@@ -11,7 +11,7 @@ use chiaro::PassSet;
 use chiaro_io::image::{PassKind, write_pass, write_png_rgb8, write_png_rgba8};
 
 use crate::label::{Rgb8, draw_label, draw_label_centred, text_height};
-use crate::render_cmd::frame_pass;
+use chiaro_io::job::frame_pass;
 
 /// Azimuths (degrees, 0 = in front of the cubes) of the stone wall's moving light, one per frame.
 pub const STONE_WALL_LIGHT: [f32; 4] = [-75.0, -30.0, 30.0, 75.0];
@@ -238,7 +238,7 @@ pub fn run(out: &Path, threads: usize) -> Result<()> {
     for k in 0..frame.light_depth.len() {
         write_pass(
             &out.join(format!("shadows-light-depth-{k}.png")),
-            &crate::render_cmd::light_depth_pass(&frame, k)?,
+            &chiaro_io::job::light_depth_pass(&frame, k).map_err(|e| e.into_anyhow())?,
         )?;
     }
     for kind in chiaro::ShadowType::ALL {

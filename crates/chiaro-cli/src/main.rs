@@ -5,8 +5,6 @@ mod bench;
 mod demo;
 mod label;
 mod maps_cmd;
-mod output_format;
-mod outputs;
 mod peer;
 mod render_cmd;
 mod stone_wall;
@@ -26,7 +24,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Render a scene file (TOML or JSON) or a model (.gltf, .glb, .obj) to an image and passes.
-    Render(render_cmd::RenderArgs),
+    Render(Box<render_cmd::RenderArgs>),
     /// Render the lecture's demos (scene files, textures and images) into a folder.
     Demo {
         /// Output folder (created if missing).

@@ -10,7 +10,7 @@ use chiaro::bake::{BakeOptions, BakeSpace, GreenAxis, HeightToNormal, bake_norma
 use chiaro_io::image::{Pass, PassData, PassKind, read_image, write_pass, write_png_rgb8};
 use glam::Vec3;
 
-use crate::output_format::OutputFormat;
+use chiaro_io::job::OutputFormat;
 
 /// Writes a normal map in the format its extension names: PNG as 8-bit
 /// `n * 0.5 + 0.5`, EXR and NPY as the float unit vectors.

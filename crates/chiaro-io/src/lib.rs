@@ -5,6 +5,7 @@ pub mod gltf;
 pub mod hdr;
 pub mod image;
 pub mod input_file;
+pub mod job;
 pub mod memory_budget;
 pub mod mtl;
 pub mod obj;

@@ -33,6 +33,10 @@ pub struct StageOptions {
     pub ground: bool,
     /// The image's width / height, which the framing fits.
     pub aspect: f32,
+    /// Distance of the framing camera from the model's centre [default: what fits it].
+    pub radius: Option<f32>,
+    /// View from this camera (one of the model's own, by name) instead of a framing.
+    pub camera: Option<Camera>,
 }
 
 /// A staged model's scene, and the object id of its ground plane.
@@ -45,7 +49,7 @@ pub struct Staged {
 
 /// Unit vector from the target towards the camera at (azimuth, elevation) degrees;
 /// the poles are held just off ±90° so the camera keeps a horizontal heading.
-fn direction(azimuth: f32, elevation: f32) -> Vec3 {
+pub(crate) fn direction(azimuth: f32, elevation: f32) -> Vec3 {
     let az = azimuth.to_radians();
     let el = elevation.clamp(-89.9, 89.9).to_radians();
     Vec3::new(el.cos() * az.sin(), el.sin(), el.cos() * az.cos())
@@ -113,14 +117,18 @@ pub fn stage(asset: &Asset, o: &StageOptions) -> Staged {
     let radius = ((hi - lo).length() * 0.5).max(1e-4);
 
     // The file's own camera is used unless an option asks for a framing.
-    let explicit_view = o.view.is_some() || o.azimuth.is_some() || o.elevation.is_some() || o.fov.is_some();
-    if let (Some(cam), false) = (asset.cameras.first(), explicit_view) {
-        scene.camera = *cam;
+    let explicit_view =
+        o.view.is_some() || o.azimuth.is_some() || o.elevation.is_some() || o.fov.is_some() || o.radius.is_some();
+    scene.cameras = asset.cameras.clone();
+    if let Some(cam) = o.camera {
+        scene.camera = cam;
+    } else if let (Some(cam), false) = (asset.cameras.first(), explicit_view) {
+        scene.camera = cam.camera;
     } else {
         let fov = o.fov.unwrap_or(DEFAULT_FOV).clamp(1.0, 170.0).to_radians();
         // Fit the bounding sphere in the narrower of the two fields of view.
         let half = (fov * 0.5).tan().min((fov * 0.5).tan() * o.aspect).atan();
-        let distance = radius / half.sin() * 1.05;
+        let distance = o.radius.unwrap_or(radius / half.sin() * 1.05);
         let dir = view_direction(o, hi - lo);
         scene.camera = Camera {
             projection: Projection::Perspective { fov_y: fov },

@@ -17,12 +17,12 @@ fn data(rel: &str) -> PathBuf {
 fn cameras_are_placed_by_their_nodes() {
     let a = load_gltf(&data("Cameras/Cameras.gltf"), &LoadOptions::default()).unwrap();
     assert_eq!(a.cameras.len(), 2);
-    let c = a.cameras[0];
+    let c = a.cameras[0].camera;
     assert!((c.position - Vec3::new(0.5, 0.5, 3.0)).length() < 1e-6);
     assert!((c.look_at - c.position - Vec3::new(0.0, 0.0, -1.0)).length() < 1e-6);
     assert!(matches!(c.projection, Projection::Perspective { fov_y } if (fov_y - 0.7).abs() < 1e-6));
     assert!(
-        matches!(a.cameras[1].projection, Projection::Orthographic { right, top, .. } if right == 1.0 && top == 1.0)
+        matches!(a.cameras[1].camera.projection, Projection::Orthographic { right, top, .. } if right == 1.0 && top == 1.0)
     );
 }
 

@@ -87,7 +87,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             (format!("view_{k}"), camera)
         })
         .collect();
-    cameras.extend(asset.cameras.iter().enumerate().map(|(k, c)| (format!("camera_{k}"), *c)));
+    cameras.extend(asset.cameras.iter().map(|c| (c.name.clone(), c.camera)));
 
     // One renderer for every view: its thread pool and working buffers are reused.
     let renderer = Renderer::new()?;

@@ -111,8 +111,8 @@ pub use mesh::Mesh;
 pub use render::{Frame, MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE, MAX_SHADOW_TEXELS, MAX_THREADS, RenderError, RenderStats};
 pub use renderer::{Renderer, RendererBuilder};
 pub use scene::{
-    AlphaMode, Light, LightKind, LightShadow, Material, MaterialKind, NormalMapType, Object, RendererSettings, Scene,
-    ShadowFrustum, ShadowMapSettings, ShadowType, Side, StandardParams, Transform,
+    AlphaMode, Light, LightKind, LightShadow, Material, MaterialKind, NamedCamera, NormalMapType, Object,
+    RendererSettings, Scene, ShadowFrustum, ShadowMapSettings, ShadowType, Side, StandardParams, Transform,
 };
 pub use shade::PassSet;
 pub use simd::{Isa, SimdError, SimdPath};

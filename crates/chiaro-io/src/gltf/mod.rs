@@ -74,8 +74,9 @@ pub struct Part {
 pub struct Asset {
     pub parts: Vec<Part>,
     pub materials: Vec<Material>,
-    /// Cameras placed by their nodes, in node order.
-    pub cameras: Vec<Camera>,
+    /// Cameras placed by their nodes, in node order, named by the camera
+    /// (else its node, else `camera_K` with K its index in this list).
+    pub cameras: Vec<chiaro::NamedCamera>,
     pub lights: Vec<Light>,
     /// Things that were read but not fully supported.
     pub warnings: Vec<String>,
@@ -216,7 +217,11 @@ impl Loader<'_> {
             }
             if let Some(cam) = node.camera() {
                 let c = camera(&cam, world).map_err(|e| self.error(format!("cameras[{}]: {e}", cam.index())))?;
-                asset.cameras.push(c);
+                let name = cam
+                    .name()
+                    .or(node.name())
+                    .map_or_else(|| format!("camera_{}", asset.cameras.len()), str::to_string);
+                asset.cameras.push(chiaro::NamedCamera { name, camera: c });
             }
             if let Some(light) = node.light() {
                 asset.lights.push(punctual_light(&light, world));

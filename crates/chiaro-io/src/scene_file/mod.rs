@@ -339,7 +339,7 @@ impl Resolver<'_> {
 
     fn scene(&mut self, desc: SceneFile) -> Result<Scene, SceneError> {
         let renderer = self.renderer(&desc.renderer)?;
-        let camera = self.camera(&desc.camera)?;
+        let (camera, cameras) = self.cameras(&desc)?;
         let mut materials = Vec::new();
         let mut by_name = HashMap::new();
         for (name, m) in &desc.materials {
@@ -447,7 +447,7 @@ impl Resolver<'_> {
             Some(e) => Some(Arc::new(self.environment(e)?)),
             None => None,
         };
-        Ok(Scene { renderer, camera, materials, objects, lights, environment })
+        Ok(Scene { renderer, camera, cameras, materials, objects, lights, environment })
     }
 
     fn environment(&self, e: &EnvironmentDesc) -> Result<chiaro::environment::Environment, SceneError> {
@@ -489,29 +489,85 @@ impl Resolver<'_> {
         })
     }
 
-    fn camera(&self, c: &CameraDesc) -> Result<Camera, SceneError> {
+    /// An error about `key`'s `field` (`key` is "camera" or "cameras[i]").
+    fn camera_error(&self, key: &str, c: &CameraDesc, fields: &[&str], message: String) -> SceneError {
+        if key == "camera" {
+            let paths: Vec<[&str; 2]> = fields.iter().chain(&["type"]).map(|f| ["camera", *f]).collect();
+            let mut refs: Vec<&[&str]> = paths.iter().map(|p| &p[..]).collect();
+            refs.push(&["camera"]);
+            return self.error_at_key(&refs, message);
+        }
+        match &c.name {
+            Some(name) => self.error_at(name, message),
+            None => self.error_at_key(&[&["cameras"]], message),
+        }
+    }
+
+    /// The default camera and the named ones: `[camera]` is the default, else the first `[[cameras]]`.
+    fn cameras(&self, desc: &SceneFile) -> Result<(Camera, Vec<chiaro::NamedCamera>), SceneError> {
+        let mut named = Vec::new();
+        for (i, c) in desc.cameras.iter().enumerate() {
+            let key = format!("cameras[{i}]");
+            let Some(name) = c.name.clone() else {
+                return Err(self.camera_error(
+                    &key,
+                    c,
+                    &[],
+                    format!("{key}: needs a name (name = \"...\"), which --camera picks"),
+                ));
+            };
+            if named.iter().any(|n: &chiaro::NamedCamera| n.name == name) {
+                return Err(self.camera_error(&key, c, &[], format!("{key}: a second camera named \"{name}\"")));
+            }
+            named.push(chiaro::NamedCamera { camera: self.camera(&key, c)?, name });
+        }
+        let default = match (&desc.camera, named.first()) {
+            (Some(c), _) => self.camera("camera", c)?,
+            (None, Some(first)) => first.camera,
+            (None, None) => self.camera("camera", &CameraDesc::default())?,
+        };
+        Ok((default, named))
+    }
+
+    fn camera(&self, key: &str, c: &CameraDesc) -> Result<Camera, SceneError> {
+        let err = |fields: &[&str], message: String| self.camera_error(key, c, fields, message);
+        if c.kind != CameraType::Intrinsics
+            && let Some(f) = [("fx", c.fx), ("fy", c.fy), ("cx", c.cx), ("cy", c.cy)].iter().find(|f| f.1.is_some())
+        {
+            return Err(err(
+                &[f.0],
+                format!("{key}.{}: only a camera of type = \"intrinsics\" has fx, fy, cx, cy", f.0),
+            ));
+        }
         let projection = match c.kind {
-            CameraType::Perspective => {
+            CameraType::Perspective | CameraType::Intrinsics => {
                 if c.near <= 0.0 {
-                    return Err(self.error_at_key(
-                        &[&["camera", "near"], &["camera"]],
-                        format!("camera.near = {}: must be greater than 0", c.near),
-                    ));
+                    return Err(err(&["near"], format!("{key}.near = {}: must be greater than 0", c.near)));
                 }
-                Projection::Perspective { fov_y: c.fov.to_radians() }
+                if c.kind == CameraType::Intrinsics {
+                    let (Some(fx), Some(fy), Some(cx), Some(cy)) = (c.fx, c.fy, c.cx, c.cy) else {
+                        return Err(err(
+                            &["fx", "fy", "cx", "cy"],
+                            format!("{key}: type = \"intrinsics\" needs fx, fy, cx and cy (pixels)"),
+                        ));
+                    };
+                    if fx <= 0.0 || fy <= 0.0 {
+                        return Err(err(
+                            &["fx", "fy"],
+                            format!("{key}: fx ({fx}) and fy ({fy}) must be greater than 0 (focal lengths in pixels)"),
+                        ));
+                    }
+                    Projection::Intrinsics(chiaro::Intrinsics { fx, fy, cx, cy })
+                } else {
+                    Projection::Perspective { fov_y: c.fov.to_radians() }
+                }
             }
             CameraType::Orthographic => {
                 if c.left >= c.right || c.bottom >= c.top {
-                    return Err(self.error_at_key(
-                        &[
-                            &["camera", "left"],
-                            &["camera", "right"],
-                            &["camera", "bottom"],
-                            &["camera", "top"],
-                            &["camera"],
-                        ],
+                    return Err(err(
+                        &["left", "right", "bottom", "top"],
                         format!(
-                            "camera: need left < right and bottom < top (got left {}, right {}, bottom {}, top {})",
+                            "{key}: need left < right and bottom < top (got left {}, right {}, bottom {}, top {})",
                             c.left, c.right, c.bottom, c.top
                         ),
                     ));
@@ -520,23 +576,45 @@ impl Resolver<'_> {
             }
         };
         if c.near >= c.far {
-            return Err(self.error_at_key(
-                &[&["camera", "near"], &["camera", "far"], &["camera"]],
-                format!("camera: near ({}) must be less than far ({})", c.near, c.far),
-            ));
+            return Err(err(&["near", "far"], format!("{key}: near ({}) must be less than far ({})", c.near, c.far)));
+        }
+        if let Some(rows) = c.pose {
+            if c.position.is_some() || c.look_at.is_some() || c.up.is_some() {
+                return Err(err(&["pose"], format!("{key}: give either pose or position / look_at / up, not both")));
+            }
+            let m = glam::DMat4::from_cols_array_2d(&rows).transpose();
+            let (x, y, z) = (m.x_axis.truncate(), m.y_axis.truncate(), m.z_axis.truncate());
+            let orthogonal = (x.dot(y).abs() + y.dot(z).abs() + z.dot(x).abs())
+                < 1e-3 * (x.length() * y.length() * z.length()).max(1e-30);
+            let homogeneous = m.row(3) == glam::DVec4::new(0.0, 0.0, 0.0, 1.0);
+            if !m.is_finite() || y.length() < 1e-9 || z.length() < 1e-9 || !orthogonal || !homogeneous {
+                return Err(err(
+                    &["pose"],
+                    format!(
+                        "{key}.pose: must be a finite 4x4 camera-to-world matrix, rows as written, with orthogonal \
+                         axes and a last row of [0, 0, 0, 1]"
+                    ),
+                ));
+            }
+            let convention = match c.convention {
+                ConventionDesc::Opencv => chiaro::PoseConvention::OpenCv,
+                ConventionDesc::Opengl => chiaro::PoseConvention::OpenGl,
+            };
+            let camera = Camera { projection, near: c.near, far: c.far, ..Camera::default() };
+            return Ok(camera.with_pose(m.as_mat4(), convention));
         }
         let position = c.position.map_or(Vec3::ZERO, |v| v.0);
         // three.js cameras look down -Z until told otherwise.
         let look_at = c.look_at.map_or(position - Vec3::Z, |v| v.0);
         if look_at == position {
-            return Err(self.error_at_key(
-                &[&["camera", "look_at"], &["camera", "position"], &["camera"]],
-                "camera: look_at equals position, so there is no view direction".into(),
+            return Err(err(
+                &["look_at", "position"],
+                format!("{key}: look_at equals position, so there is no view direction"),
             ));
         }
         let up = c.up.map_or(Vec3::Y, |v| v.0);
         if up.length_squared() == 0.0 {
-            return Err(self.error_at_key(&[&["camera", "up"]], "camera.up must not be the zero vector".into()));
+            return Err(err(&["up"], format!("{key}.up must not be the zero vector")));
         }
         Ok(Camera { projection, near: c.near, far: c.far, position, look_at, up })
     }

@@ -14,7 +14,10 @@ pub struct SceneFile {
     #[serde(default)]
     pub renderer: RendererDesc,
     #[serde(default)]
-    pub camera: CameraDesc,
+    pub camera: Option<CameraDesc>,
+    /// `[[cameras]]`: named views; the first is the default when there is no `[camera]`.
+    #[serde(default, deserialize_with = "indexed")]
+    pub cameras: Vec<CameraDesc>,
     #[serde(default)]
     pub materials: BTreeMap<String, MaterialDesc>,
     #[serde(default)]
@@ -154,13 +157,45 @@ pub enum CameraType {
     #[default]
     Perspective,
     Orthographic,
+    /// Vision-style pinhole intrinsics in pixels (fx, fy, cx, cy).
+    Intrinsics,
+}
+
+/// The axes of a `pose` matrix.
+#[derive(Deserialize, Debug, Default, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum ConventionDesc {
+    /// x right, y down, z forward (OpenCV, COLMAP).
+    Opencv,
+    /// x right, y up, looking down -z (OpenGL, three.js, Blender).
+    #[default]
+    Opengl,
 }
 
 #[derive(Deserialize, Debug)]
 #[serde(deny_unknown_fields)]
 pub struct CameraDesc {
+    /// `[[cameras]]`: the name `--camera NAME` picks.
+    #[serde(default)]
+    pub name: Option<String>,
     #[serde(default, rename = "type")]
     pub kind: CameraType,
+    /// `type = "intrinsics"`: focal lengths and principal point, in pixels.
+    #[serde(default, deserialize_with = "values::finite_opt")]
+    pub fx: Option<f32>,
+    #[serde(default, deserialize_with = "values::finite_opt")]
+    pub fy: Option<f32>,
+    #[serde(default, deserialize_with = "values::finite_opt")]
+    pub cx: Option<f32>,
+    #[serde(default, deserialize_with = "values::finite_opt")]
+    pub cy: Option<f32>,
+    /// A 4x4 camera-to-world matrix, rows as written (numpy's order); replaces
+    /// position / look_at / up.
+    #[serde(default)]
+    pub pose: Option<[[f64; 4]; 4]>,
+    /// The axes `pose` is written in: "opengl" (default) or "opencv".
+    #[serde(default)]
+    pub convention: ConventionDesc,
     #[serde(default = "default_fov", deserialize_with = "values::fov")]
     pub fov: f32,
     #[serde(default = "default_near", deserialize_with = "values::finite")]
@@ -202,7 +237,14 @@ fn default_right() -> f32 {
 impl Default for CameraDesc {
     fn default() -> Self {
         CameraDesc {
+            name: None,
             kind: CameraType::Perspective,
+            fx: None,
+            fy: None,
+            cx: None,
+            cy: None,
+            pose: None,
+            convention: ConventionDesc::Opengl,
             fov: default_fov(),
             near: default_near(),
             far: default_far(),

@@ -252,3 +252,8 @@ pub fn samples<'de, D: Deserializer<'de>>(d: D) -> Result<Option<u32>, D::Error>
     }
     Ok(Some(v))
 }
+
+/// An optional finite number (`fx`, `cx`, ...).
+pub fn finite_opt<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f32>, D::Error> {
+    finite(d).map(Some)
+}

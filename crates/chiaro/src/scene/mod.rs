@@ -370,6 +370,22 @@ impl Light {
     }
 }
 
+/// A camera with the name a scene file or asset gives it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NamedCamera {
+    /// Its name (`[[cameras]] name`, or the glTF camera's or node's name).
+    pub name: String,
+    /// The view.
+    pub camera: Camera,
+}
+
+impl Scene {
+    /// The named camera `name`, if the scene has one.
+    pub fn camera_named(&self, name: &str) -> Option<&Camera> {
+        self.cameras.iter().find(|c| c.name == name).map(|c| &c.camera)
+    }
+}
+
 /// Everything one frame needs: image settings, the camera, materials,
 /// objects and lights. Plain data: build it, change it and render it again.
 #[derive(Clone, Debug, Default)]
@@ -378,6 +394,9 @@ pub struct Scene {
     pub renderer: RendererSettings,
     /// The default view; [`crate::Renderer::render`] takes any camera.
     pub camera: Camera,
+    /// Further views by name (a scene file's `[[cameras]]`, a glTF's cameras),
+    /// in file order; `camera` is the default one.
+    pub cameras: Vec<NamedCamera>,
     /// Materials, referred to by `Object::material`.
     pub materials: Vec<Material>,
     /// Objects, drawn in order (later ones win depth ties).

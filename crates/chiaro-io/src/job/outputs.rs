@@ -1,4 +1,4 @@
-//! A run's output files, all or nothing: every path is checked before
+//! A job's output files, all or nothing: every path is checked before
 //! rendering (its folder exists, no two outputs share a file), each output
 //! is written to a temporary beside its target, and the temporaries are
 //! renamed into place only once all are written. On failure the temporaries
@@ -76,6 +76,11 @@ impl Outputs {
     /// Where output `i` is to be written now (its temporary).
     pub fn staged(&self, i: usize) -> &Path {
         self.files[i].staged.as_deref().expect("Outputs::prepare ran")
+    }
+
+    /// Every output's final path, in the order planned.
+    pub fn targets(&self) -> Vec<PathBuf> {
+        self.files.iter().map(|f| f.target.clone()).collect()
     }
 
     /// Moves every written temporary onto its target.

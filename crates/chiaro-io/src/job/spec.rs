@@ -1,0 +1,285 @@
+//! What a job asks for: the scene, the outputs and `chiaro render`'s options
+//! under their long names (`"no-shadows"`; `"no_shadows"` is accepted too).
+//! One JSON object per line of a jobs file is one [`JobSpec`].
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Result, bail};
+use serde::Deserialize;
+
+/// One render job. Paths: `scene` and `environment` relative to the jobs
+/// file (the current folder for `chiaro render`), outputs relative to the
+/// output folder (`-o OUT/` of `chiaro batch`).
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct JobSpec {
+    /// A scene file (.toml, .json) or a model (.gltf, .glb, .obj).
+    pub scene: PathBuf,
+    /// The colour image; `%04d` (any `%0Nd` or `%d`) is the view number.
+    /// With several views and no `%d`, `_0000`, `_0001`, ... go before the
+    /// extension. Default: the scene's file name with `.png`.
+    #[serde(default)]
+    pub output: Option<PathBuf>,
+    /// Image width in pixels [default: the scene's, else 960].
+    #[serde(default)]
+    pub width: Option<u32>,
+    /// Image height in pixels [default: the scene's, else 540].
+    #[serde(default)]
+    pub height: Option<u32>,
+    /// Samples per pixel: 1, 4, 8 or 16.
+    #[serde(default)]
+    pub samples: Option<u32>,
+    /// Affine (screen-space) attribute interpolation.
+    #[serde(default)]
+    pub affine: bool,
+    /// No shadows, whatever the scene says.
+    #[serde(default, alias = "no_shadows")]
+    pub no_shadows: bool,
+    /// Shadow filter: basic, pcf, pcf-soft, vsm or pcss.
+    #[serde(default, alias = "shadow_type")]
+    pub shadow_type: Option<String>,
+    /// Render passes: name (color, depth, uv, normal, object_id, albedo,
+    /// shadow, light_depth.K) to a path pattern (.npy, .exr or .png), as
+    /// `--aov NAME=PATH` gives them; views number the paths as `output`.
+    #[serde(default, deserialize_with = "pass_map")]
+    pub passes: Vec<(String, PathBuf)>,
+    /// A JSON file describing the render and each view (`.json`), or one
+    /// JSON line per view (`.jsonl`).
+    #[serde(default)]
+    pub metadata: Option<PathBuf>,
+    /// Render the scene's camera of this name (`[[cameras]]`, a glTF camera).
+    #[serde(default)]
+    pub camera: Option<String>,
+    /// Render every named camera, one view each.
+    #[serde(default, alias = "all_cameras")]
+    pub all_cameras: bool,
+    /// Render N views evenly around the target (360°/N apart in azimuth).
+    #[serde(default)]
+    pub orbit: Option<u32>,
+    /// Distance of the camera from its target.
+    #[serde(default)]
+    pub radius: Option<f32>,
+    /// Bare model: named view (front, back, left, right, top, bottom).
+    #[serde(default)]
+    pub view: Option<String>,
+    /// Degrees around the vertical axis, added to the view.
+    #[serde(default)]
+    pub azimuth: Option<f32>,
+    /// Degrees above the horizon, in [-90, 90].
+    #[serde(default)]
+    pub elevation: Option<f32>,
+    /// Bare model: vertical field of view in degrees.
+    #[serde(default)]
+    pub fov: Option<f32>,
+    /// Bare model: a shadow-catching ground plane.
+    #[serde(default)]
+    pub ground: bool,
+    /// RGBA PNG with alpha 0 where nothing was drawn.
+    #[serde(default)]
+    pub transparent: bool,
+    /// Background colour, "#rrggbb" (sRGB).
+    #[serde(default)]
+    pub background: Option<String>,
+    /// Let asset URIs point outside the asset's folder.
+    #[serde(default, alias = "allow_outside_paths")]
+    pub allow_outside_paths: bool,
+    /// Memory budget: "4G", "512M" or bytes [default: 4G].
+    #[serde(default, alias = "max_memory", deserialize_with = "memory")]
+    pub max_memory: Option<u64>,
+    /// Environment light: "neutral", "none" or an equirectangular .hdr path.
+    #[serde(default)]
+    pub environment: Option<String>,
+    /// Tone mapping: none, aces, agx, neutral, reinhard.
+    #[serde(default, alias = "tone_mapping")]
+    pub tone_mapping: Option<String>,
+    /// Exposure multiplier before tone mapping, ≥ 0.
+    #[serde(default)]
+    pub exposure: Option<f32>,
+}
+
+/// The default memory budget (`--max-memory`).
+pub const DEFAULT_MAX_MEMORY: u64 = 4 << 30;
+
+/// The most views one job may ask for (an orbit's N).
+pub const MAX_VIEWS: u32 = 100_000;
+
+impl JobSpec {
+    /// Parses one line of a jobs file.
+    pub fn from_json(line: &str) -> Result<JobSpec> {
+        let spec: JobSpec = serde_json::from_str(line).map_err(|e| {
+            // serde_json names the column; the caller names the line.
+            anyhow::anyhow!("{e}")
+        })?;
+        if spec.scene.as_os_str().is_empty() {
+            bail!("\"scene\" must name a scene file or a model");
+        }
+        Ok(spec)
+    }
+
+    /// The memory budget.
+    pub fn memory_limit(&self) -> u64 {
+        self.max_memory.unwrap_or(DEFAULT_MAX_MEMORY)
+    }
+
+    /// Checks the options that need no scene: values in range, combinations
+    /// that mean something, output extensions.
+    pub fn validate(&self) -> Result<()> {
+        if let Some(n) = self.orbit
+            && !(1..=MAX_VIEWS).contains(&n)
+        {
+            bail!("--orbit {n}: the number of views must be in 1..={MAX_VIEWS}");
+        }
+        if let Some(r) = self.radius
+            && !(r.is_finite() && r > 0.0)
+        {
+            bail!("--radius {r}: must be a positive distance");
+        }
+        let chosen = [
+            ("--orbit", self.orbit.is_some()),
+            ("--camera", self.camera.is_some()),
+            ("--all-cameras", self.all_cameras),
+        ];
+        let given: Vec<_> = chosen.iter().filter(|c| c.1).map(|c| c.0).collect();
+        if given.len() > 1 {
+            bail!("{} choose the views in different ways: give one of them", given.join(" and "));
+        }
+        if let Some(a) = self.azimuth
+            && !a.is_finite()
+        {
+            bail!("--azimuth {a}: must be a finite number of degrees");
+        }
+        if let Some(e) = self.elevation
+            && !(-90.0..=90.0).contains(&e)
+        {
+            bail!("--elevation {e}: must be in [-90, 90] degrees (90 looks straight down)");
+        }
+        if let Some(f) = self.fov
+            && !(f > 0.0 && f < 180.0)
+        {
+            bail!("--fov {f}: the vertical field of view must be in (0, 180) degrees");
+        }
+        if let Some(s) = self.samples
+            && ![1, 4, 8, 16].contains(&s)
+        {
+            bail!("--samples {s}: must be 1, 4, 8 or 16");
+        }
+        for (name, side) in [("--width", self.width), ("--height", self.height)] {
+            if let Some(v) = side
+                && !(1..=chiaro::MAX_IMAGE_SIDE).contains(&v)
+            {
+                bail!("{name} {v}: must be a whole number of pixels in 1..={}", chiaro::MAX_IMAGE_SIDE);
+            }
+        }
+        if let Some(m) = &self.metadata {
+            let ext = m.extension().and_then(|e| e.to_str());
+            if !matches!(ext, Some("json" | "jsonl")) {
+                bail!("--metadata '{}': must end in .json (one document) or .jsonl (a line per view)", m.display());
+            }
+        }
+        for (name, pattern) in &self.passes {
+            super::run::parse_pass(name, pattern)?;
+        }
+        let output = self.output_pattern();
+        super::OutputFormat::of(&output, "output")?;
+        if self.transparent && !output.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) {
+            bail!("--transparent needs a .png output (RGBA), not '{}'", output.display());
+        }
+        Ok(())
+    }
+
+    /// The colour output's path pattern.
+    pub fn output_pattern(&self) -> PathBuf {
+        self.output
+            .clone()
+            .unwrap_or_else(|| PathBuf::from(self.scene.file_stem().unwrap_or_default()).with_extension("png"))
+    }
+}
+
+/// The path of view `i` of `n` for a pattern: `%0Nd` / `%d` replaced by `i`;
+/// without one and with several views, `_{i:04}` before the extension.
+pub fn view_path(pattern: &Path, i: usize, n: usize) -> PathBuf {
+    let text = pattern.to_string_lossy();
+    if let Some(start) = text.find('%') {
+        let rest = &text[start + 1..];
+        let digits: String = rest.chars().take_while(|c| c.is_ascii_digit()).collect();
+        if rest[digits.len()..].starts_with('d') {
+            let width: usize = digits.trim_start_matches('0').parse().unwrap_or(0);
+            let number = format!("{i:0width$}");
+            return PathBuf::from(format!("{}{number}{}", &text[..start], &rest[digits.len() + 1..]));
+        }
+    }
+    if n <= 1 {
+        return pattern.to_path_buf();
+    }
+    let stem = pattern.file_stem().unwrap_or_default().to_string_lossy();
+    let name = match pattern.extension() {
+        Some(ext) => format!("{stem}_{i:04}.{}", ext.to_string_lossy()),
+        None => format!("{stem}_{i:04}"),
+    };
+    pattern.with_file_name(name)
+}
+
+/// `"passes": {"depth": "d_%04d.npy", ...}` in name order.
+fn pass_map<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<(String, PathBuf)>, D::Error> {
+    let map = std::collections::BTreeMap::<String, PathBuf>::deserialize(d)?;
+    Ok(map.into_iter().collect())
+}
+
+/// `"max-memory": "4G"` or a number of bytes.
+fn memory<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<u64>, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Size {
+        Bytes(u64),
+        Text(String),
+    }
+    match Size::deserialize(d)? {
+        Size::Bytes(b) => Ok(Some(b)),
+        Size::Text(t) => crate::memory_budget::parse_size(&t).map(Some).map_err(serde::de::Error::custom),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn view_paths_number_views() {
+        let p = |s: &str, i, n| view_path(Path::new(s), i, n).display().to_string();
+        assert_eq!(p("out/v_%04d.png", 7, 10), "out/v_0007.png");
+        assert_eq!(p("v%d.npy", 12, 20), "v12.npy");
+        assert_eq!(p("v%3d.npy", 5, 20), "v005.npy");
+        assert_eq!(p("a/out.png", 3, 4), "a/out_0003.png");
+        assert_eq!(p("a/out.png", 0, 1), "a/out.png");
+        assert_eq!(p("a/out_%04d.png", 0, 1), "a/out_0000.png");
+        // A % that is not a number pattern is kept.
+        assert_eq!(p("100%.png", 1, 2), "100%_0001.png");
+    }
+
+    #[test]
+    fn jobs_parse_with_long_names_and_refuse_unknown_keys() {
+        let j = JobSpec::from_json(
+            r#"{"scene": "m.glb", "output": "a_%04d.png", "orbit": 8, "no-shadows": true, "shadow_type": "vsm",
+                "passes": {"depth": "d_%04d.npy"}, "max-memory": "1G"}"#,
+        )
+        .unwrap();
+        assert_eq!(j.orbit, Some(8));
+        assert!(j.no_shadows);
+        assert_eq!(j.shadow_type.as_deref(), Some("vsm"));
+        assert_eq!(j.passes, vec![("depth".to_string(), PathBuf::from("d_%04d.npy"))]);
+        assert_eq!(j.memory_limit(), 1 << 30);
+        let e = JobSpec::from_json(r#"{"scene": "m.glb", "orbits": 8}"#).unwrap_err().to_string();
+        assert!(e.contains("unknown field `orbits`"), "{e}");
+        let e = JobSpec::from_json(r#"{"output": "a.png"}"#).unwrap_err().to_string();
+        assert!(e.contains("missing field `scene`"), "{e}");
+    }
+
+    #[test]
+    fn conflicting_view_choices_are_refused() {
+        let j = JobSpec { scene: "s.toml".into(), orbit: Some(4), all_cameras: true, ..JobSpec::default() };
+        let e = j.validate().unwrap_err().to_string();
+        assert!(e.contains("--orbit and --all-cameras"), "{e}");
+        let j = JobSpec { scene: "s.toml".into(), orbit: Some(0), ..JobSpec::default() };
+        assert!(j.validate().unwrap_err().to_string().contains("--orbit 0"));
+    }
+}
