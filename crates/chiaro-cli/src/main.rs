@@ -1,6 +1,7 @@
 //! `chiaro`: render scene files, the lecture's demos, and benchmarks.
 
 mod asset_cmd;
+mod batch;
 mod bench;
 mod demo;
 mod label;
@@ -25,6 +26,8 @@ struct Cli {
 enum Command {
     /// Render a scene file (TOML or JSON) or a model (.gltf, .glb, .obj) to an image and passes.
     Render(Box<render_cmd::RenderArgs>),
+    /// Render many jobs from a JSON-lines file into a folder, each asset loaded once; resumable.
+    Batch(batch::BatchArgs),
     /// Render the lecture's demos (scene files, textures and images) into a folder.
     Demo {
         /// Output folder (created if missing).
@@ -46,6 +49,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => render_cmd::run(&args),
+        Command::Batch(args) => batch::run(&args),
         Command::Demo { output, threads } => demo::run(&output, threads),
         Command::Bench(args) => bench::run(&args),
         Command::HeightToNormal(args) => maps_cmd::run_height_to_normal(&args),

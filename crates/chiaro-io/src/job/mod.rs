@@ -20,7 +20,7 @@ use std::fmt;
 
 pub use format::OutputFormat;
 pub use outputs::Outputs;
-pub use run::{JobDirs, JobOutcome, Loaded, frame_pass, job_files, light_depth_pass, load, run_job};
+pub use run::{JobDirs, JobOutcome, Loaded, files_of, frame_pass, job_files, light_depth_pass, load, run_job};
 pub use spec::{JobSpec, view_path};
 
 /// Why a job failed: a message chain naming the file, option or output

@@ -255,9 +255,17 @@ fn requests(spec: &JobSpec) -> Result<Vec<PassRequest>> {
 /// batch`'s skip-if-done check). Building the views reads the environment
 /// map, if the job names one.
 pub fn job_files(loaded: &Loaded, spec: &JobSpec, dirs: JobDirs) -> Result<Vec<PathBuf>, JobError> {
+    let n = match spec.view_count() {
+        Some(n) => n,
+        None => views(loaded, spec, dirs.inputs)?.len(),
+    };
+    files_of(spec, n)
+}
+
+/// The files a job of `n` views writes, relative to its output folder.
+pub fn files_of(spec: &JobSpec, n: usize) -> Result<Vec<PathBuf>, JobError> {
     spec.validate()?;
     let requests = requests(spec)?;
-    let n = views(loaded, spec, dirs.inputs)?.len();
     let mut files: Vec<PathBuf> = (0..n).flat_map(|i| view_files(spec, &requests, i, n)).map(|f| f.1).collect();
     files.extend(spec.metadata.clone());
     Ok(files)

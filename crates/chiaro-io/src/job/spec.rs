@@ -107,13 +107,25 @@ impl JobSpec {
     /// Parses one line of a jobs file.
     pub fn from_json(line: &str) -> Result<JobSpec> {
         let spec: JobSpec = serde_json::from_str(line).map_err(|e| {
-            // serde_json names the column; the caller names the line.
-            anyhow::anyhow!("{e}")
+            // The caller names the line; serde_json's "line 1" would mislead.
+            let text = e.to_string();
+            let message = text.rsplit_once(" at line ").map_or(text.as_str(), |(m, _)| m);
+            anyhow::anyhow!("{message} (column {})", e.column())
         })?;
         if spec.scene.as_os_str().is_empty() {
             bail!("\"scene\" must name a scene file or a model");
         }
         Ok(spec)
+    }
+
+    /// How many views the job renders, when that is known without loading
+    /// the scene (all but `--all-cameras`).
+    pub fn view_count(&self) -> Option<usize> {
+        match (self.all_cameras, self.orbit) {
+            (true, _) => None,
+            (false, Some(n)) => Some(n as usize),
+            (false, None) => Some(1),
+        }
     }
 
     /// The memory budget.
