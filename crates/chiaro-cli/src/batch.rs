@@ -34,9 +34,24 @@ pub struct BatchArgs {
     /// Render jobs whose files all exist already (default: skip them).
     #[arg(long)]
     pub force: bool,
+    /// Render only shard K of N (`K/N`, K from 0): the assets in order of first
+    /// appearance, every N-th from the K-th, with all their jobs. For a SLURM
+    /// array: `--shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT`.
+    #[arg(long, value_name = "K/N", value_parser = parse_shard)]
+    pub shard: Option<(usize, usize)>,
     /// Instruction set of the packet shader (as `chiaro render --simd`).
     #[arg(long, value_name = "PATH", default_value = "auto")]
     pub simd: chiaro::SimdPath,
+}
+
+fn parse_shard(text: &str) -> Result<(usize, usize), String> {
+    let bad = || format!("--shard {text}: expected K/N with 0 <= K < N, e.g. 0/4");
+    let (k, n) = text.split_once('/').ok_or_else(bad)?;
+    let (k, n) = (k.trim().parse::<usize>().map_err(|_| bad())?, n.trim().parse::<usize>().map_err(|_| bad())?);
+    if n == 0 || k >= n {
+        return Err(bad());
+    }
+    Ok((k, n))
 }
 
 /// A parsed line.
@@ -120,6 +135,15 @@ pub fn run(args: &BatchArgs) -> Result<()> {
         }
     }
 
+    if let Some((k, n)) = args.shard {
+        // Every shard reports the bad lines; the assets are split.
+        let mut i = 0;
+        groups.retain(|_| {
+            i += 1;
+            (i - 1) % n == k
+        });
+        total = groups.iter().map(|g| g.1.len()).sum::<usize>() + tally.failed.load(Ordering::Relaxed);
+    }
     let cores =
         if args.threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { args.threads };
     let workers = args.jobs.min(groups.len()).max(1);

@@ -316,3 +316,40 @@ fn batch_outputs_stay_inside_the_output_folder() {
     assert!(!o.status.success() && err.contains("jobs.jsonl:1") && err.contains("inside the output folder"), "{err}");
     assert!(!dir.join("escaped.png").exists());
 }
+
+#[test]
+fn shards_split_the_assets_and_together_write_the_whole_batch() {
+    let dir = tmp("shards");
+    fs::copy(gltf(BOX), dir.join("box.glb")).unwrap();
+    fs::copy(gltf("VertexColorTest/VertexColorTest.glb"), dir.join("vc.glb")).unwrap();
+    let job =
+        |scene: &str, out: &str| format!(r#"{{"scene": "{scene}", "output": "{out}", "width": 32, "height": 24}}"#);
+    let lines = [job("box.glb", "a.png"), job("vc.glb", "b.png"), job("box.glb", "c.png"), job("vc.glb", "d.png")];
+    fs::write(dir.join("jobs.jsonl"), lines.join("\n")).unwrap();
+    let batch = |out: &str, shard: Option<&str>| {
+        let mut c = chiaro();
+        c.current_dir(&dir).args(["batch", "jobs.jsonl", "-o", out]);
+        if let Some(s) = shard {
+            c.args(["--shard", s]);
+        }
+        ok(&c.output().unwrap())
+    };
+    batch("whole", None);
+    let e0 = batch("s0", Some("0/2"));
+    let e1 = batch("s1", Some("1/2"));
+    assert!(e0.contains("1 scene(s) loaded") && e1.contains("1 scene(s) loaded"), "{e0}\n{e1}");
+    let names = |d: &str| {
+        let mut v: Vec<_> =
+            fs::read_dir(dir.join(d)).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
+        v.sort();
+        v
+    };
+    // Each asset's jobs stay together: box in shard 0, vc in shard 1.
+    assert_eq!(names("s0"), ["a.png", "c.png"]);
+    assert_eq!(names("s1"), ["b.png", "d.png"]);
+    for (shard, name) in [("s0", "a.png"), ("s1", "b.png"), ("s0", "c.png"), ("s1", "d.png")] {
+        assert_eq!(fs::read(dir.join(shard).join(name)).unwrap(), fs::read(dir.join("whole").join(name)).unwrap());
+    }
+    let o = chiaro().current_dir(&dir).args(["batch", "jobs.jsonl", "-o", "x", "--shard", "2/2"]).output().unwrap();
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--shard 2/2: expected K/N"));
+}

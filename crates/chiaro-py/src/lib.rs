@@ -3,6 +3,7 @@
 
 mod arrays;
 mod camera;
+mod jobs;
 mod objects;
 mod render;
 mod scene;
@@ -29,5 +30,6 @@ fn _chiaro(m: &Bound<'_, PyModule>) -> PyResult<()> {
     objects::register(m)?;
     camera::register(m)?;
     render::register(m)?;
+    jobs::register(m)?;
     Ok(())
 }

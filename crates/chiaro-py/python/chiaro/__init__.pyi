@@ -1,7 +1,7 @@
 """Type stubs for chiaro (the Rust extension chiaro._chiaro)."""
 
 from os import PathLike
-from typing import Any, Literal, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, List, Literal, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -322,3 +322,19 @@ class Renderer:
         metadata: K, world_from_camera_opencv / _opengl, projection_matrix, near, far, width, height,
         samples, convention, object_names.
         """
+
+class JobRunner:
+    """Runs lines of a ``chiaro batch`` jobs file with the CLI's engine (same bytes),
+    keeping the last loaded asset for the next job on it."""
+
+    def __init__(self, threads: int = 0) -> None: ...
+    def files(self, line: str, jobs_dir: str) -> List[str]:
+        """The files job ``line`` writes, relative to the output folder."""
+        ...
+    def run(self, line: str, jobs_dir: str, out_dir: str) -> Dict[str, Any]:
+        """Renders job ``line``; returns {"views", "files", "render_ms", "warnings"}."""
+        ...
+    @property
+    def loads(self) -> int:
+        """Scenes loaded so far."""
+        ...
