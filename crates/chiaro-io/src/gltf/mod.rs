@@ -17,6 +17,7 @@
 
 mod accessor;
 mod buffers;
+mod draco;
 mod material;
 mod precheck;
 
@@ -129,15 +130,24 @@ fn load_document(bytes: &[u8], base: &Path, file: &Path, options: &LoadOptions) 
         return Err(AssetError::new(file, "the file is empty"));
     }
     let gltf = precheck::parse(bytes).map_err(|e| AssetError::new(file, e))?;
-    for ext in gltf.document.extensions_required() {
-        if !["KHR_texture_transform", "KHR_materials_emissive_strength", "KHR_lights_punctual"].contains(&ext) {
-            return Err(AssetError::new(file, format!("requires extension {ext}, which is not supported")));
-        }
-    }
     let budget = crate::memory_budget::MemoryBudget::new(options.max_memory);
     let buffers = buffers::load_buffers(&gltf.document, gltf.blob.as_deref(), base, options, file, &budget)?;
-    let mut loader =
-        Loader { file, base, options, buffers: &buffers, textures: Default::default(), warnings: Vec::new(), budget };
+    let mut loader = Loader {
+        file,
+        base,
+        options,
+        document: &gltf.document,
+        buffers: &buffers,
+        textures: Default::default(),
+        warnings: Vec::new(),
+        budget,
+    };
+    // An extension used but neither required nor read changes nothing here: say so once.
+    for ext in gltf.document.extensions_used() {
+        if !precheck::SUPPORTED_EXTENSIONS.contains(&ext) {
+            loader.warnings.push(format!("uses extension {ext}, which Chiaro ignores (it is not required)"));
+        }
+    }
     loader.asset(&gltf.document)
 }
 
@@ -145,6 +155,7 @@ pub(crate) struct Loader<'a> {
     file: &'a Path,
     base: &'a Path,
     options: &'a LoadOptions,
+    document: &'a gltf::Document,
     buffers: &'a [Vec<u8>],
     textures: material::TextureCache,
     warnings: Vec<String>,
@@ -234,6 +245,22 @@ impl Loader<'_> {
         Ok(asset)
     }
 
+    /// A vertex attribute: from the primitive's Draco stream when it has one
+    /// (read as its accessor says), else from the accessor.
+    fn attribute<const N: usize>(
+        &self,
+        draco: Option<&draco::Decoded>,
+        accessor: &gltf::Accessor,
+        name: &str,
+    ) -> Result<Vec<[f32; N]>, String> {
+        if let Some(d) = draco
+            && let Some(v) = d.read::<N>(name, accessor.normalized())?
+        {
+            return Ok(v);
+        }
+        accessor::read_finite::<N>(accessor, self.buffers, name, &self.budget)
+    }
+
     /// One primitive baked into world space, or None for points and lines.
     fn primitive(&mut self, prim: &gltf::Primitive, world: Mat4) -> Result<Option<Mesh>, String> {
         use gltf::mesh::Mode;
@@ -243,10 +270,23 @@ impl Loader<'_> {
         }
         let positions = prim.get(&gltf::Semantic::Positions).ok_or("has no POSITION attribute")?;
         let position_accessor = positions.index();
-        let positions: Vec<Vec3> = accessor::read_finite::<3>(&positions, self.buffers, "POSITION", &self.budget)?
-            .into_iter()
-            .map(Vec3::from_array)
-            .collect();
+        // A Draco primitive's attributes and indices come from its stream; its accessors give their meaning.
+        let draco = match draco::extension(prim)? {
+            Some((view, attributes)) => {
+                if mode != Mode::Triangles {
+                    return Err("KHR_draco_mesh_compression is only defined for triangles".into());
+                }
+                let v = self
+                    .document
+                    .views()
+                    .nth(view)
+                    .ok_or(format!("extensions.KHR_draco_mesh_compression: bufferView {view} does not exist"))?;
+                Some(draco::decode(&v, attributes, self.buffers, &self.budget)?)
+            }
+            None => None,
+        };
+        let positions: Vec<Vec3> =
+            self.attribute::<3>(draco.as_ref(), &positions, "POSITION")?.into_iter().map(Vec3::from_array).collect();
         let n = positions.len();
         let attr = |s: gltf::Semantic| prim.get(&s).filter(|a| a.count() > 0);
         let check_count = |what: &str, len: usize| {
@@ -254,10 +294,8 @@ impl Loader<'_> {
         };
         let normals = match attr(gltf::Semantic::Normals) {
             Some(a) => {
-                let v: Vec<Vec3> = accessor::read_finite::<3>(&a, self.buffers, "NORMAL", &self.budget)?
-                    .into_iter()
-                    .map(Vec3::from_array)
-                    .collect();
+                let v: Vec<Vec3> =
+                    self.attribute::<3>(draco.as_ref(), &a, "NORMAL")?.into_iter().map(Vec3::from_array).collect();
                 check_count("NORMAL", v.len())?;
                 Some(v)
             }
@@ -265,7 +303,8 @@ impl Loader<'_> {
         };
         let uvs = match attr(gltf::Semantic::TexCoords(0)) {
             Some(a) => {
-                let v: Vec<Vec2> = accessor::read_finite::<2>(&a, self.buffers, "TEXCOORD_0", &self.budget)?
+                let v: Vec<Vec2> = self
+                    .attribute::<2>(draco.as_ref(), &a, "TEXCOORD_0")?
                     .into_iter()
                     .map(|[u, v]| Vec2::new(u, 1.0 - v))
                     .collect();
@@ -276,7 +315,8 @@ impl Loader<'_> {
         };
         let uvs1 = match attr(gltf::Semantic::TexCoords(1)) {
             Some(a) => {
-                let v: Vec<Vec2> = accessor::read_finite::<2>(&a, self.buffers, "TEXCOORD_1", &self.budget)?
+                let v: Vec<Vec2> = self
+                    .attribute::<2>(draco.as_ref(), &a, "TEXCOORD_1")?
                     .into_iter()
                     .map(|[u, v]| Vec2::new(u, 1.0 - v))
                     .collect();
@@ -287,10 +327,8 @@ impl Loader<'_> {
         };
         let tangents = match attr(gltf::Semantic::Tangents) {
             Some(a) => {
-                let v: Vec<Vec4> = accessor::read_finite::<4>(&a, self.buffers, "TANGENT", &self.budget)?
-                    .into_iter()
-                    .map(Vec4::from_array)
-                    .collect();
+                let v: Vec<Vec4> =
+                    self.attribute::<4>(draco.as_ref(), &a, "TANGENT")?.into_iter().map(Vec4::from_array).collect();
                 check_count("TANGENT", v.len())?;
                 Some(v)
             }
@@ -299,25 +337,24 @@ impl Loader<'_> {
         let colors = match attr(gltf::Semantic::Colors(0)) {
             Some(a) => {
                 let v: Vec<Vec4> = match a.dimensions() {
-                    gltf::accessor::Dimensions::Vec3 => {
-                        accessor::read_finite::<3>(&a, self.buffers, "COLOR_0", &self.budget)?
-                            .into_iter()
-                            .map(|c| Vec3::from_array(c).extend(1.0))
-                            .collect()
-                    }
-                    _ => accessor::read_finite::<4>(&a, self.buffers, "COLOR_0", &self.budget)?
+                    gltf::accessor::Dimensions::Vec3 => self
+                        .attribute::<3>(draco.as_ref(), &a, "COLOR_0")?
                         .into_iter()
-                        .map(Vec4::from_array)
+                        .map(|c| Vec3::from_array(c).extend(1.0))
                         .collect(),
+                    _ => {
+                        self.attribute::<4>(draco.as_ref(), &a, "COLOR_0")?.into_iter().map(Vec4::from_array).collect()
+                    }
                 };
                 check_count("COLOR_0", v.len())?;
                 v
             }
             None => Vec::new(),
         };
-        let raw: Vec<u32> = match prim.indices() {
-            Some(a) => accessor::read_indices(&a, self.buffers, &self.budget)?,
-            None => (0..n as u32).collect(),
+        let raw: Vec<u32> = match (&draco, prim.indices()) {
+            (Some(d), _) => d.indices(),
+            (None, Some(a)) => accessor::read_indices(&a, self.buffers, &self.budget)?,
+            (None, None) => (0..n as u32).collect(),
         };
         if let Some(bad) = raw.iter().find(|&&i| i as usize >= n) {
             return Err(format!("index {bad} is past the {n} vertices"));

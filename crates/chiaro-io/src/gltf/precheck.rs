@@ -19,9 +19,59 @@ pub fn parse(bytes: &[u8]) -> Result<gltf::Gltf, String> {
     let parsed = gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| format!("not a valid glTF file: {e}"))?;
     let blob = parsed.blob;
     let root = parsed.document.into_json();
+    // The cause first: a required extension Chiaro cannot read makes every later error moot.
+    for ext in &root.extensions_required {
+        if !SUPPORTED_EXTENSIONS.contains(&ext.as_str()) {
+            return Err(format!(
+                "requires extension {ext}, which Chiaro does not support (it supports {})",
+                SUPPORTED_EXTENSIONS.join(", ")
+            ));
+        }
+    }
     check_root(&root)?;
-    let document = gltf::Document::from_json(root).map_err(|e| format!("not a valid glTF file: {e}"))?;
-    Ok(gltf::Gltf { document, blob })
+    validate(&root)?;
+    Ok(gltf::Gltf { document: gltf::Document::from_json_without_validation(root), blob })
+}
+
+/// Extensions Chiaro reads (and so accepts in `extensionsRequired`).
+pub const SUPPORTED_EXTENSIONS: &[&str] = &[
+    "KHR_draco_mesh_compression",
+    "KHR_lights_punctual",
+    "KHR_materials_emissive_strength",
+    "KHR_mesh_quantization",
+    "KHR_texture_transform",
+];
+
+/// The `gltf` crate's validation, less what Chiaro handles itself: the
+/// required extensions (checked above) and the missing `bufferView` of the
+/// accessors a Draco stream supplies (KHR_draco_mesh_compression leaves
+/// them without one).
+fn validate(root: &Root) -> Result<(), String> {
+    use gltf::json::validation::{Error, Validate};
+    let mut draco = std::collections::HashSet::new();
+    for prim in root.meshes.iter().flat_map(|m| &m.primitives) {
+        let Some(ext) = prim.extensions.as_ref() else { continue };
+        if ext.others.contains_key("KHR_draco_mesh_compression") {
+            draco.extend(prim.attributes.values().map(|a| a.value()));
+            draco.extend(prim.indices.iter().map(|a| a.value()));
+        }
+    }
+    let mut errors = Vec::new();
+    root.validate(root, gltf::json::Path::new, &mut |path: &dyn Fn() -> gltf::json::Path, error: Error| {
+        let p = path().to_string();
+        if p.starts_with("extensionsRequired") {
+            return;
+        }
+        if let (Error::Missing, Some(rest)) = (&error, p.strip_prefix("accessors["))
+            && let Some((i, field)) = rest.split_once(']')
+            && field == ".bufferView"
+            && i.parse().is_ok_and(|i: usize| draco.contains(&i))
+        {
+            return;
+        }
+        errors.push(format!("{p}: {error}"));
+    });
+    if errors.is_empty() { Ok(()) } else { Err(format!("not a valid glTF file: invalid glTF: {}", errors.join("; "))) }
 }
 
 /// `index` must name one of `len` `kind`s.
