@@ -13,11 +13,14 @@ use crate::memory_budget::MemoryBudget;
 pub struct Decoded {
     mesh: Mesh,
     /// glTF semantic name ("POSITION", "TEXCOORD_0", ...) to Draco unique id.
-    attributes: Vec<(String, u32)>,
+    attributes: AttributeIds,
 }
 
+/// glTF semantic names and the Draco unique ids they map to.
+pub type AttributeIds = Vec<(String, u32)>;
+
 /// The extension's JSON, if the primitive has it: (bufferView, attributes).
-pub fn extension(prim: &gltf::Primitive) -> Result<Option<(usize, Vec<(String, u32)>)>, String> {
+pub fn extension(prim: &gltf::Primitive) -> Result<Option<(usize, AttributeIds)>, String> {
     let Some(ext) = prim.extension_value("KHR_draco_mesh_compression") else { return Ok(None) };
     let what = "extensions.KHR_draco_mesh_compression";
     let view = ext.get("bufferView").and_then(|v| v.as_u64()).ok_or(format!("{what}: has no bufferView"))?;
@@ -33,7 +36,7 @@ pub fn extension(prim: &gltf::Primitive) -> Result<Option<(usize, Vec<(String, u
 /// Decodes the primitive's Draco stream; what it decodes is charged to `budget` first.
 pub fn decode(
     v: &gltf::buffer::View,
-    attributes: Vec<(String, u32)>,
+    attributes: AttributeIds,
     buffers: &[Vec<u8>],
     budget: &MemoryBudget,
 ) -> Result<Decoded, String> {
