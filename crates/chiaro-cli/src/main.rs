@@ -9,6 +9,7 @@ mod output_format;
 mod outputs;
 mod peer;
 mod render_cmd;
+mod serve;
 mod stone_wall;
 
 use std::path::PathBuf;
@@ -42,6 +43,8 @@ enum Command {
     HeightToNormal(maps_cmd::HeightToNormalArgs),
     /// Bake a high-poly mesh's normals into a normal map for a low-poly mesh.
     BakeNormals(maps_cmd::BakeNormalsArgs),
+    /// Serve a local page that renders the scene live with the lecture's switches.
+    Serve(serve::ServeArgs),
 }
 
 fn main() -> ExitCode {
@@ -52,6 +55,7 @@ fn main() -> ExitCode {
         Command::Bench(args) => bench::run(&args),
         Command::HeightToNormal(args) => maps_cmd::run_height_to_normal(&args),
         Command::BakeNormals(args) => maps_cmd::run_bake_normals(&args),
+        Command::Serve(args) => serve::run(&args, demo::write_textures),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -15,6 +15,6 @@ pub mod scene_file;
 pub mod stage;
 
 pub use scene_file::{
-    LoadedScene, SceneError, SceneFormat, load_scene, load_scene_reporting, load_scene_with, parse_scene,
-    parse_scene_with,
+    LoadedScene, SceneError, SceneFileCache, SceneFormat, load_scene, load_scene_reporting, load_scene_with,
+    parse_scene, parse_scene_cached, parse_scene_with,
 };

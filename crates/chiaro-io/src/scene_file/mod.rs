@@ -139,12 +139,47 @@ fn parse_scene_reporting(
     )
 }
 
+/// The decoded textures and loaded models of earlier parses, kept so a scene
+/// parsed again after an edit (`chiaro serve`) reads no file twice. Files are
+/// keyed by their path: a file changed on disk after its first use is not re-read.
+#[derive(Default)]
+pub struct SceneFileCache {
+    textures: HashMap<(PathBuf, bool), Arc<Texture>>,
+    assets: HashMap<PathBuf, Arc<crate::asset::Asset>>,
+}
+
+/// [`parse_scene_with`], with warnings, reusing (and filling) `cache`.
+pub fn parse_scene_cached(
+    text: &str,
+    format: SceneFormat,
+    base_dir: &Path,
+    file: &str,
+    options: &crate::gltf::LoadOptions,
+    cache: &mut SceneFileCache,
+) -> Result<LoadedScene, SceneError> {
+    crate::panic_guard::guard(
+        || parse_and_resolve_cached(text, format, base_dir, file, options, cache),
+        |message| SceneError::whole_file(file, message),
+    )
+}
+
 fn parse_and_resolve(
     text: &str,
     format: SceneFormat,
     base_dir: &Path,
     file: &str,
     options: &crate::gltf::LoadOptions,
+) -> Result<LoadedScene, SceneError> {
+    parse_and_resolve_cached(text, format, base_dir, file, options, &mut SceneFileCache::default())
+}
+
+fn parse_and_resolve_cached(
+    text: &str,
+    format: SceneFormat,
+    base_dir: &Path,
+    file: &str,
+    options: &crate::gltf::LoadOptions,
+    cache: &mut SceneFileCache,
 ) -> Result<LoadedScene, SceneError> {
     let desc: SceneFile = match format {
         SceneFormat::Toml => toml::from_str(text).map_err(|e| {
@@ -185,14 +220,17 @@ fn parse_and_resolve(
         text,
         file,
         base_dir,
-        textures: HashMap::new(),
-        assets: HashMap::new(),
+        textures: std::mem::take(&mut cache.textures),
+        assets: std::mem::take(&mut cache.assets),
         options: *options,
         warnings: Vec::new(),
         budget: crate::memory_budget::MemoryBudget::new(options.max_memory),
     };
-    let scene = resolver.scene(desc)?;
-    Ok(LoadedScene { scene, warnings: resolver.warnings })
+    let scene = resolver.scene(desc);
+    // Kept on failure too: what loaded before the error is still good.
+    cache.textures = std::mem::take(&mut resolver.textures);
+    cache.assets = std::mem::take(&mut resolver.assets);
+    Ok(LoadedScene { scene: scene?, warnings: resolver.warnings })
 }
 
 /// `path: message`, or the message alone at the top level.
