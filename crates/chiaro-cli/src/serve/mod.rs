@@ -150,7 +150,9 @@ fn header(name: &str, value: &str) -> Header {
 type Reply = Response<std::io::Cursor<Vec<u8>>>;
 
 fn bytes(status: u16, content_type: &str, body: Vec<u8>) -> Reply {
+    // Content-Length, never chunked: every body is whole in memory already.
     Response::from_data(body)
+        .with_chunked_threshold(usize::MAX)
         .with_status_code(status)
         .with_header(header("Content-Type", content_type))
         .with_header(header("Cache-Control", "no-store"))
@@ -191,7 +193,12 @@ fn read_json(request: &mut Request) -> Result<serde_json::Value, HttpError> {
     if body.len() > MAX_BODY {
         return Err(HttpError::new(413, format!("the body is over {MAX_BODY} bytes")));
     }
-    serde_json::from_slice(&body).map_err(|e| HttpError::bad_request(format!("the body is not JSON: {e}")))
+    let json: serde_json::Value =
+        serde_json::from_slice(&body).map_err(|e| HttpError::bad_request(format!("the body is not JSON: {e}")))?;
+    if !json.is_object() {
+        return Err(HttpError::bad_request("the body must be a JSON object, e.g. {\"edits\": {}}"));
+    }
+    Ok(json)
 }
 
 /// The query's `key=value` pairs (values percent-decoded).
