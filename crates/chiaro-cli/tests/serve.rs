@@ -296,7 +296,7 @@ fn bad_requests_get_400_with_a_message() {
         format!("/api/pixel?gen={g}&x=-1&y=2"),
         format!("/api/pixel?gen={g}&x=abc&y=2"),
         format!("/api/pixel?gen={g}&x=100000&y=2"),
-        format!("/api/pixel?gen=zz&x=1&y=2"),
+        "/api/pixel?gen=zz&x=1&y=2".to_string(),
         format!("/api/pixel?gen={g}&x=%zz&y=2"),
     ] {
         let r = get(&server, &path);

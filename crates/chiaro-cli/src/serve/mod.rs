@@ -247,6 +247,8 @@ fn route(state: &State, request: &mut Request) -> Result<Reply, HttpError> {
         "/" | "/index.html" if get => Ok(bytes(200, "text/html; charset=utf-8", INDEX_HTML.into())),
         "/page.js" if get => Ok(bytes(200, "text/javascript; charset=utf-8", PAGE_JS.into())),
         "/page.css" if get => Ok(bytes(200, "text/css; charset=utf-8", PAGE_CSS.into())),
+        // No icon: an empty answer keeps the browser's console clean.
+        "/favicon.ico" if get => Ok(bytes(204, "image/x-icon", Vec::new())),
         "/api/scene" if get => Ok(json_reply(200, &state.session.describe())),
         "/api/render" if post => render(state, &read_json(request)?),
         "/api/export" if post => export(state, &read_json(request)?),

@@ -12,6 +12,8 @@ const state = {
   generation: null, // the server's generation of the shown render
   info: null,       // the shown render's /api/render answer
   hoverBusy: false,
+  hoverWanted: null, // the newest hovered pixel not yet read
+  hoverLast: null,   // the pixel the readout shows
 };
 
 function value(key, fallback) {
@@ -77,6 +79,11 @@ async function rerender() {
   $("difference-info").textContent = info.differing_pixels == null ? "" : `${info.differing_pixels} pixels differ`;
   updateLightChoices(info.shadow_lights);
   await Promise.all([showImage($("color-img"), "color", null), showImage($("view-img"), view, $("view-msg"))]);
+  // The readout follows the new render under a still mouse.
+  if (state.hoverLast && !state.hoverWanted) {
+    state.hoverWanted = state.hoverLast;
+    readHovered();
+  }
   if (seq === state.sent) {
     $("status").textContent = "ready";
     $("status").className = "status ok";
@@ -294,33 +301,54 @@ function fmt(v, digits = 4) {
   return typeof v === "number" ? v.toFixed(digits) : String(v);
 }
 
-// Hover: the values under the pixel, from the shown render (one request at a time).
+// Hover: the values under the pixel, from the shown render; one request at a
+// time, and the newest position is read when it ends.
 async function hover(img, e) {
   const view = img.dataset.view;
   if (!img.naturalWidth || state.generation === null || view === "light_depth") return;
-  if (state.hoverBusy) return;
-  const x = Math.floor(e.offsetX * img.naturalWidth / img.clientWidth);
-  const y = Math.floor(e.offsetY * img.naturalHeight / img.clientHeight);
+  // From the client position (fractional), not offsetX (rounded to whole CSS pixels).
+  const rect = img.getBoundingClientRect();
+  const x = Math.floor((e.clientX - rect.left) * img.naturalWidth / rect.width);
+  const y = Math.floor((e.clientY - rect.top) * img.naturalHeight / rect.height);
   if (x < 0 || y < 0 || x >= img.naturalWidth || y >= img.naturalHeight) return;
+  state.hoverWanted = [x, y];
+  readHovered();
+}
+
+// Reads the newest wanted pixel (and any wanted while that read ran).
+async function readHovered() {
+  if (state.hoverBusy) return;
   state.hoverBusy = true;
   try {
-    const res = await fetch(`/api/pixel?gen=${state.generation}&x=${x}&y=${y}`);
-    if (!res.ok) return;
-    const p = await res.json();
-    const k = Number($("light-k").value || 0);
-    const l = p.lights[k] || {};
-    $("ro-xy").textContent = `(${p.x}, ${p.y})`;
-    $("ro-object").textContent = p.object_id === null ? "background" : `${p.object_id}: ${p.object}`;
-    $("ro-color").textContent = p.color.join(", ");
-    $("ro-uv").textContent = fmt(p.uv);
-    $("ro-depth").textContent = fmt(p.depth);
-    $("ro-normal").textContent = fmt(p.normal, 3);
-    $("ro-light-depth").textContent = fmt(l.light_depth);
-    $("ro-stored-depth").textContent = l.in_map === false ? "outside the map" : l.stored_depth === null ? "nothing (no caster)" : fmt(l.stored_depth);
-    $("ro-lit").textContent = l.lit === undefined ? "–" : `${fmt(l.lit, 3)} (${l.lit >= 0.5 ? "lit" : "shadowed"})`;
+    while (state.hoverWanted) {
+      const [px, py] = state.hoverWanted;
+      state.hoverWanted = null;
+      state.hoverLast = [px, py];
+      await readPixel(px, py);
+    }
   } finally {
     state.hoverBusy = false;
   }
+}
+
+async function readPixel(x, y) {
+  const res = await fetch(`/api/pixel?gen=${state.generation}&x=${x}&y=${y}`);
+  if (!res.ok) return;
+  const p = await res.json();
+  const k = Number($("light-k").value || 0);
+  const l = p.lights[k] || {};
+  $("ro-object").textContent = p.object_id === null ? "background" : `${p.object_id}: ${p.object}`;
+  $("ro-color").textContent = p.color.join(", ");
+  $("ro-uv").textContent = fmt(p.uv);
+  $("ro-depth").textContent = fmt(p.depth);
+  $("ro-normal").textContent = fmt(p.normal, 3);
+  $("ro-light-depth").textContent = fmt(l.light_depth);
+  $("ro-stored-depth").textContent = p.depth === null || l.in_map === undefined ? "–"
+    : l.in_map === false ? "outside the map" : l.stored_depth === null ? "nothing (no caster)" : fmt(l.stored_depth);
+  $("ro-lit").textContent = l.lit === undefined || p.depth === null ? "–" : `${fmt(l.lit, 3)} (${l.lit >= 0.5 ? "lit" : "shadowed"})`;
+  // Last, so a reader of the position sees the values that go with it.
+  $("ro-xy").textContent = `(${p.x}, ${p.y})`;
+  $("readout").dataset.generation = p.generation;
 }
 
 async function exportAll() {
