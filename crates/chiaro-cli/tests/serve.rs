@@ -195,6 +195,26 @@ fn a_served_model_renders_as_its_exported_scene_file() {
 }
 
 #[test]
+fn a_json_scene_file_is_served_and_exported_as_toml() {
+    let folder = lecture_folder("json");
+    let doc: toml::Table = toml::from_str(serve::LECTURE_SCENE).unwrap();
+    std::fs::write(folder.join("lecture.json"), serde_json::to_string_pretty(&doc).unwrap()).unwrap();
+    let server = start(&folder.join("lecture.json"));
+    let edits = json!({ "renderer.shadow_map.type": "vsm", "materials.floor.map": null });
+    let (_, png) = render(&server, &edits);
+    let exported = post(&server, "/api/export", &json!({ "edits": edits })).text();
+    assert!(exported.contains("type = \"vsm\""), "{exported}");
+    assert!(cli_render(&folder, "from-json", &exported) == png);
+    // Texture paths in a refusal name the key, once.
+    let r = post(&server, "/api/render", &json!({ "edits": { "materials.floor.map": "../x.png" } }));
+    assert!(
+        r.json()["error"].as_str().unwrap().starts_with("materials.floor.map: '../x.png': only files"),
+        "{}",
+        r.text()
+    );
+}
+
+#[test]
 fn views_passes_and_pixel_readouts_answer() {
     let folder = lecture_folder("views");
     let server = start(&folder.join("lecture.toml"));
@@ -362,38 +382,38 @@ fn paths_out_of_the_served_folder_are_refused() {
 fn a_newer_request_supersedes_one_still_waiting() {
     let folder = lecture_folder("generations");
     let server = std::sync::Arc::new(start(&folder.join("lecture.toml")));
-    // A slow render holds the worker while the others queue behind it.
+    // A slow render (the largest frame, 16 samples, PCSS) holds the worker while the others queue.
     let slow = {
         let server = server.clone();
         std::thread::spawn(move || {
-            post(
-                &server,
-                "/api/render",
-                &json!({ "edits": { "renderer.width": 2048, "renderer.height": 1536, "renderer.samples": 16 } }),
-            )
+            let edits = json!({ "renderer.width": 2048, "renderer.height": 1536, "renderer.samples": 16,
+                                "renderer.shadow_map.type": "pcss", "lights[1].shadow.map_size": 4096 });
+            post(&server, "/api/render", &json!({ "edits": edits }))
         })
     };
-    std::thread::sleep(std::time::Duration::from_millis(300));
+    std::thread::sleep(std::time::Duration::from_millis(100));
     let waiting: Vec<_> = (0..4)
         .map(|i| {
             let server = server.clone();
             let handle = std::thread::spawn(move || {
                 post(&server, "/api/render", &json!({ "edits": { "lights[1].position": [i as f64, 7.0, 3.0] } }))
             });
-            std::thread::sleep(std::time::Duration::from_millis(50));
+            std::thread::sleep(std::time::Duration::from_millis(30));
             handle
         })
         .collect();
     assert_eq!(slow.join().unwrap().status, 200);
     let replies: Vec<Reply> = waiting.into_iter().map(|h| h.join().unwrap()).collect();
     let statuses: Vec<u16> = replies.iter().map(|r| r.status).collect();
-    assert_eq!(statuses.last(), Some(&200), "the newest request is rendered: {statuses:?}");
-    assert!(statuses[..3].contains(&409), "older waiting requests are superseded: {statuses:?}");
+    assert!(statuses.iter().all(|s| [200, 409].contains(s)), "{statuses:?}");
+    assert!(statuses.contains(&409), "older waiting requests are superseded: {statuses:?}");
     for r in replies.iter().filter(|r| r.status == 409) {
         assert!(r.json()["error"].as_str().unwrap().contains("superseded"), "{}", r.text());
     }
-    let newest = replies.last().unwrap().json()["generation"].as_u64().unwrap();
-    assert_eq!(newest, 5, "generations count the requests");
+    // The newest of the five requests is the one rendered.
+    let rendered: Vec<u64> =
+        replies.iter().filter(|r| r.status == 200).map(|r| r.json()["generation"].as_u64().unwrap()).collect();
+    assert_eq!(rendered.iter().max(), Some(&5), "{statuses:?} {rendered:?}");
 }
 
 #[test]

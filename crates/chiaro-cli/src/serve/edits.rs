@@ -135,7 +135,7 @@ fn parse_edit(key: &str, json: &Json, shape: &Shape) -> Result<Edit, HttpError> 
                 return Err(bad(format!("no material named '{name}' in the scene file")));
             }
             match *slot {
-                "map" | "bump_map" | "normal_map" => texture(json, shape.root, &bad)?,
+                "map" | "bump_map" | "normal_map" => texture(json, shape.root, key)?,
                 "bump_scale" => Some(number(json, -100.0, 100.0).map_err(bad)?),
                 "normal_scale" => Some(vector(json, 2, 100.0).map_err(bad)?),
                 "tangents" => {
@@ -186,18 +186,16 @@ fn vector(json: &Json, n: usize, bound: f64) -> Result<Value, String> {
 
 /// A map slot: `null` (off), a path under the served folder, or a texture
 /// table whose `path` is one; other table keys are checked by the scene loader.
-fn texture(json: &Json, root: &Path, bad: &dyn Fn(String) -> HttpError) -> Result<Option<Value>, HttpError> {
+fn texture(json: &Json, root: &Path, key: &str) -> Result<Option<Value>, HttpError> {
+    let bad = |why: &str| HttpError::bad_request(format!("{key}: {why}"));
     let path = match json {
         Json::Null => return Ok(None),
         Json::String(p) => p.as_str(),
-        Json::Object(t) => {
-            t.get("path").and_then(Json::as_str).ok_or_else(|| bad("a texture table needs a `path`".into()))?
-        }
-        _ => return Err(bad("must be null, a path or a texture table".into())),
+        Json::Object(t) => t.get("path").and_then(Json::as_str).ok_or_else(|| bad("a texture table needs a `path`"))?,
+        _ => return Err(bad("must be null, a path or a texture table")),
     };
-    files::resolve_image(root, path)
-        .map_err(|e| HttpError::new(e.status, format!("{}: {}", bad(String::new()).message, e.message)))?;
-    let value: Value = serde_json::from_value(json.clone()).map_err(|e| bad(format!("not a texture: {e}")))?;
+    files::resolve_image(root, path).map_err(|e| HttpError::new(e.status, format!("{key}: {}", e.message)))?;
+    let value: Value = serde_json::from_value(json.clone()).map_err(|e| bad(&format!("not a texture: {e}")))?;
     Ok(Some(value))
 }
 

@@ -189,3 +189,45 @@ fn render(renderer: &Arc<Renderer>, generation: u64, job: Job) -> Outcome {
         renderer: renderer.clone(),
     }))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn job() -> Job {
+        let mut scene = Scene::default();
+        (scene.renderer.width, scene.renderer.height) = (8, 8);
+        Job { scene, compare: None, shadow_pass: false, text: String::new() }
+    }
+
+    #[test]
+    fn a_queued_request_is_superseded_by_a_newer_one_and_only_the_newest_renders() {
+        let worker = Arc::new(Worker::default());
+        // No worker thread yet: both requests wait in the queue.
+        let first = {
+            let w = worker.clone();
+            std::thread::spawn(move || w.submit(job()))
+        };
+        while worker.lock().latest < 1 {
+            std::thread::yield_now();
+        }
+        let second = {
+            let w = worker.clone();
+            std::thread::spawn(move || w.submit(job()))
+        };
+        assert!(matches!(first.join().unwrap(), Outcome::Superseded { latest: 2 }));
+        let renderer = Arc::new(Renderer::builder().threads(1).build().unwrap());
+        let running = {
+            let w = worker.clone();
+            std::thread::spawn(move || w.run(&renderer))
+        };
+        match second.join().unwrap() {
+            Outcome::Done(r) => assert_eq!(r.generation, 2),
+            _ => panic!("the newest request is rendered"),
+        }
+        assert_eq!(worker.rendered(None).map(|r| r.generation), Some(2));
+        assert!(worker.rendered(Some(1)).is_none(), "the superseded request was never rendered");
+        worker.stop();
+        running.join().unwrap();
+    }
+}
