@@ -41,7 +41,7 @@ def url():
 def page(url):
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=["--no-sandbox"])
-        page = browser.new_page(viewport={"width": 1500, "height": 950})
+        page = browser.new_page(viewport={"width": 1800, "height": 1000})
         errors = []
         page.on("pageerror", lambda e: errors.append(str(e)))
         page.goto(url)
@@ -135,6 +135,9 @@ def test_the_page_shows_the_switches_views_and_readouts(page):
         assert r["ro-uv"] != "–" and r["ro-depth"] != "–" and r["ro-light-depth"] != "–", r
     assert len({r["ro-depth"] for r in readouts}) == 3, readouts
     assert len({r["ro-light-depth"] for r in readouts}) == 3, readouts
+    # The texel the last surface pixel is compared with is marked on the depth map.
+    hover(page, "color-img", 330, 330)
+    assert page.locator("#texel-marker").is_visible()
     sky = hover(page, "color-img", 3, 3)
     assert sky["ro-object"] == "background" and sky["ro-uv"] == "–", sky
 

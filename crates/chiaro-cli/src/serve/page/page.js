@@ -346,9 +346,25 @@ async function readPixel(x, y) {
   $("ro-stored-depth").textContent = p.depth === null || l.in_map === undefined ? "–"
     : l.in_map === false ? "outside the map" : l.stored_depth === null ? "nothing (no caster)" : fmt(l.stored_depth);
   $("ro-lit").textContent = l.lit === undefined || p.depth === null ? "–" : `${fmt(l.lit, 3)} (${l.lit >= 0.5 ? "lit" : "shadowed"})`;
+  markTexel(l, p.depth !== null);
   // Last, so a reader of the position sees the values that go with it.
   $("ro-xy").textContent = `(${p.x}, ${p.y})`;
   $("readout").dataset.generation = p.generation;
+}
+
+// On light K's depth map, a ring at the texel the hovered pixel is compared
+// with (square maps; a point light's six faces side by side are not marked).
+function markTexel(l, surface) {
+  const img = $("view-img");
+  const marker = $("texel-marker");
+  const square = img.naturalWidth > 0 && img.naturalWidth === img.naturalHeight;
+  if (!surface || !l.in_map || !l.texel || img.dataset.view !== "light_depth" || !square) {
+    marker.style.display = "none";
+    return;
+  }
+  marker.style.left = `${img.offsetLeft + l.texel[0] / img.naturalWidth * img.clientWidth}px`;
+  marker.style.top = `${img.offsetTop + l.texel[1] / img.naturalHeight * img.clientHeight}px`;
+  marker.style.display = "block";
 }
 
 async function exportAll() {
