@@ -379,7 +379,7 @@ fn paths_out_of_the_served_folder_are_refused() {
 }
 
 #[test]
-fn a_newer_request_supersedes_one_still_waiting() {
+fn a_newer_request_supersedes_one_waiting_and_cancels_the_one_in_flight() {
     let folder = lecture_folder("generations");
     let server = std::sync::Arc::new(start(&folder.join("lecture.toml")));
     // A slow render (the largest frame, 16 samples, PCSS) holds the worker while the others queue.
@@ -402,7 +402,10 @@ fn a_newer_request_supersedes_one_still_waiting() {
             handle
         })
         .collect();
-    assert_eq!(slow.join().unwrap().status, 200);
+    // The render in flight is stale once a newer request comes: it is cancelled and superseded too.
+    let slow = slow.join().unwrap();
+    assert_eq!(slow.status, 409, "{}", slow.text());
+    assert!(slow.json()["error"].as_str().unwrap().contains("superseded"), "{}", slow.text());
     let replies: Vec<Reply> = waiting.into_iter().map(|h| h.join().unwrap()).collect();
     let statuses: Vec<u16> = replies.iter().map(|r| r.status).collect();
     assert!(statuses.iter().all(|s| [200, 409].contains(s)), "{statuses:?}");

@@ -66,6 +66,9 @@ pub enum RenderError {
     /// it looks at its own position.
     #[error("camera: {0}")]
     CameraPose(&'static str),
+    /// [`crate::Renderer::render_cancellable`]'s flag was set before the frame was finished.
+    #[error("the render was cancelled")]
+    Cancelled,
     /// An object names a material the scene does not have.
     #[error("object {object} ('{name}') refers to material {material}, but the scene has {count}")]
     MissingMaterial {
@@ -449,7 +452,10 @@ pub(crate) fn render_in_pool(
     passes: PassSet,
     mode: ShadeMode,
     buffers: &SetupBufferSlot,
+    cancel: Option<&std::sync::atomic::AtomicBool>,
 ) -> Frame {
+    // A cancelled frame skips its remaining tiles; the caller discards it.
+    let cancelled = || cancel.is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed));
     let settings = &scene.renderer;
     let (width, height) = (settings.width, settings.height);
     let viewport = Viewport { width, height };
@@ -590,6 +596,9 @@ pub(crate) fn render_in_pool(
     // its rectangle of the frame's images.
     let offsets = sample_offsets(settings.samples);
     (0..bins.tile_count()).into_par_iter().for_each(|tile| {
+        if cancelled() {
+            return;
+        }
         let tx = tile as u32 % bins.tiles_x;
         let ty = tile as u32 / bins.tiles_x;
         let (x0, y0) = (tx * TILE_SIZE, ty * TILE_SIZE);

@@ -110,7 +110,30 @@ impl Renderer {
     pub fn render(&self, scene: &Scene, camera: &Camera, passes: PassSet) -> Result<Frame, RenderError> {
         validate_settings(scene)?;
         validate_camera(camera)?;
-        Ok(self.pool.install(|| render_in_pool(scene, camera, passes, self.mode, &self.buffers)))
+        Ok(self.pool.install(|| render_in_pool(scene, camera, passes, self.mode, &self.buffers, None)))
+    }
+
+    /// [`Renderer::render`], stopped early when `cancel` is set (from any
+    /// thread): the tiles not yet started are skipped and the result is
+    /// [`RenderError::Cancelled`]. An interactive viewer sets the flag of the
+    /// render in flight when a newer request arrives. Set at any time before
+    /// the call returns, the flag makes it `Cancelled`; never set, the frame
+    /// is the same, byte for byte, as `render`'s.
+    pub fn render_cancellable(
+        &self,
+        scene: &Scene,
+        camera: &Camera,
+        passes: PassSet,
+        cancel: &std::sync::atomic::AtomicBool,
+    ) -> Result<Frame, RenderError> {
+        validate_settings(scene)?;
+        validate_camera(camera)?;
+        let flag = || cancel.load(std::sync::atomic::Ordering::Relaxed);
+        if flag() {
+            return Err(RenderError::Cancelled);
+        }
+        let frame = self.pool.install(|| render_in_pool(scene, camera, passes, self.mode, &self.buffers, Some(cancel)));
+        if flag() { Err(RenderError::Cancelled) } else { Ok(frame) }
     }
 
     /// Frees the lists kept for the next frame (a long-lived renderer that drew

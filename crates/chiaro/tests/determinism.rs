@@ -152,3 +152,36 @@ fn one_renderer_renders_from_several_threads_at_once() {
         }
     });
 }
+
+#[test]
+fn a_cancelled_render_stops_and_an_uncancelled_one_is_the_same_frame() {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let scene = busy_scene();
+    let renderer = chiaro::Renderer::builder().threads(2).build().unwrap();
+    let all = PassSet { depth: true, object_id: true, ..PassSet::default() };
+    // Never set: the same bytes as a plain render.
+    let flag = AtomicBool::new(false);
+    let plain = renderer.render(&scene, &scene.camera, all).unwrap();
+    let cancellable = renderer.render_cancellable(&scene, &scene.camera, all, &flag).unwrap();
+    assert_eq!(plain.srgb8(), cancellable.srgb8());
+    assert_eq!(plain.depth.as_deref().map(bits), cancellable.depth.as_deref().map(bits));
+    // Set before: refused at once.
+    flag.store(true, Ordering::Relaxed);
+    let refused = renderer.render_cancellable(&scene, &scene.camera, all, &flag);
+    assert!(matches!(refused, Err(chiaro::RenderError::Cancelled)));
+    // Set from another thread while it renders: it ends Cancelled, and the renderer renders on.
+    let mut big = scene.clone();
+    (big.renderer.width, big.renderer.height) = (2048, 2048);
+    let flag = AtomicBool::new(false);
+    std::thread::scope(|s| {
+        let r = s.spawn(|| renderer.render_cancellable(&big, &big.camera, all, &flag));
+        // Until the frame ends, setting the flag must cancel it.
+        flag.store(true, Ordering::Relaxed);
+        assert!(matches!(r.join().unwrap(), Err(chiaro::RenderError::Cancelled)));
+    });
+    assert_eq!(renderer.render(&scene, &scene.camera, all).unwrap().srgb8(), plain.srgb8());
+}
+
+fn bits(v: &[f32]) -> Vec<u32> {
+    v.iter().map(|x| x.to_bits()).collect()
+}

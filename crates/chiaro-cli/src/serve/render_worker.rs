@@ -1,9 +1,12 @@
 //! One worker thread renders only the newest request: a generation counter
 //! numbers requests, a new one replaces any that is still waiting (that one
-//! is answered "superseded"), and the finished frames are kept for the views,
-//! the pixel readouts and the exports that name their generation.
+//! is answered "superseded") and cancels the one being rendered
+//! ([`Renderer::render_cancellable`]: its remaining tiles are skipped, and it
+//! too is answered "superseded"), and the finished frames are kept for the
+//! views, the pixel readouts and the exports that name their generation.
 
 use std::collections::{HashMap, VecDeque};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Condvar, Mutex, OnceLock};
 use std::time::Instant;
 
@@ -74,6 +77,8 @@ pub enum Outcome {
 struct Queue {
     latest: u64,
     pending: Option<(u64, Job)>,
+    /// The render in flight and its cancel flag.
+    running: Option<(u64, Arc<AtomicBool>)>,
     finished: HashMap<u64, Outcome>,
     recent: VecDeque<Arc<Rendered>>,
     stop: bool,
@@ -105,6 +110,10 @@ impl Worker {
         if let Some((old, _)) = q.pending.replace((generation, job)) {
             q.finished.insert(old, Outcome::Superseded { latest: generation });
             self.ended.notify_all();
+        }
+        // The render in flight is stale now: stop it.
+        if let Some((_, cancel)) = &q.running {
+            cancel.store(true, Ordering::Relaxed);
         }
         self.queued.notify_one();
         loop {
@@ -142,8 +151,16 @@ impl Worker {
                     q = self.queued.wait(q).unwrap_or_else(|p| p.into_inner());
                 }
             };
-            let outcome = render(renderer, generation, job);
+            let cancel = Arc::new(AtomicBool::new(false));
+            self.lock().running = Some((generation, cancel.clone()));
+            let outcome = render(renderer, generation, job, &cancel);
             let mut q = self.lock();
+            q.running = None;
+            // Cancelled by a newer request: answered as one still waiting would be.
+            let outcome = match outcome {
+                Outcome::Superseded { .. } => Outcome::Superseded { latest: q.latest },
+                other => other,
+            };
             if let Outcome::Done(r) = &outcome {
                 q.recent.push_back(r.clone());
                 if q.recent.len() > KEPT {
@@ -162,17 +179,19 @@ impl Worker {
     }
 }
 
-fn render(renderer: &Arc<Renderer>, generation: u64, job: Job) -> Outcome {
+fn render(renderer: &Arc<Renderer>, generation: u64, job: Job, cancel: &AtomicBool) -> Outcome {
     let start = Instant::now();
     let passes = PassSet { shadow: job.shadow_pass, ..PASSES };
-    let frame = match renderer.render(&job.scene, &job.scene.camera, passes) {
+    let frame = match renderer.render_cancellable(&job.scene, &job.scene.camera, passes, cancel) {
         Ok(f) => f,
+        Err(chiaro::RenderError::Cancelled) => return Outcome::Superseded { latest: generation },
         Err(e) => return Outcome::Failed(e.to_string()),
     };
     let render_ms = start.elapsed().as_secs_f64() * 1e3;
     let compare = match &job.compare {
-        Some(s) => match renderer.render(s, &s.camera, PassSet::default()) {
+        Some(s) => match renderer.render_cancellable(s, &s.camera, PassSet::default(), cancel) {
             Ok(f) => Some(f),
+            Err(chiaro::RenderError::Cancelled) => return Outcome::Superseded { latest: generation },
             Err(e) => return Outcome::Failed(format!("the compared settings: {e}")),
         },
         None => None,
@@ -227,6 +246,33 @@ mod tests {
         }
         assert_eq!(worker.rendered(None).map(|r| r.generation), Some(2));
         assert!(worker.rendered(Some(1)).is_none(), "the superseded request was never rendered");
+        worker.stop();
+        running.join().unwrap();
+    }
+
+    #[test]
+    fn a_render_in_flight_is_cancelled_by_a_newer_request() {
+        let worker = Arc::new(Worker::default());
+        let renderer = Arc::new(Renderer::builder().threads(1).build().unwrap());
+        let running = {
+            let (w, r) = (worker.clone(), renderer.clone());
+            std::thread::spawn(move || w.run(&r))
+        };
+        // A frame big enough to be in flight when the next request comes.
+        let mut big = job();
+        (big.scene.renderer.width, big.scene.renderer.height) = (4096, 4096);
+        big.scene.renderer.samples = 16;
+        let first = {
+            let w = worker.clone();
+            std::thread::spawn(move || w.submit(big))
+        };
+        while worker.lock().running.is_none() {
+            std::thread::yield_now();
+        }
+        let second = worker.submit(job());
+        assert!(matches!(first.join().unwrap(), Outcome::Superseded { latest: 2 }));
+        assert!(matches!(second, Outcome::Done(ref r) if r.generation == 2));
+        assert!(worker.rendered(Some(1)).is_none(), "the cancelled render is not kept");
         worker.stop();
         running.join().unwrap();
     }
