@@ -128,6 +128,124 @@ pub fn filter_sheet(scene: &chiaro::Scene, renderer: &chiaro::Renderer) -> Resul
     Ok(sheet)
 }
 
+/// The lecture's "depth mismatch", per camera pixel, for the scene's first
+/// shadow-casting light (a directional or spot light): the depth of the point
+/// the camera sees, projected into the light's view, the depth the light's map
+/// stores at that texel, and the renderer's own decision (basic filter).
+pub struct DepthMismatch {
+    pub width: usize,
+    pub height: usize,
+    /// Depth along the light's view axis (world units); NaN where the camera sees nothing.
+    pub projected: Vec<f32>,
+    /// The map's nearest caster at that texel (+inf where none; NaN where nothing is seen).
+    pub stored: Vec<f32>,
+    /// The renderer's `shadow` pass says shadowed (< 0.5).
+    pub shadowed: Vec<bool>,
+    /// The object each pixel sees (the `object_id` pass): the tests check the
+    /// projected depth on the ground with it.
+    #[cfg_attr(not(test), allow(dead_code))]
+    pub object_id: Vec<u32>,
+    /// The depth range both depth panels are drawn with (near dark, far light).
+    pub range: (f32, f32),
+}
+
+/// Computes [`DepthMismatch`]: the world point of each pixel comes from the
+/// depth pass and the camera's inverse view-projection, and is projected with
+/// the light view the renderer built (`ShadowSet::prepare`, the same maps).
+pub fn depth_mismatch(scene: &chiaro::Scene, renderer: &chiaro::Renderer) -> Result<DepthMismatch> {
+    let mut scene = scene.clone();
+    scene.renderer.shadow_map.kind = chiaro::ShadowType::Basic;
+    // One sample per pixel (a pixel is one point), at two thirds of the size for three panels.
+    scene.renderer.samples = 1;
+    scene.renderer.width = scene.renderer.width * 2 / 3;
+    scene.renderer.height = scene.renderer.height * 2 / 3;
+    // Only the first casting light keeps its shadow, so the mask is its alone.
+    let mut first = true;
+    for l in scene.lights.iter_mut().filter(|l| l.cast_shadow) {
+        l.cast_shadow = std::mem::take(&mut first);
+    }
+    let frame = renderer.render(
+        &scene,
+        &scene.camera,
+        PassSet { depth: true, shadow: true, object_id: true, ..PassSet::default() },
+    )?;
+    let set = chiaro::shadow::ShadowSet::prepare(&scene, &scene.camera);
+    let maps = set
+        .channels
+        .first()
+        .and_then(|&k| set.direct[k].as_ref())
+        .filter(|m| !m.is_cube())
+        .context("depth mismatch: the scene needs a shadow-casting directional or spot light")?;
+    let (view, map) = (&maps.views[0], &maps.maps[0]);
+    let (w, h) = (frame.width as usize, frame.height as usize);
+    let cam = &scene.camera;
+    let clip_from_world = (cam.projection_matrix(frame.width, frame.height) * cam.view_matrix()).as_dmat4();
+    let world_from_clip = clip_from_world.inverse();
+    let (near, far) = (cam.near as f64, cam.far as f64);
+    let depth = frame.depth.as_deref().unwrap_or_default();
+    let shadow = frame.shadow.as_deref().unwrap_or_default();
+    let mut projected = vec![f32::NAN; w * h];
+    let mut stored = vec![f32::NAN; w * h];
+    let mut range = (f32::INFINITY, f32::NEG_INFINITY);
+    for y in 0..h {
+        for x in 0..w {
+            let i = y * w + x;
+            let d = depth[i] as f64;
+            if !d.is_finite() {
+                continue;
+            }
+            // Along the pixel's ray, view depth runs linearly from near to far.
+            let (nx, ny) = (2.0 * (x as f64 + 0.5) / w as f64 - 1.0, 1.0 - 2.0 * (y as f64 + 0.5) / h as f64);
+            let a = world_from_clip.project_point3(glam::DVec3::new(nx, ny, -1.0));
+            let b = world_from_clip.project_point3(glam::DVec3::new(nx, ny, 1.0));
+            let p = (a + (b - a) * ((d - near) / (far - near))).as_vec3();
+            let (tx, ty, pd) = view.to_texel(view.view.transform_point3(p));
+            let inside = tx >= 0.0 && ty >= 0.0 && tx < view.size as f32 && ty < view.size as f32;
+            projected[i] = pd;
+            stored[i] = if inside { map.texel(tx as i32, ty as i32) } else { f32::INFINITY };
+            range = (range.0.min(pd), range.1.max(pd));
+        }
+    }
+    let shadowed = (0..w * h).map(|i| shadow.get(i).is_some_and(|&v| v < 0.5)).collect();
+    let object_id = frame.object_id.unwrap_or_default();
+    Ok(DepthMismatch { width: w, height: h, projected, stored, shadowed, object_id, range })
+}
+
+/// The figure: projected depth, stored depth and the decision, labelled.
+pub fn depth_mismatch_figure(m: &DepthMismatch) -> Rgb8 {
+    let background = [28, 32, 36];
+    let grey = |d: f32| {
+        let t = ((d - m.range.0) / (m.range.1 - m.range.0).max(1e-6)).clamp(0.0, 1.0);
+        let v = (40.0 + 200.0 * t).round() as u8;
+        [v, v, v]
+    };
+    let panel = |f: &dyn Fn(usize) -> [u8; 3]| {
+        let mut img = Rgb8::new(m.width, m.height, background);
+        for y in 0..m.height {
+            for x in 0..m.width {
+                let i = y * m.width + x;
+                if !m.projected[i].is_nan() {
+                    img.fill_rect(x, y, 1, 1, f(i));
+                }
+            }
+        }
+        img
+    };
+    let projected = panel(&|i| grey(m.projected[i]));
+    // Texels with no caster read as far as the far end of the scale (and blue, to tell them apart).
+    let stored = panel(&|i| if m.stored[i].is_finite() { grey(m.stored[i]) } else { [150, 170, 220] });
+    // The lecture's convention: white where the camera's point is not visible to the light.
+    let mask = panel(&|i| if m.shadowed[i] { [255, 255, 255] } else { [0, 0, 0] });
+    labelled_row(
+        &[
+            (projected, "CAMERA PIXEL DEPTH, SEEN FROM LIGHT"),
+            (stored, "LIGHT MAP: STORED DEPTH"),
+            (mask, "WHITE: DEEPER THAN STORED = SHADOW"),
+        ],
+        2,
+    )
+}
+
 /// Embedded example scenes: (file name, text).
 pub const SCENES: [(&str, &str); 5] = [
     ("checker-floor.toml", include_str!("../../../examples/checker-floor.toml")),
@@ -242,11 +360,16 @@ pub fn run(out: &Path, threads: usize) -> Result<()> {
         )?;
     }
     for kind in chiaro::ShadowType::ALL {
-        scene.renderer.shadow_map.kind = kind;
+        // VSM with the contact sheet's wider blur, so the five images differ.
+        sheet_settings(&mut scene, kind);
         let frame = render(&scene, PassSet::default())?;
         let path = out.join(format!("shadows-{}.png", kind.name()));
         write_png_rgb8(&path, frame.width, frame.height, &frame.srgb8())?;
     }
+
+    // The lecture's depth mismatch: each pixel's depth seen from the sun beside the sun's map.
+    let scene = chiaro_io::load_scene(&out.join("shadows.toml"))?;
+    write_rgb8(&out.join("shadows-depth-mismatch.png"), &depth_mismatch_figure(&depth_mismatch(&scene, &renderer)?))?;
 
     // The five filters on one caster, labelled, each with its penumbra magnified.
     let scene = chiaro_io::load_scene(&out.join("shadow-filters.toml"))?;
@@ -278,15 +401,18 @@ pub fn run(out: &Path, threads: usize) -> Result<()> {
 mod tests {
     use super::*;
 
-    /// Pixels of the shadow pass inside a penumbra (neither lit nor shadowed).
+    /// Ground pixels of the shadow pass inside a penumbra (neither lit nor
+    /// shadowed); the box's own faces, turned from the light, are left out.
     fn penumbra_pixels(kind: chiaro::ShadowType) -> usize {
         let text = SCENES.iter().find(|(n, _)| *n == "shadow-filters.toml").unwrap().1;
         let mut scene =
             chiaro_io::parse_scene(text, chiaro_io::SceneFormat::Toml, Path::new("."), "shadow-filters.toml").unwrap();
         sheet_settings(&mut scene, kind);
         let renderer = chiaro::Renderer::builder().threads(2).build().unwrap();
-        let frame = renderer.render(&scene, &scene.camera, PassSet { shadow: true, ..PassSet::default() }).unwrap();
-        frame.shadow.unwrap().iter().filter(|&&s| s > 0.05 && s < 0.95).count()
+        let passes = PassSet { shadow: true, object_id: true, ..PassSet::default() };
+        let frame = renderer.render(&scene, &scene.camera, passes).unwrap();
+        let ids = frame.object_id.unwrap();
+        frame.shadow.unwrap().iter().zip(&ids).filter(|&(&s, &id)| id == 0 && s > 0.05 && s < 0.95).count()
     }
 
     #[test]
@@ -297,9 +423,81 @@ mod tests {
         // PCF-soft's wider disk and PCSS's light size widen PCF's penumbra.
         assert!(pcf > 0 && soft > pcf, "pcf {pcf}, pcf-soft {soft}");
         assert!(pcss > pcf, "pcss {pcss}, pcf {pcf}");
-        // VSM has a penumbra, but (issue 12) not yet a wider one than PCF's,
-        // even at radius 4: its blur is for the library to widen.
-        assert!(vsm > 0, "vsm {vsm}");
+        // VSM's blur at radius 4 (±4 texels) is wider than PCF's radius-1 disk.
+        eprintln!("ground penumbra pixels: pcf {pcf}, pcf-soft {soft}, vsm {vsm}, pcss {pcss}");
+        assert!(vsm > 2 * pcf, "vsm {vsm}, pcf {pcf}");
+    }
+
+    #[test]
+    fn depth_mismatch_shows_the_lecture_s_depth_test() {
+        let text = SCENES.iter().find(|(n, _)| *n == "shadows.toml").unwrap().1;
+        let scene = chiaro_io::parse_scene(text, chiaro_io::SceneFormat::Toml, Path::new("."), "shadows.toml").unwrap();
+        let renderer = chiaro::Renderer::builder().threads(2).build().unwrap();
+        let m = depth_mismatch(&scene, &renderer).unwrap();
+        // The projected depth, checked on the ground (y = 0) against an
+        // independent pinhole ray and the sun's axis (its target is the origin).
+        let sun = scene.lights.iter().find(|l| l.cast_shadow).unwrap();
+        let axis = (-sun.position).normalize().as_dvec3();
+        let cam = &scene.camera;
+        let forward = (cam.look_at - cam.position).normalize().as_dvec3();
+        let right = forward.cross(cam.up.as_dvec3()).normalize();
+        let up = right.cross(forward);
+        let chiaro::Projection::Perspective { fov_y } = cam.projection else { unreachable!() };
+        let t = (fov_y as f64 * 0.5).tan();
+        let (w, h) = (m.width, m.height);
+        let (mut ground, mut worst) = (0, 0.0f64);
+        for y in 0..h {
+            for x in 0..w {
+                let (nx, ny) = (2.0 * (x as f64 + 0.5) / w as f64 - 1.0, 1.0 - 2.0 * (y as f64 + 0.5) / h as f64);
+                let dir = forward + right * (nx * t * w as f64 / h as f64) + up * (ny * t);
+                let o = cam.position.as_dvec3();
+                let s = -o.y / dir.y;
+                let p = o + dir * s;
+                let i = y * w + x;
+                // Pixels where the camera sees the ground (object 0).
+                let seen = m.projected[i];
+                let expected = (p - sun.position.as_dvec3()).dot(axis);
+                if m.object_id[i] == 0 {
+                    assert!(s > 0.0 && p.x.abs() < 10.01 && p.z.abs() < 10.01, "({x}, {y}) is off the ground");
+                    ground += 1;
+                    worst = worst.max((seen as f64 - expected).abs());
+                }
+            }
+        }
+        assert!(ground > w * h / 3, "{ground} ground pixels");
+        assert!(worst < 2e-3, "projected depth off by {worst}");
+        // The decision: shadowed where the camera's point lies behind the
+        // stored caster, lit where it is at or before it.
+        let seen: Vec<usize> = (0..w * h).filter(|&i| !m.projected[i].is_nan()).collect();
+        let behind: Vec<usize> = seen.iter().copied().filter(|&i| m.projected[i] > m.stored[i] + 0.05).collect();
+        let before: Vec<usize> = seen.iter().copied().filter(|&i| m.projected[i] <= m.stored[i] + 1e-3).collect();
+        let shadowed: Vec<usize> = seen.iter().copied().filter(|&i| m.shadowed[i]).collect();
+        let behind_shadowed = behind.iter().filter(|&&i| m.shadowed[i]).count();
+        let before_lit = before.iter().filter(|&&i| !m.shadowed[i]).count();
+        let shadowed_behind = shadowed.iter().filter(|&&i| m.projected[i] > m.stored[i] + 1e-3).count();
+        eprintln!(
+            "depth mismatch: {} behind ({behind_shadowed} shadowed), {} at or before ({before_lit} lit), \
+             {} shadowed ({shadowed_behind} behind)",
+            behind.len(),
+            before.len(),
+            shadowed.len()
+        );
+        assert!(behind.len() > seen.len() / 20 && before.len() > seen.len() / 4);
+        assert!(behind_shadowed as f64 >= 0.99 * behind.len() as f64);
+        assert!(before_lit as f64 >= 0.99 * before.len() as f64);
+        assert!(shadowed_behind as f64 >= 0.99 * shadowed.len() as f64);
+        // The figure: three labelled panels, the third white exactly where shadowed.
+        let fig = depth_mismatch_figure(&m);
+        assert_eq!((fig.width, fig.height), (3 * w + 16, h));
+        for y in h / 4..h {
+            for x in 0..w {
+                let i = y * w + x;
+                if !m.projected[i].is_nan() {
+                    let white = fig.get(2 * (w + 8) + x, y) == [255, 255, 255];
+                    assert_eq!(white, m.shadowed[i], "mask panel at ({x}, {y})");
+                }
+            }
+        }
     }
 
     #[test]

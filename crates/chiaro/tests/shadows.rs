@@ -407,19 +407,53 @@ fn each_switch_turns_the_shadow_off() {
 /// Row-averaged shadow profile across a straight shadow edge (the edge runs along
 /// image columns): plane pixels only, x from left to right.
 fn edge_profile(kind: ShadowType, caster_height: f32) -> Vec<f64> {
+    columns(&edge_shadow(kind, caster_height, 1.0, 8))
+}
+
+/// The column means of a SIZE x SIZE image.
+fn columns(shadow: &[f32]) -> Vec<f64> {
+    (0..SIZE).map(|x| (0..SIZE).map(|y| shadow[(y * SIZE + x) as usize] as f64).sum::<f64>() / SIZE as f64).collect()
+}
+
+/// The shadow pass of the straight-edge scene: a caster quad at `caster_height`
+/// covering x < 0 under a light straight above, seen from above (±1 unit
+/// across SIZE pixels: 128 pixels per unit, a map texel is 10/512 units = 2.5
+/// pixels), with the light's `radius` and `blur_samples`.
+fn edge_shadow(kind: ShadowType, caster_height: f32, radius: f32, blur_samples: u32) -> Vec<f32> {
+    edge_shadow_turned(kind, caster_height, radius, blur_samples, 0.0)
+}
+
+/// [`edge_shadow`] with the caster and the camera turned `degrees` about the
+/// vertical: the edge still runs along image columns, but across the light
+/// map's texel grid at that angle.
+fn edge_shadow_turned(kind: ShadowType, caster_height: f32, radius: f32, blur_samples: u32, degrees: f32) -> Vec<f32> {
     let r = ground();
+    let turn = |v: Vec3| if degrees == 0.0 { v } else { glam::Quat::from_rotation_y(degrees.to_radians()) * v };
     // A large caster quad facing down with its edge along world z at x = 0.
     let light = light(LightKind::Directional { target: Vec3::ZERO }, 1.0, Vec3::new(0.0, 20.0, 0.0));
-    let mut s = scene(r, &[], light, ortho(Vec3::new(0.0, 10.0, 0.0), Vec3::ZERO, Vec3::NEG_Z, 1.0));
+    let mut s = scene(r, &[], light, ortho(Vec3::new(0.0, 10.0, 0.0), Vec3::ZERO, turn(Vec3::NEG_Z), 1.0));
     let m = s.objects[0].material;
-    let q =
-        add_object(&mut s, quad(Vec3::new(-3.0, caster_height, 0.0), Vec3::X, Vec3::Z, 3.0), m, Transform::default());
+    let caster = quad(turn(Vec3::new(-3.0, caster_height, 0.0)), turn(Vec3::X), turn(Vec3::Z), 3.0);
+    let q = add_object(&mut s, caster, m, Transform::default());
     s.objects[q].cast_shadow = true;
     s.renderer.shadow_map.kind = kind;
     s.lights[0].shadow.size = 0.1;
-    let frame = render(&s, 2);
-    let shadow = frame.shadow.unwrap();
-    (0..SIZE).map(|x| (0..SIZE).map(|y| shadow[(y * SIZE + x) as usize] as f64).sum::<f64>() / SIZE as f64).collect()
+    s.lights[0].shadow.radius = radius;
+    s.lights[0].shadow.blur_samples = blur_samples;
+    render(&s, 2).shadow.unwrap()
+}
+
+/// Map texels per image pixel in the straight-edge scene.
+const EDGE_TEXELS_PER_PIXEL: f64 = (2.0 / SIZE as f64) / (10.0 / 512.0);
+
+/// The 10%–90% width of a rising profile in map texels, the crossings
+/// interpolated between pixels.
+fn rise_texels(p: &[f64]) -> f64 {
+    let crossing = |level: f64| {
+        let i = p.iter().position(|&v| v > level).unwrap();
+        (i - 1) as f64 + (level - p[i - 1]) / (p[i] - p[i - 1])
+    };
+    (crossing(0.9) - crossing(0.1)) * EDGE_TEXELS_PER_PIXEL
 }
 
 /// Width (in pixels) of the rising part of a profile: from 0.1 to 0.9.
@@ -604,5 +638,184 @@ fn alpha_tested_casters_cast_cut_out_shadows() {
     }
     for x in [-1.35, -1.2] {
         assert!(at(x) < 0.01, "x = {x}: the opaque half cast none ({})", at(x));
+    }
+}
+
+/// Per pixel of an orthographic camera, the unit facet normal (f64) of the
+/// mesh triangle its centre ray hits first, by brute-force ray casting.
+fn facet_normals(camera: &Camera, width: u32, height: u32, mesh: &Mesh) -> Vec<Option<DVec3>> {
+    let Projection::Orthographic { left, right, top, bottom } = camera.projection else { unreachable!() };
+    let (cr, cu, cf) = camera_frame(camera);
+    let tris: Vec<[DVec3; 3]> =
+        mesh.indices.chunks_exact(3).map(|t| [0, 1, 2].map(|k| mesh.positions[t[k] as usize].as_dvec3())).collect();
+    let mut out = Vec::with_capacity((width * height) as usize);
+    for y in 0..height {
+        for x in 0..width {
+            let sx = left as f64 + (x as f64 + 0.5) / width as f64 * (right - left) as f64;
+            let sy = top as f64 - (y as f64 + 0.5) / height as f64 * (top - bottom) as f64;
+            let o = camera.position.as_dvec3() + cr * sx + cu * sy;
+            let mut best = (f64::INFINITY, None);
+            for [a, b, c] in &tris {
+                // Möller–Trumbore, both faces.
+                let (e1, e2) = (*b - *a, *c - *a);
+                let pv = cf.cross(e2);
+                let det = e1.dot(pv);
+                if det.abs() < 1e-12 {
+                    continue;
+                }
+                let tv = o - *a;
+                let u = tv.dot(pv) / det;
+                let qv = tv.cross(e1);
+                let v = cf.dot(qv) / det;
+                let t = e2.dot(qv) / det;
+                if u < 0.0 || v < 0.0 || u + v > 1.0 || t <= 0.0 {
+                    continue;
+                }
+                if t < best.0 {
+                    best = (t, Some(e1.cross(e2).normalize()));
+                }
+            }
+            out.push(best.1);
+        }
+    }
+    out
+}
+
+#[test]
+fn no_shadow_terminator_streaks_on_a_coarse_sphere_under_any_filter() {
+    // A 16x8 sphere lit 4°, 8° and 12° above the horizon. Shading uses its
+    // smooth normals, and the smooth sphere they describe is lit exactly where
+    // n·l > 0 (a convex body cannot shadow where it faces the light). So every
+    // pixel whose shading normal has n·l > 0.03 must be lit, and its colour must
+    // equal the colour with shadows off. Looked up on its flat facets, the
+    // facets that face away near the terminator came out shadowed in streaks.
+    // Independently, a pixel on a facet that faces the light (geometric
+    // n·l > 0.03, by ray casting the mesh) is lit for the facets themselves.
+    let sphere = chiaro::primitives::SphereGeometry {
+        radius: 1.0,
+        width_segments: 16,
+        height_segments: 8,
+        ..Default::default()
+    };
+    let mesh = sphere.mesh();
+    let camera = ortho(Vec3::new(0.0, 0.6, 5.0), Vec3::ZERO, Vec3::Y, 1.3);
+    let facets = facet_normals(&camera, 160, 160, &mesh);
+    let margin = 0.03;
+    for elevation in [4f32, 8.0, 12.0] {
+        let t = elevation.to_radians();
+        let to_light = Vec3::new(t.cos() * 0.8, t.sin(), t.cos() * 0.6).normalize();
+        let l = to_light.as_dvec3();
+        for kind in ShadowType::ALL {
+            let mut s = empty_scene(160, 160, camera);
+            s.renderer.shadow_map.enabled = true;
+            s.renderer.shadow_map.kind = kind;
+            let m = add_material(&mut s, material(MaterialKind::Lambert, Vec3::ONE, Side::Front));
+            let o = add_object(&mut s, mesh.clone(), m, Transform::default());
+            s.objects[o].cast_shadow = true;
+            s.objects[o].receive_shadow = true;
+            let mut light = light(LightKind::Directional { target: Vec3::ZERO }, 1.0, to_light * 10.0);
+            light.cast_shadow = true;
+            light.shadow.camera =
+                chiaro::ShadowFrustum { left: -2.0, right: 2.0, top: 2.0, bottom: -2.0, near: 0.5, far: 20.0 };
+            light.shadow.map_size = 512;
+            s.lights.push(light);
+            let passes = PassSet { shadow: true, normal: true, ..Default::default() };
+            let renderer = chiaro::Renderer::builder().threads(2).build().unwrap();
+            let frame = renderer.render(&s, &s.camera, passes).unwrap();
+            s.renderer.shadow_map.enabled = false;
+            let unshadowed = renderer.render(&s, &s.camera, PassSet::default()).unwrap();
+            let (shadow, normal) = (frame.shadow.as_ref().unwrap(), frame.normal.as_ref().unwrap());
+            let smooth_lit: Vec<usize> =
+                (0..normal.len()).filter(|&i| facets[i].is_some() && normal[i].as_dvec3().dot(l) > margin).collect();
+            assert!(smooth_lit.len() > 8000, "{}", smooth_lit.len());
+            let streaks = smooth_lit.iter().filter(|&&i| shadow[i] < 0.99).count();
+            let darker = smooth_lit.iter().filter(|&&i| frame.color[i].x < unshadowed.color[i].x - 1e-6).count();
+            let facet_lit: Vec<usize> = (0..facets.len())
+                .filter(|&i| facets[i].is_some_and(|g| g.dot(l) > margin) && normal[i].as_dvec3().dot(l) > 0.0)
+                .collect();
+            let facet_shadowed = facet_lit.iter().filter(|&&i| shadow[i] < 0.99).count();
+            eprintln!(
+                "{} at {elevation}°: {streaks} of {} smooth-lit pixels shadowed, {darker} darker; \
+                 {facet_shadowed} of {} facet-lit",
+                kind.name(),
+                smooth_lit.len(),
+                facet_lit.len()
+            );
+            assert_eq!(streaks, 0, "{} at {elevation}°: {streaks} light-facing pixels shadowed", kind.name());
+            assert_eq!(darker, 0, "{} at {elevation}°: {darker} light-facing pixels darkened", kind.name());
+            assert_eq!(facet_shadowed, 0, "{} at {elevation}°: {facet_shadowed} lit facets shadowed", kind.name());
+        }
+    }
+}
+
+#[test]
+fn vsm_penumbra_widens_with_its_blur_radius_as_three_js_blurs() {
+    // three.js blurs VSM moments over ±radius texels with blur_samples equal
+    // taps per axis (vsm.glsl). At a straight edge of a flat caster over a flat
+    // receiver, a fraction f = 1/2 − x/2r of the box is caster (x texels from
+    // the edge) and Chebyshev's bound is exactly p = 1 − f; three.js's
+    // light-bleeding cut (p − 0.3)/0.65 then rises from 10% at x = −0.27 r to
+    // 90% at x = 0.77 r: a 10–90% width of 1.04 r texels. PCF's disk of radius
+    // 1 texel stays near its own width, so at radius 4 VSM is visibly softer.
+    let pcf = rise_texels(&columns(&edge_shadow(ShadowType::Pcf, 0.5, 1.0, 8)));
+    let mut widths = Vec::new();
+    for radius in [2.0f32, 4.0, 8.0] {
+        let w = rise_texels(&columns(&edge_shadow(ShadowType::Vsm, 0.5, radius, 17)));
+        let expected = 1.04 * radius as f64;
+        eprintln!("vsm radius {radius}: 10-90% width {w:.2} texels (analytic {expected:.2}); pcf radius 1: {pcf:.2}");
+        assert!(
+            (w - expected).abs() <= 0.12 * expected + 0.4,
+            "radius {radius}: {w:.2} texels, expected {expected:.2}"
+        );
+        widths.push(w);
+    }
+    assert!(widths[1] - pcf >= 2.0, "vsm radius 4 ({:.2}) is not wider than pcf ({pcf:.2})", widths[1]);
+    // The default blur (radius 1, 8 taps) is still three.js's: about one texel.
+    let default = rise_texels(&columns(&edge_shadow(ShadowType::Vsm, 0.5, 1.0, 8)));
+    assert!((default - 1.04).abs() < 0.6, "default vsm width {default:.2}");
+}
+
+/// Grain in a penumbra along a straight edge: the RMS difference between
+/// vertically adjacent pixels (along the edge, where a noise-free filter is
+/// constant), over the columns whose mean lies in (0.1, 0.9).
+fn penumbra_grain(shadow: &[f32]) -> (f64, usize) {
+    let p = columns(shadow);
+    let cols: Vec<u32> = (0..SIZE).filter(|&x| p[x as usize] > 0.1 && p[x as usize] < 0.9).collect();
+    let mut sum = 0.0;
+    let mut n = 0;
+    for &x in &cols {
+        for y in 0..SIZE - 1 {
+            let d = shadow[((y + 1) * SIZE + x) as usize] as f64 - shadow[(y * SIZE + x) as usize] as f64;
+            sum += d * d;
+            n += 1;
+        }
+    }
+    ((sum / n as f64).sqrt(), cols.len())
+}
+
+#[test]
+fn pcss_penumbra_is_smooth_along_a_straight_edge() {
+    // The caster 2 units up and a light 0.1 wide (tangent): an analytic
+    // penumbra 0.2 units (10 texels, 26 pixels) wide, constant along the edge.
+    // 16 Vogel taps rotated per pixel gave grain of RMS 0.045 between
+    // neighbours; the profile must also still rise smoothly and monotonically.
+    // The edge along the map's texel rows, and across them at 30° (where the
+    // map's own staircase is all a filter has to smooth).
+    for degrees in [0.0, 30.0] {
+        let shadow = edge_shadow_turned(ShadowType::Pcss, 2.0, 1.0, 8, degrees);
+        let (grain, columns_in) = penumbra_grain(&shadow);
+        let width = rise_texels(&columns(&shadow));
+        eprintln!(
+            "pcss, edge at {degrees}°: grain {grain:.4} over {columns_in} penumbra columns, 10-90% width {width:.2} texels"
+        );
+        assert!(columns_in >= 15, "penumbra only {columns_in} columns wide");
+        assert!(grain < 0.01, "edge at {degrees}°: grain {grain:.4}");
+        // A disk of radius R = 5 texels over a straight edge covers it from 10% to
+        // 90% between x = ∓0.685 R (the disk's area CDF): 6.85 texels.
+        assert!((width - 6.85).abs() < 1.0, "edge at {degrees}°: width {width:.2}");
+        let p = columns(&shadow);
+        for w in p.windows(2) {
+            assert!(w[1] >= w[0] - 1e-3, "edge at {degrees}°: profile not monotonic: {w:?}");
+        }
     }
 }

@@ -16,6 +16,7 @@ use crate::raster::{NO_TRIANGLE, VisBuffer};
 use crate::scene::{Material, MaterialKind, Object, Side};
 use crate::setup::ShadeTriangle;
 use crate::interpolate::{self, barycentrics};
+use crate::shadow::terminator::{SmoothPoint, SmoothTriangle};
 use lights::{LightSetup, brdf_blinn_phong, brdf_lambert};
 
 /// Everything the shade stage reads, shared by all tiles.
@@ -63,6 +64,7 @@ impl ShadeContext<'_> {
         let position = interpolate::lerp3(&b.w, [vb.world[i0], vb.world[i1], vb.world[i2]]);
         let (uv, duv_dx, duv_dy) = b.interpolate([vb.uv[i0], vb.uv[i1], vb.uv[i2]]);
         let mut normal = interpolate::lerp3(&b.w, [vb.normal[i0], vb.normal[i1], vb.normal[i2]]).normalize_or_zero();
+        let smooth_normal = normal;
         let object = &self.objects[tri.object as usize];
         let material = &self.materials[object.material];
         if detail::has_detail(material) {
@@ -73,6 +75,8 @@ impl ShadeContext<'_> {
         // Shadow lookups need the triangle's own plane (its geometric normal).
         let receives = object.receive_shadow && !self.shadows.channels.is_empty();
         let geometric_normal = if receives { geometric_normal(vb, [i0, i1, i2]) } else { Vec3::ZERO };
+        // Low-poly smooth meshes are looked up on their smooth surface near the terminator.
+        let smooth = if receives { self.smooth_point(tri, &b.w, position, smooth_normal, geometric_normal) } else { None };
         // three.js: BackSide negates the normal; DoubleSide flips it on back faces.
         if flips_normal(material.side, tri.front_facing) {
             normal = -normal;
@@ -121,8 +125,13 @@ impl ShadeContext<'_> {
                         continue;
                     }
                     // The shadow scales this light's diffuse and specular only.
-                    let visibility =
-                        if receives { self.shadows.visibility(k, position, geometric_normal, x, y) } else { 1.0 };
+                    let visibility = if receives {
+                        let (p, n) =
+                            smooth.map_or((position, geometric_normal), |s| s.lookup(position, incident.to_light));
+                        self.shadows.visibility(k, p, n, x, y)
+                    } else {
+                        1.0
+                    };
                     let irradiance = incident.color * (dot_nl * visibility);
                     if let Some(surface) = &standard {
                         let (d, s) = surface.direct(incident.to_light, view_dir, normal);
@@ -206,9 +215,47 @@ impl ShadeContext<'_> {
         let vb = self.vertices;
         let position = interpolate::lerp3(&b.w, [vb.world[i0], vb.world[i1], vb.world[i2]]);
         let n = geometric_normal(vb, [i0, i1, i2]);
+        let smooth = if receives {
+            let normal = interpolate::lerp3(&b.w, [vb.normal[i0], vb.normal[i1], vb.normal[i2]]).normalize_or_zero();
+            self.smooth_point(tri, &b.w, position, normal, n)
+        } else {
+            None
+        };
         for (&k, out) in self.shadows.channels.iter().zip(out) {
-            *out = if receives { self.shadows.visibility(k, position, n, x, y) } else { 1.0 };
+            *out = if receives {
+                // The lookup point the shading used (a light that does not reach it keeps the facet's).
+                let to_light = self.lights.direct[k].1.incident(position).map(|i| i.to_light);
+                let (p, n) = match (smooth, to_light) {
+                    (Some(s), Some(l)) => s.lookup(position, l),
+                    _ => (position, n),
+                };
+                self.shadows.visibility(k, p, n, x, y)
+            } else {
+                1.0
+            };
         }
+    }
+
+    /// The smooth-surface lookup point of a receiving triangle at barycentrics
+    /// `w` (`shadow::terminator`); `None` for flat triangles and for faces
+    /// shaded from their back (the normals describe the other side).
+    #[inline]
+    pub(crate) fn smooth_point(
+        &self,
+        tri: &ShadeTriangle,
+        w: &[f32; 3],
+        position: Vec3,
+        normal: Vec3,
+        geometric: Vec3,
+    ) -> Option<SmoothPoint> {
+        let material = &self.materials[self.objects[tri.object as usize].material];
+        if flips_normal(material.side, tri.front_facing) {
+            return None;
+        }
+        let vb = self.vertices;
+        let v = tri.vertices.map(|v| v as usize);
+        let t = SmoothTriangle::new(v.map(|i| vb.world[i]), v.map(|i| vb.normal[i]), geometric)?;
+        Some(SmoothPoint::new(&t, *w, position, normal, geometric))
     }
 }
 

@@ -29,6 +29,7 @@ use super::{Fragment, PassSet, ShadeContext, TileOutput, detail};
 use crate::raster::{NO_TRIANGLE, VisBuffer, sample_offsets};
 use crate::scene::{Material, MaterialKind};
 use crate::shadow::lookup_simd::packet_filter;
+use crate::shadow::terminator::{SmoothPacket, SmoothTriangle};
 use crate::simd::Isa;
 use crate::simd::math::pow;
 use crate::simd::vector::{F, M, V3};
@@ -412,6 +413,8 @@ struct Uniforms<'a> {
     flip: bool,
     /// The triangle's unit geometric normal, when it receives shadows.
     receiver: Option<Vec3>,
+    /// Its smooth surface for the lookups near the terminator (`shadow::terminator`).
+    smooth: Option<SmoothTriangle>,
     phong: bool,
     lit: bool,
 }
@@ -463,6 +466,12 @@ impl<'a> Uniforms<'a> {
         };
         let receives = object.receive_shadow && !ctx.shadows.channels.is_empty();
         let receiver = receives.then(|| super::geometric_normal(vb, vertices));
+        let flip = super::flips_normal(material.side, tri.front_facing);
+        // As ShadeContext::smooth_point: none for flat triangles or back-shaded faces.
+        let smooth = match receiver {
+            Some(g) if !flip => SmoothTriangle::new(vertices.map(|v| vb.world[v]), vertices.map(|v| vb.normal[v]), g),
+            _ => None,
+        };
         Some(Uniforms {
             a,
             b,
@@ -479,8 +488,9 @@ impl<'a> Uniforms<'a> {
             map: material.map.as_ref().map(PacketMap::new),
             emissive_map: material.emissive_map.as_ref().map(PacketMap::new),
             detail,
-            flip: super::flips_normal(material.side, tri.front_facing),
+            flip,
             receiver,
+            smooth,
             phong: material.kind == MaterialKind::Phong,
             lit: material.kind != MaterialKind::Basic,
         })
@@ -532,6 +542,10 @@ fn shade_packet<const N: usize>(
         dvdy: lerp3f(&dy, uvs_v),
     };
     let mut normal = V3::lerp3(&w, u.normal).normalize_or_zero();
+    let smooth = match (u.smooth, u.receiver) {
+        (Some(t), Some(g)) => Some(SmoothPacket::new(&t, &w, position, normal, g)),
+        _ => None,
+    };
     match &u.detail {
         Detail::None => {}
         Detail::Tangent { map, mesh_tangents, scale } => {
@@ -651,16 +665,20 @@ fn shade_packet<const N: usize>(
             let mut visibility = F::ONE;
             if let (Some(gn), Some(maps)) = (u.receiver, ctx.shadows.direct[k].as_ref()) {
                 let kind = ctx.shadows.kind;
+                let (position, n) = match smooth {
+                    Some(s) => s.lookup(position, to_light),
+                    None => (position, V3::splat(gn)),
+                };
                 if packet_filter(maps, kind) {
                     // GL window position (bottom-left origin), as ShadowSet::visibility.
                     let fx = lx + F::splat(x0 as f32);
                     let fy = F::splat(ctx.shadows.image_height as f32) - (ly + F::splat(y0 as f32));
-                    visibility = maps.visibility_packet(position, V3::splat(gn), kind, fx, fy, active);
+                    visibility = maps.visibility_packet(position, n, kind, fx, fy, active);
                 } else {
                     for i in 0..N {
                         if active.lane(i) {
                             let (px, py) = (x0 as f64 + lx.0[i] as f64, y0 as f64 + ly.0[i] as f64);
-                            visibility.0[i] = ctx.shadows.visibility(k, position.lane(i), gn, px, py);
+                            visibility.0[i] = ctx.shadows.visibility(k, position.lane(i), n.lane(i), px, py);
                         }
                     }
                 }

@@ -1,6 +1,7 @@
 //! Shadow filters: how many compares, where, and how they are averaged.
 //! Every random rotation is interleaved gradient noise of the pixel position
-//! (Jimenez 2014, as three.js r182), so images are deterministic.
+//! (Jimenez 2014, as three.js r182), so images are deterministic; PCSS uses
+//! a fixed, denser disk instead (see [`LightMaps::pcss`]).
 
 use std::f32::consts::TAU;
 
@@ -27,12 +28,15 @@ pub fn vogel(i: usize, n: usize, phi: f32) -> (f32, f32) {
     (r * theta.cos(), r * theta.sin())
 }
 
-/// The unrotated Vogel disk of `n` taps (n ≤ 16), computed once per size, so a
+/// Most taps of any filter (PCSS's filter step).
+const MAX_TAPS: usize = 64;
+
+/// The unrotated Vogel disk of `n` taps (n ≤ 64), computed once per size, so a
 /// pixel's taps cost one `sin_cos` for its rotation instead of one per tap.
 pub(crate) fn vogel_disk(n: usize) -> &'static [(f32, f32)] {
     use std::sync::OnceLock;
-    static DISKS: [OnceLock<[(f32, f32); 16]>; 17] = [const { OnceLock::new() }; 17];
-    let n = n.min(16);
+    static DISKS: [OnceLock<[(f32, f32); MAX_TAPS]>; MAX_TAPS + 1] = [const { OnceLock::new() }; MAX_TAPS + 1];
+    let n = n.min(MAX_TAPS);
     &DISKS[n].get_or_init(|| std::array::from_fn(|i| if i < n { vogel(i, n, 0.0) } else { (0.0, 0.0) }))[..n]
 }
 
@@ -52,7 +56,7 @@ impl LightMaps {
             ShadowType::Basic => self.tap(probe, probe.tx, probe.ty, false),
             ShadowType::Pcf => self.pcf(probe, 5, radius, phi),
             ShadowType::PcfSoft => self.pcf(probe, 16, 2.0 * radius + 1.0, phi),
-            ShadowType::Pcss => self.pcss(probe, phi),
+            ShadowType::Pcss => self.pcss(probe),
             ShadowType::Vsm => match &self.moments {
                 Some(m) => m.visibility(probe),
                 // No VSM for cubes (three.js casts none there); PCF instead.
@@ -85,13 +89,19 @@ impl LightMaps {
 
     /// PCSS (Fernando 2005): average the depth of blockers found over the widest
     /// penumbra the receiver could have, then filter over the penumbra they give.
-    pub fn pcss(&self, probe: &Probe, phi: f32) -> f32 {
-        const TAPS: usize = 16;
+    /// The taps are not rotated per pixel: a penumbra many texels wide sampled
+    /// by a few rotated taps is grain. A fixed 64-tap Vogel disk of bilinear
+    /// compares projects onto any edge's normal at about one tap per texel even
+    /// at the widest radius (64 taps over 64 texels), so a straight edge's
+    /// penumbra is a smooth, monotonic ramp, the same on every pixel path.
+    pub fn pcss(&self, probe: &Probe) -> f32 {
+        const SEARCH_TAPS: usize = 32;
+        const FILTER_TAPS: usize = MAX_TAPS;
         const MAX_TEXELS: f32 = 32.0;
         let view = &self.views[probe.view];
         let search = (self.penumbra(probe.depth, view.near) / probe.texel).clamp(1.0, MAX_TEXELS);
         let (mut found, mut total) = (0usize, 0.0f32);
-        for (ox, oy) in rotated_disk(TAPS, phi) {
+        for &(ox, oy) in vogel_disk(SEARCH_TAPS) {
             let (cx, cy) = ((probe.tx + ox * search).floor(), (probe.ty + oy * search).floor());
             let stored = self.maps[probe.view].texel(cx as i32, cy as i32);
             let receiver = self.plane_depth(probe, cx + 0.5, cy + 0.5) - probe.tolerance;
@@ -105,7 +115,11 @@ impl LightMaps {
         }
         let blocker = total / found as f32;
         let radius = (0.5 * self.penumbra(probe.depth, blocker) / probe.texel).clamp(0.5, MAX_TEXELS);
-        self.pcf(probe, TAPS, radius, phi)
+        let mut sum = 0.0;
+        for &(ox, oy) in vogel_disk(FILTER_TAPS) {
+            sum += self.tap(probe, probe.tx + ox * radius, probe.ty + oy * radius, true);
+        }
+        sum / FILTER_TAPS as f32
     }
 }
 
@@ -115,7 +129,7 @@ mod tests {
 
     #[test]
     fn rotated_table_equals_the_direct_formula() {
-        for n in [5, 16] {
+        for n in [5, 16, 64] {
             for phi in [0.0, 1.0, 4.0] {
                 for (i, (x, y)) in rotated_disk(n, phi).enumerate() {
                     let (ex, ey) = vogel(i, n, phi);

@@ -14,6 +14,7 @@ pub mod fit;
 pub mod lookup;
 pub mod lookup_simd;
 pub mod map;
+pub mod terminator;
 pub mod vsm;
 
 use glam::{Mat4, Vec3};
