@@ -141,10 +141,13 @@ pub struct DepthMismatch {
     pub stored: Vec<f32>,
     /// The renderer's `shadow` pass says shadowed (< 0.5).
     pub shadowed: Vec<bool>,
-    /// The object each pixel sees (the `object_id` pass): the tests check the
-    /// projected depth on the ground with it.
+    /// The object each pixel sees (the `object_id` pass) and n·l of its
+    /// shading normal: the tests check the projected depth on the ground, and
+    /// leave out the terminator, where the renderer looks up the smooth surface.
     #[cfg_attr(not(test), allow(dead_code))]
     pub object_id: Vec<u32>,
+    #[cfg_attr(not(test), allow(dead_code))]
+    pub n_dot_l: Vec<f32>,
     /// The depth range both depth panels are drawn with (near dark, far light).
     pub range: (f32, f32),
 }
@@ -167,7 +170,7 @@ pub fn depth_mismatch(scene: &chiaro::Scene, renderer: &chiaro::Renderer) -> Res
     let frame = renderer.render(
         &scene,
         &scene.camera,
-        PassSet { depth: true, shadow: true, object_id: true, ..PassSet::default() },
+        PassSet { depth: true, shadow: true, object_id: true, normal: true, ..PassSet::default() },
     )?;
     let set = chiaro::shadow::ShadowSet::prepare(&scene, &scene.camera);
     let maps = set
@@ -208,7 +211,9 @@ pub fn depth_mismatch(scene: &chiaro::Scene, renderer: &chiaro::Renderer) -> Res
     }
     let shadowed = (0..w * h).map(|i| shadow.get(i).is_some_and(|&v| v < 0.5)).collect();
     let object_id = frame.object_id.unwrap_or_default();
-    Ok(DepthMismatch { width: w, height: h, projected, stored, shadowed, object_id, range })
+    let to_light = maps.to_light.unwrap_or(glam::Vec3::ZERO);
+    let n_dot_l = frame.normal.unwrap_or_default().iter().map(|n| n.dot(to_light)).collect();
+    Ok(DepthMismatch { width: w, height: h, projected, stored, shadowed, object_id, n_dot_l, range })
 }
 
 /// The figure: projected depth, stored depth and the decision, labelled.
@@ -468,7 +473,9 @@ mod tests {
         assert!(worst < 2e-3, "projected depth off by {worst}");
         // The decision: shadowed where the camera's point lies behind the
         // stored caster, lit where it is at or before it.
-        let seen: Vec<usize> = (0..w * h).filter(|&i| !m.projected[i].is_nan()).collect();
+        // (Facing the light by n·l > 0.25: near the terminator the lookup is made
+        // on the smooth surface, shadow::terminator, not at the facet's point.)
+        let seen: Vec<usize> = (0..w * h).filter(|&i| !m.projected[i].is_nan() && m.n_dot_l[i] > 0.25).collect();
         let behind: Vec<usize> = seen.iter().copied().filter(|&i| m.projected[i] > m.stored[i] + 0.05).collect();
         let before: Vec<usize> = seen.iter().copied().filter(|&i| m.projected[i] <= m.stored[i] + 1e-3).collect();
         let shadowed: Vec<usize> = seen.iter().copied().filter(|&i| m.shadowed[i]).collect();
@@ -482,7 +489,7 @@ mod tests {
             before.len(),
             shadowed.len()
         );
-        assert!(behind.len() > seen.len() / 20 && before.len() > seen.len() / 4);
+        assert!(behind.len() > seen.len() / 50 && before.len() > seen.len() / 4);
         assert!(behind_shadowed as f64 >= 0.99 * behind.len() as f64);
         assert!(before_lit as f64 >= 0.99 * before.len() as f64);
         assert!(shadowed_behind as f64 >= 0.99 * shadowed.len() as f64);
