@@ -167,6 +167,11 @@ pub fn depth_mismatch(scene: &chiaro::Scene, renderer: &chiaro::Renderer) -> Res
     for l in scene.lights.iter_mut().filter(|l| l.cast_shadow) {
         l.cast_shadow = std::mem::take(&mut first);
     }
+    // Every receiver is drawn into the map too, so the stored depth is the
+    // whole scene's, as in the lecture's figure, and differs only in shadow.
+    for o in &mut scene.objects {
+        o.cast_shadow |= o.receive_shadow;
+    }
     let frame = renderer.render(
         &scene,
         &scene.camera,
