@@ -228,3 +228,37 @@ fn a_node_graph_that_is_not_a_tree_is_refused_at_once() {
     assert!(start.elapsed().as_secs() < 5);
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+#[test]
+fn unlit_materials_show_their_base_colour_flat() {
+    // KHR_materials_unlit's sample: an orange (#FF7F00) and a blue (#007FFF) object whose
+    // visible surfaces must be one uniform colour each, whatever the lights.
+    let asset = load_gltf(&data("UnlitTest/glTF-Binary/UnlitTest.glb"), &LoadOptions::default()).unwrap();
+    let options = chiaro_io::stage::StageOptions { aspect: 160.0 / 90.0, ..Default::default() };
+    let mut scene = chiaro_io::stage::stage(&asset, &options).scene;
+    (scene.renderer.width, scene.renderer.height) = (160, 90);
+    assert!(!scene.lights.is_empty(), "the default rig lights the scene, and must change nothing");
+    let renderer = chiaro::Renderer::builder().threads(2).build().unwrap();
+    let passes = PassSet { object_id: true, ..PassSet::default() };
+    let frame = renderer.render(&scene, &scene.camera, passes).unwrap();
+    let rgb = frame.srgb8();
+    let ids = frame.object_id.as_deref().unwrap();
+    let mut colours: Vec<std::collections::BTreeSet<[u8; 3]>> = vec![Default::default(); scene.objects.len()];
+    for (px, &id) in rgb.chunks(3).zip(ids) {
+        if id != u32::MAX {
+            colours[id as usize].insert([px[0], px[1], px[2]]);
+        }
+    }
+    let seen: Vec<[u8; 3]> = colours
+        .iter()
+        .filter(|c| !c.is_empty())
+        .map(|c| {
+            assert_eq!(c.len(), 1, "an unlit surface has one colour, not {c:?}");
+            *c.iter().next().unwrap()
+        })
+        .collect();
+    // The sRGB colours the sample names, within one step of rounding.
+    for want in [[255u8, 127, 0], [0, 127, 255]] {
+        assert!(seen.iter().any(|s| s.iter().zip(&want).all(|(a, b)| a.abs_diff(*b) <= 1)), "{want:?} in {seen:?}");
+    }
+}

@@ -134,7 +134,9 @@ impl Loader<'_> {
         };
         Ok(Material {
             name: m.name().unwrap_or("").to_string(),
-            kind: MaterialKind::Standard,
+            // KHR_materials_unlit: base colour (and map) only, no lighting, as
+            // three.js's GLTFLoader makes it a MeshBasicMaterial.
+            kind: if m.unlit() { MaterialKind::Basic } else { MaterialKind::Standard },
             color: Vec3::new(base[0], base[1], base[2]),
             opacity: if alpha_mode == AlphaMode::Opaque { 1.0 } else { base[3] },
             map,
