@@ -113,3 +113,50 @@ fn a_corrupt_draco_stream_is_an_error_naming_it() {
     let e = load_gltf(&data("RiggedSimple/glTF-Draco/RiggedSimple.gltf"), &small).err().unwrap().to_string();
     assert!(e.contains("Draco") || e.contains("memory"), "{e}");
 }
+
+/// BoxTextured with its PNG texture re-encoded as lossless WebP, referenced
+/// only through EXT_texture_webp (no core `source`), as a .gltf beside a .bin.
+fn webp_box(dir: &Path, corrupt: bool) -> PathBuf {
+    let glb = std::fs::read(data("BoxTextured/BoxTextured.glb")).unwrap();
+    let u32_at = |at: usize| u32::from_le_bytes(glb[at..at + 4].try_into().unwrap()) as usize;
+    let json_len = u32_at(12);
+    let mut doc: serde_json::Value = serde_json::from_slice(&glb[20..20 + json_len]).unwrap();
+    let bin_at = 20 + json_len;
+    let bin = &glb[bin_at + 8..bin_at + 8 + u32_at(bin_at)];
+    let view = &doc["bufferViews"][doc["images"][0]["bufferView"].as_u64().unwrap() as usize];
+    let (off, len) = (view["byteOffset"].as_u64().unwrap_or(0) as usize, view["byteLength"].as_u64().unwrap() as usize);
+    let png = chiaro_io::image::decode_image(&bin[off..off + len], "BoxTextured.png").unwrap();
+    let mut webp = Vec::new();
+    image_webp::WebPEncoder::new(&mut webp)
+        .encode(&png.pixels, png.width, png.height, image_webp::ColorType::Rgba8)
+        .unwrap();
+    if corrupt {
+        let n = webp.len();
+        webp.truncate(n / 2);
+    }
+    std::fs::write(dir.join("tex.webp"), &webp).unwrap();
+    std::fs::write(dir.join("box.bin"), bin).unwrap();
+    doc["buffers"] = serde_json::json!([{"uri": "box.bin", "byteLength": bin.len()}]);
+    doc["images"] = serde_json::json!([{"uri": "tex.webp"}]);
+    doc["textures"] = serde_json::json!([{"sampler": 0, "extensions": {"EXT_texture_webp": {"source": 0}}}]);
+    doc["extensionsUsed"] = serde_json::json!(["EXT_texture_webp"]);
+    doc["extensionsRequired"] = serde_json::json!(["EXT_texture_webp"]);
+    let path = dir.join("box.gltf");
+    std::fs::write(&path, serde_json::to_vec(&doc).unwrap()).unwrap();
+    path
+}
+
+#[test]
+fn a_webp_texture_renders_as_the_png_it_was_made_from() {
+    let dir = std::env::temp_dir().join(format!("chiaro-webp-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = webp_box(&dir, false);
+    let png = image("BoxTextured/BoxTextured.glb");
+    let webp = image(path.to_str().unwrap());
+    // Lossless WebP: the same texels, so the same image.
+    assert_eq!(compare(&png, &webp), (0, 0));
+    let bad = dir.join("bad");
+    std::fs::create_dir_all(&bad).unwrap();
+    let e = load_gltf(&webp_box(&bad, true), &LoadOptions::default()).err().unwrap().to_string();
+    assert!(e.contains("images[0]") && e.contains("WebP"), "{e}");
+}

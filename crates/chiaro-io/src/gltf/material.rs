@@ -26,7 +26,15 @@ impl Loader<'_> {
     }
 
     fn texture(&mut self, texture: gltf::Texture, space: ColorSpace) -> Result<Arc<Texture>, AssetError> {
-        let image = texture.source();
+        // EXT_texture_webp names a WebP image in place of (or beside) the core `source`.
+        let webp = texture
+            .extension_value("EXT_texture_webp")
+            .and_then(|w| w.get("source"))
+            .and_then(|s| s.as_u64())
+            .and_then(|i| self.document.images().nth(i as usize));
+        let image = webp.or_else(|| texture.source()).ok_or_else(|| {
+            self.error(format!("textures[{}].source: missing, and no EXT_texture_webp source either", texture.index()))
+        })?;
         let key = (image.index(), space == ColorSpace::Srgb);
         if let Some(t) = self.textures.get(&key) {
             return Ok(t.clone());

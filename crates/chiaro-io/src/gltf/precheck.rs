@@ -41,6 +41,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_unlit",
     "KHR_mesh_quantization",
     "KHR_texture_transform",
+    "EXT_texture_webp",
 ];
 
 /// The `gltf` crate's validation, less what Chiaro handles itself: the

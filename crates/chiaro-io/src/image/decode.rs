@@ -16,6 +16,11 @@ use crate::memory_budget::MemoryBudget;
 const PNG_MAGIC: &[u8] = b"\x89PNG\r\n\x1a\n";
 const JPEG_MAGIC: &[u8] = &[0xFF, 0xD8, 0xFF];
 
+/// A RIFF container whose form type is WEBP (bytes 8..12).
+fn is_webp(bytes: &[u8]) -> bool {
+    bytes.len() >= 12 && &bytes[..4] == b"RIFF" && &bytes[8..12] == b"WEBP"
+}
+
 /// Reads a PNG or JPEG file (recognised by its first bytes, whatever its
 /// extension) as RGBA8. The size in the header is checked before the pixels
 /// are allocated: a side of 0 or over [`super::MAX_SIDE`], or more than
@@ -61,8 +66,14 @@ fn decode(bytes: &[u8], path: &Path, budget: Option<&MemoryBudget>) -> Result<Rg
         ("PNG", catch_unwind(AssertUnwindSafe(|| decode_png(bytes, path, budget))))
     } else if bytes.starts_with(JPEG_MAGIC) {
         ("JPEG", catch_unwind(AssertUnwindSafe(|| decode_jpeg(bytes, path, budget))))
+    } else if is_webp(bytes) {
+        ("WebP", catch_unwind(AssertUnwindSafe(|| decode_webp(bytes, path, budget))))
     } else {
-        let why = if bytes.is_empty() { "the file is empty" } else { "it starts with neither signature" };
+        let why = if bytes.is_empty() {
+            "the file is empty"
+        } else {
+            "it starts with none of the PNG, JPEG and WebP signatures"
+        };
         return Err(ImageError::UnknownFormat { path: path.to_path_buf(), why: why.into() });
     };
     // The decoders are not expected to panic; should one do so on a strange
@@ -145,6 +156,28 @@ fn decode_png(bytes: &[u8], path: &Path, budget: Option<&MemoryBudget>) -> Resul
             };
             out.copy_from_slice(&rgba);
         }
+    }
+    Ok(Rgba8Image { width, height, pixels })
+}
+
+/// WebP (lossy or lossless, still images; EXT_texture_webp) with image-webp,
+/// the size checked and charged from its header before the pixels exist.
+fn decode_webp(bytes: &[u8], path: &Path, budget: Option<&MemoryBudget>) -> Result<Rgba8Image, ImageError> {
+    let err = |e: image_webp::DecodingError| decode_error(path, "WebP", e);
+    let mut decoder = image_webp::WebPDecoder::new(Cursor::new(bytes)).map_err(err)?;
+    if decoder.is_animated() {
+        return Err(decode_error(path, "WebP", "an animated WebP is not a texture"));
+    }
+    let (width, height) = decoder.dimensions();
+    check_size_within(path, width, height, budget)?;
+    let size =
+        decoder.output_buffer_size().ok_or_else(|| decode_error(path, "WebP", "the image does not fit in memory"))?;
+    let mut buf = vec![0u8; size];
+    decoder.read_image(&mut buf).map_err(err)?;
+    let pixels =
+        if decoder.has_alpha() { buf } else { buf.chunks_exact(3).flat_map(|c| [c[0], c[1], c[2], 255]).collect() };
+    if pixels.len() != expected_len(path, width, height, 4)? {
+        return Err(decode_error(path, "WebP", "the decoded size does not match the header"));
     }
     Ok(Rgba8Image { width, height, pixels })
 }
