@@ -461,7 +461,7 @@ fn material(kind: MaterialKind, kwargs: Kw<'_, '_>) -> PyResult<Material> {
             }
             "ao_map" if kind == MaterialKind::Standard => m.standard.ao_map = texture(&v, &key, ColorSpace::Linear)?,
             "ao_map_intensity" if kind == MaterialKind::Standard => m.standard.ao_map_intensity = f()?,
-            "emissive_intensity" if kind == MaterialKind::Standard => m.standard.emissive_intensity = f()?,
+            "emissive_intensity" if kind != MaterialKind::Basic => m.standard.emissive_intensity = f()?,
             "env_map_intensity" if kind == MaterialKind::Standard => m.standard.env_map_intensity = f()?,
             _ => {
                 return Err(PyTypeError::new_err(format!(

@@ -214,3 +214,26 @@ fn phong_highlight_at_mirror_direction() {
         }
     }
 }
+
+#[test]
+fn emissive_intensity_scales_emissive_on_lambert_and_phong_too() {
+    // No lights: a lit material shows only its emissive, times emissive_intensity (three.js's
+    // emissivemap_fragment applies it on lambert, phong and standard alike).
+    let camera = common::perspective_camera(40.0, Vec3::new(0.0, 0.0, 3.0), Vec3::ZERO);
+    for kind in [MaterialKind::Lambert, MaterialKind::Phong, MaterialKind::Standard] {
+        for reference in [false, true] {
+            let mut scene = common::empty_scene(16, 16, camera);
+            let mut m = common::material(kind, Vec3::ONE, chiaro::Side::Front);
+            m.emissive = Vec3::new(0.2, 0.1, 0.05);
+            m.standard.emissive_intensity = 2.0;
+            let id = common::add_material(&mut scene, m);
+            let plane =
+                chiaro::primitives::PlaneGeometry { width: 4.0, height: 4.0, width_segments: 1, height_segments: 1 };
+            common::add_object(&mut scene, plane.mesh(), id, chiaro::Transform::default());
+            let renderer = chiaro::Renderer::builder().threads(1).reference_shading(reference).build().unwrap();
+            let frame = renderer.render(&scene, &scene.camera, chiaro::PassSet::default()).unwrap();
+            let c = frame.color[8 * 16 + 8];
+            assert!((c - Vec3::new(0.4, 0.2, 0.1)).abs().max_element() < 1e-6, "{kind:?} (reference {reference}): {c}");
+        }
+    }
+}

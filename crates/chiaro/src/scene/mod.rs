@@ -206,7 +206,8 @@ pub struct StandardParams {
     /// The uv set the AO map reads: 0 = `Mesh::uvs`, 1 = `Mesh::uvs1` (three.js
     /// `Texture.channel`; glTF occlusion textures often use `TEXCOORD_1`).
     pub ao_map_channel: u32,
-    /// Multiplies `emissive` (three.js `emissiveIntensity`).
+    /// Multiplies `emissive` on every lit material, lambert and phong too
+    /// (three.js `emissiveIntensity`).
     pub emissive_intensity: f32,
     /// Multiplies environment light (three.js `envMapIntensity`).
     pub env_map_intensity: f32,

@@ -146,11 +146,10 @@ impl ShadeContext<'_> {
                     }
                 }
                 let irradiance = self.lights.indirect_irradiance(normal);
+                // three.js applies emissiveIntensity on every lit material (emissivemap_fragment).
+                emissive *= material.standard.emissive_intensity;
                 let indirect = match &standard {
-                    Some(surface) => {
-                        emissive *= material.standard.emissive_intensity;
-                        self.standard_indirect(surface, material, normal, view_dir, irradiance)
-                    }
+                    Some(surface) => self.standard_indirect(surface, material, normal, view_dir, irradiance),
                     None => irradiance * brdf_lambert(diffuse),
                 };
                 direct_diffuse + direct_specular + indirect + emissive

@@ -698,6 +698,8 @@ fn shade_packet<const N: usize>(
             irradiance += V3::splat(h.ground).scale(one_minus) + V3::splat(h.sky).scale(weight);
         }
         let indirect = irradiance.mul_elem(lambert);
+        // three.js applies emissiveIntensity on lambert and phong too; the same product as the scalar shader's.
+        let emissive = emissive.scale(F::splat(m.standard.emissive_intensity));
         direct_diffuse + direct_specular + indirect + emissive
     };
     let depth = (position - V3::splat(ctx.camera_position)).dot(V3::splat(ctx.camera_forward));
