@@ -6,6 +6,8 @@ use std::path::Path;
 use chiaro::environment::Equirect;
 use glam::Vec3;
 
+use crate::memory_budget::MemoryBudget;
+
 /// What is wrong with an `.hdr` file; the message names the file.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("{file}: {message}")]
@@ -19,11 +21,34 @@ pub const MAX_SIDE: usize = 16384;
 /// Largest pixel count accepted, as for other images (a 16k x 4k map; 800 MiB as f32 RGB).
 pub const MAX_PIXELS: usize = 1 << 26;
 
+/// Reads an `.hdr` file with the default memory budget.
 pub fn read_hdr(path: &Path) -> Result<Equirect, HdrError> {
+    read_hdr_within(path, &MemoryBudget::default())
+}
+
+/// Reads an `.hdr` file, charging its decoded size to `budget` before decoding.
+pub fn read_hdr_within(path: &Path, budget: &MemoryBudget) -> Result<Equirect, HdrError> {
     let file = path.display().to_string();
     let bytes = crate::input_file::read_regular(path, crate::input_file::MAX_INPUT_BYTES)
         .map_err(|e| HdrError { file: file.clone(), message: format!("cannot read: {e}") })?;
-    decode_hdr(&bytes).map_err(|message| HdrError { file, message })
+    decode_hdr_within(&bytes, &file, budget)
+}
+
+/// Bytes a decoded `width` x `height` environment takes: f32 RGB texels, the
+/// RGBE scanline, and the at-most-512-wide copy and prefiltered levels
+/// `Environment::from_equirect` makes from it (under 4 MiB whatever the size).
+pub fn environment_bytes(width: usize, height: usize) -> u64 {
+    (width as u64 * height as u64) * 12 + width as u64 * 4 + (4 << 20)
+}
+
+/// [`decode_hdr`], charging the decoded size to `budget` once the header is
+/// read and before any pixel memory is reserved; errors name `file`.
+pub fn decode_hdr_within(bytes: &[u8], file: &str, budget: &MemoryBudget) -> Result<Equirect, HdrError> {
+    let error = |message: String| HdrError { file: file.to_string(), message };
+    let header = read_header(bytes).map_err(error)?;
+    let (width, height) = (header.width, header.height);
+    budget.charge(&format!("the {width}x{height} environment map"), environment_bytes(width, height)).map_err(error)?;
+    decode_pixels(&bytes[header.data..], width, height).map_err(error)
 }
 
 fn rgbe(p: [u8; 4]) -> Vec3 {
@@ -34,7 +59,21 @@ fn rgbe(p: [u8; 4]) -> Vec3 {
     Vec3::new(p[0] as f32 * f, p[1] as f32 * f, p[2] as f32 * f)
 }
 
+/// Decodes an `.hdr` image held in memory (no budget: callers with one use
+/// [`decode_hdr_within`]).
 pub fn decode_hdr(bytes: &[u8]) -> Result<Equirect, String> {
+    let header = read_header(bytes)?;
+    decode_pixels(&bytes[header.data..], header.width, header.height)
+}
+
+/// The header's size, checked against the limits, and where the pixels start.
+struct Header {
+    width: usize,
+    height: usize,
+    data: usize,
+}
+
+fn read_header(bytes: &[u8]) -> Result<Header, String> {
     let mut pos = 0;
     let mut line = || -> Result<&[u8], String> {
         let rest = &bytes[pos..];
@@ -72,7 +111,10 @@ pub fn decode_hdr(bytes: &[u8]) -> Result<Equirect, String> {
     if width * height > MAX_PIXELS {
         return Err(format!("image is {width}x{height}; the limit is {MAX_PIXELS} pixels"));
     }
-    let data = &bytes[pos..];
+    Ok(Header { width, height, data: pos })
+}
+
+fn decode_pixels(data: &[u8], width: usize, height: usize) -> Result<Equirect, String> {
     // Even run-length data needs a 4-byte header and at least 2 bytes per 127
     // texels of each channel per scanline: refuse files too short for their
     // header's size before reserving memory for it.

@@ -1,6 +1,7 @@
 //! Chiaro's file formats: scene files, images in and out.
 
 pub mod asset;
+pub mod fuzz_entry;
 pub mod gltf;
 pub mod hdr;
 pub mod image;

@@ -125,6 +125,10 @@ fn load_obj_and_mtl(path: &Path, options: &LoadOptions) -> Result<Asset, AssetEr
                 return Err(tobj::LoadError::OpenFileFailed);
             }
         };
+        if let Err(e) = crate::obj_check::check_mtl_text(&mtl_text) {
+            s.error = Some(AssetError::new(&full, format!("not a usable MTL file: {e}")));
+            return Err(tobj::LoadError::OpenFileFailed);
+        }
         match tobj::load_mtl_buf(&mut mtl_text.as_bytes()) {
             Ok((materials, map)) => {
                 let first = s.materials;

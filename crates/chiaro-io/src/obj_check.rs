@@ -97,6 +97,22 @@ pub fn check_obj_text(text: &str) -> Result<ObjCounts, String> {
     Ok(counts)
 }
 
+/// Checks MTL text before `tobj` reads it: a colour statement (`Ka`, `Kd`,
+/// `Ks`, `Ke`) with fewer than three numbers panics inside tobj 4.0
+/// (`parse_float3` unwraps a short array; found by fuzzing). Errors read
+/// "line N: ...".
+pub fn check_mtl_text(text: &str) -> Result<(), String> {
+    for (i, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        let Some(keyword @ ("Ka" | "Kd" | "Ks" | "Ke")) = words.next() else { continue };
+        let found = words.take(3).count();
+        if found < 3 {
+            return Err(format!("line {}: {keyword} needs three numbers (r g b), found {found}", i + 1));
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -124,5 +140,15 @@ mod tests {
         assert!(e.contains("uv 2, but the file has 1 uvs"), "{e}");
         let e = check_obj_text("v 0 0 0\nf 1 -4 1\n").unwrap_err();
         assert!(e.contains("position -4"), "{e}");
+    }
+
+    #[test]
+    fn short_mtl_colours_are_named() {
+        assert!(check_mtl_text("newmtl a\nKd 1 0.5 0\nKs 1 1 1 extra\n").is_ok());
+        assert_eq!(
+            check_mtl_text("newmtl a\nKa 0.1 0.1\n").unwrap_err(),
+            "line 2: Ka needs three numbers (r g b), found 2"
+        );
+        assert_eq!(check_mtl_text("Ke\n").unwrap_err(), "line 1: Ke needs three numbers (r g b), found 0");
     }
 }

@@ -5,6 +5,9 @@
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
+/// What every message of a caught panic says (the fuzz entries look for it).
+pub(crate) const INTERNAL_ERROR: &str = "an internal error, please report it";
+
 /// Runs `load`; a panic becomes `error(message)`.
 pub(crate) fn guard<T, E>(load: impl FnOnce() -> Result<T, E>, error: impl FnOnce(String) -> E) -> Result<T, E> {
     // The loaders build fresh values and share nothing mutable, so nothing
@@ -17,7 +20,7 @@ pub(crate) fn guard<T, E>(load: impl FnOnce() -> Result<T, E>, error: impl FnOnc
                 .map(|s| s.to_string())
                 .or_else(|| payload.downcast_ref::<String>().cloned())
                 .unwrap_or_default();
-            Err(error(format!("the loader failed on this file (an internal error, please report it): {what}")))
+            Err(error(format!("the loader failed on this file ({INTERNAL_ERROR}): {what}")))
         }
     }
 }

@@ -455,7 +455,7 @@ impl Resolver<'_> {
             chiaro::environment::Environment::neutral()
         } else {
             let path = self.base_dir.join(&e.source);
-            let image = crate::hdr::read_hdr(&path)
+            let image = crate::hdr::read_hdr_within(&path, &self.budget)
                 .map_err(|err| self.error_at(&e.source, format!("environment.source: {err}")))?;
             chiaro::environment::Environment::from_equirect(image)
         };
