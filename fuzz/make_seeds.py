@@ -97,8 +97,8 @@ illum 2
 newmtl blue
 Kd 0.1 0.1 0.8
 map_Kd tex.png
-map_Bump -bm 0.5 bump.png
-norm normal.png
+map_Bump -bm 0.5 tex.png
+norm tex.png
 Tr 0.2
 """
 put("obj_mtl", "cube", cube + b"\0" + mtl)

@@ -152,7 +152,10 @@ pub fn apply_lighting_overrides(scene: &mut Scene, a: &AssetArgs) -> Result<()> 
         let mut environment = match e.as_str() {
             "none" => None,
             "neutral" => Some(Environment::neutral()),
-            path => Some(Environment::from_equirect(chiaro_io::hdr::read_hdr(Path::new(path))?)),
+            path => {
+                let budget = chiaro_io::memory_budget::MemoryBudget::new(a.max_memory);
+                Some(Environment::from_equirect(chiaro_io::hdr::read_hdr_within(Path::new(path), &budget)?))
+            }
         };
         if let (Some(new), Some(old)) = (environment.as_mut(), scene.environment.as_deref()) {
             new.intensity = old.intensity;

@@ -304,16 +304,9 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         passes.object_id = true;
         passes.shadow |= catcher.is_some();
     }
-    // The loaded scene and the frame's buffers, charged before the render.
-    let budget = chiaro_io::memory_budget::MemoryBudget::new(args.asset.max_memory);
-    budget.charge("the scene's meshes", chiaro_io::memory_budget::mesh_bytes(&scene)).map_err(anyhow::Error::msg)?;
-    let (w, h) = (scene.renderer.width, scene.renderer.height);
-    budget
-        .charge(
-            &format!("a {w}x{h} frame with its passes and shadow maps"),
-            chiaro_io::memory_budget::frame_bytes(&scene, &passes),
-        )
-        .map_err(anyhow::Error::msg)?;
+    // The loaded scene (meshes, textures, environment) and the frame's
+    // buffers, charged together before the render.
+    chiaro_io::memory_budget::charge_render(&scene, &passes, args.asset.max_memory).map_err(anyhow::Error::msg)?;
     let renderer = chiaro::Renderer::builder().threads(args.threads).simd(args.simd).build()?;
     let start = Instant::now();
     let frame = renderer

@@ -35,16 +35,24 @@ fn options() -> LoadOptions {
     LoadOptions { allow_outside_paths: false, max_memory: FUZZ_MAX_MEMORY }
 }
 
-/// A refusal is fine; a caught panic (the guard's message) is the bug being hunted.
+/// A refusal is fine, if it says something.
 fn refused(message: String) -> Outcome {
-    assert!(!message.contains(crate::panic_guard::INTERNAL_ERROR), "a loader panicked: {message}");
     assert!(!message.trim().is_empty(), "a refusal with no message");
     Err(message)
 }
 
+/// Runs one entry; a panic the loaders' net caught on the way (counted by
+/// `panic_guard`, which no input can forge) is the bug being hunted.
+fn checked(run: impl FnOnce() -> Outcome) -> Outcome {
+    let before = crate::panic_guard::caught();
+    let outcome = run();
+    assert_eq!(crate::panic_guard::caught(), before, "a loader panicked: {outcome:?}");
+    outcome
+}
+
 /// A scene file's text as TOML or JSON (not UTF-8: refused like the CLI does).
 pub fn scene(bytes: &[u8], format: crate::SceneFormat) -> Outcome {
-    load_scene(bytes, format).map(|_| ())
+    checked(|| load_scene(bytes, format).map(|_| ()))
 }
 
 fn load_scene(bytes: &[u8], format: crate::SceneFormat) -> Result<Scene, String> {
@@ -59,7 +67,7 @@ fn load_scene(bytes: &[u8], format: crate::SceneFormat) -> Result<Scene, String>
 
 /// A `.gltf` (JSON) or `.glb` (binary) file; external URIs are missing.
 pub fn gltf(bytes: &[u8]) -> Outcome {
-    load_gltf(bytes).map(|_| ())
+    checked(|| load_gltf(bytes).map(|_| ()))
 }
 
 fn load_gltf(bytes: &[u8]) -> Result<crate::asset::Asset, String> {
@@ -72,9 +80,10 @@ fn load_gltf(bytes: &[u8]) -> Result<crate::asset::Asset, String> {
 
 /// An OBJ file and its MTL file, split at the first NUL byte (OBJ before, MTL
 /// after); written as `in.obj` and `in.mtl` into a folder of this process's
-/// own, so `mtllib in.mtl` and the real path checks run.
+/// own, so `mtllib in.mtl` and the real path checks run; `tex.png` there is
+/// a 2x2 texture the MTL may name.
 pub fn obj_mtl(bytes: &[u8]) -> Outcome {
-    load_obj(bytes).map(|_| ())
+    checked(|| load_obj(bytes).map(|_| ()))
 }
 
 fn load_obj(bytes: &[u8]) -> Result<crate::asset::Asset, String> {
@@ -84,6 +93,11 @@ fn load_obj(bytes: &[u8]) -> Result<crate::asset::Asset, String> {
     };
     let dir = std::env::temp_dir().join(format!("chiaro-fuzz-obj-{}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(|e| format!("fuzz folder: {e}"))?;
+    // A texture the MTL statements can name (`map_Kd tex.png`).
+    let texture = dir.join("tex.png");
+    if !texture.exists() {
+        crate::image::write_png_rgba8(&texture, 2, 2, &[255; 16]).map_err(|e| format!("fuzz folder: {e}"))?;
+    }
     let path = dir.join("in.obj");
     std::fs::write(&path, obj).map_err(|e| format!("fuzz folder: {e}"))?;
     std::fs::write(dir.join("in.mtl"), mtl).map_err(|e| format!("fuzz folder: {e}"))?;
@@ -95,17 +109,17 @@ fn load_obj(bytes: &[u8]) -> Result<crate::asset::Asset, String> {
 
 /// A PNG or JPEG texture, decoded within the fuzz budget into a texture with mips.
 pub fn image(bytes: &[u8]) -> Outcome {
+    checked(|| image_unchecked(bytes))
+}
+
+fn image_unchecked(bytes: &[u8]) -> Outcome {
     let budget = MemoryBudget::new(FUZZ_MAX_MEMORY);
     match crate::image::decode_image_within(bytes, "fuzz.img", &budget) {
         Ok(img) => {
             assert_eq!(img.pixels.len() as u64, 4 * u64::from(img.width) * u64::from(img.height));
             Ok(())
         }
-        Err(e) => {
-            let message = e.to_string();
-            assert!(!message.contains("panicked"), "an image decoder panicked: {message}");
-            refused(message)
-        }
+        Err(e) => refused(e.to_string()),
     }
 }
 
@@ -139,6 +153,10 @@ impl RenderInput {
 /// Loads the rest of `bytes` as the first byte says (see [`RenderInput`]),
 /// then renders it tiny with shadows, charging the CLI's budget first.
 pub fn render(bytes: &[u8]) -> Outcome {
+    checked(|| render_unchecked(bytes))
+}
+
+fn render_unchecked(bytes: &[u8]) -> Outcome {
     let Some((&kind, rest)) = bytes.split_first() else { return Err("empty".into()) };
     let mut scene = match RenderInput::from_byte(kind) {
         RenderInput::Gltf => asset_scene(load_gltf(rest)?),

@@ -105,6 +105,61 @@ pub fn mesh_bytes(scene: &chiaro::Scene) -> u64 {
     total
 }
 
+/// Bytes a loaded asset keeps: its meshes and textures.
+pub fn asset_bytes(asset: &crate::asset::Asset) -> u64 {
+    let mut scene = chiaro::Scene::default();
+    asset.add_to_scene(&mut scene, "", chiaro::Transform::default(), None);
+    mesh_bytes(&scene) + texture_bytes(&scene)
+}
+
+/// Bytes the scene's textures hold once loaded (a texture shared by several
+/// maps or materials once): the f32 RGBA mip chain ([`crate::image::texture_bytes`]
+/// less the RGBA8 decode, which is dropped after loading).
+pub fn texture_bytes(scene: &chiaro::Scene) -> u64 {
+    let mut seen = std::collections::HashSet::new();
+    let mut total = 0u64;
+    for m in &scene.materials {
+        let s = &m.standard;
+        let maps = [&m.map, &m.emissive_map, &m.normal_map, &m.bump_map, &s.metalness_map, &s.roughness_map, &s.ao_map];
+        for map in maps.into_iter().flatten() {
+            let t = &map.texture;
+            if seen.insert(std::sync::Arc::as_ptr(t)) {
+                total += u64::from(t.width()) * u64::from(t.height()) * (16 * 4 / 3);
+            }
+        }
+    }
+    total
+}
+
+/// Bytes the scene's environment holds (its radiance levels, f32 RGB).
+pub fn environment_bytes(scene: &chiaro::Scene) -> u64 {
+    scene.environment.as_ref().map_or(0, |e| e.levels.iter().map(|l| l.texels.len() as u64 * 12).sum())
+}
+
+/// Bytes the loaded scene holds: meshes, textures and environment.
+pub fn scene_bytes(scene: &chiaro::Scene) -> u64 {
+    mesh_bytes(scene) + texture_bytes(scene) + environment_bytes(scene)
+}
+
+/// Charges a loaded scene and one frame of it to one budget of `limit`
+/// bytes, as a render holds them together; the error names which part passed
+/// the budget, with the sizes.
+pub fn charge_render(scene: &chiaro::Scene, passes: &chiaro::PassSet, limit: u64) -> Result<(), String> {
+    let budget = MemoryBudget::new(limit);
+    let (meshes, textures, environment) = (mesh_bytes(scene), texture_bytes(scene), environment_bytes(scene));
+    budget.charge(
+        &format!(
+            "the loaded scene ({} of meshes, {} of textures, {} of environment)",
+            human(meshes),
+            human(textures),
+            human(environment)
+        ),
+        meshes + textures + environment,
+    )?;
+    let (w, h) = (scene.renderer.width, scene.renderer.height);
+    budget.charge(&format!("a {w}x{h} frame with its passes and shadow maps"), frame_bytes(scene, passes))
+}
+
 /// Bytes one frame of `scene` takes beyond the scene itself, estimated from
 /// the frame's buffers: the visibility buffer (depth and triangle id per
 /// sample), linear colour and 8-bit image, each requested pass, the transformed

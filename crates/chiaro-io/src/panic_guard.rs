@@ -5,8 +5,24 @@
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-/// What every message of a caught panic says (the fuzz entries look for it).
+/// What every message of a caught panic says.
 pub(crate) const INTERNAL_ERROR: &str = "an internal error, please report it";
+
+thread_local! {
+    /// Panics caught on this thread: the fuzz entries compare it before and
+    /// after a load (a message can be forged by the input; this cannot).
+    static CAUGHT: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+}
+
+/// Counts a caught panic (also for the image decoders' own net).
+pub(crate) fn note_caught() {
+    CAUGHT.with(|c| c.set(c.get() + 1));
+}
+
+/// Panics caught so far on this thread.
+pub(crate) fn caught() -> u64 {
+    CAUGHT.with(|c| c.get())
+}
 
 /// Runs `load`; a panic becomes `error(message)`.
 pub(crate) fn guard<T, E>(load: impl FnOnce() -> Result<T, E>, error: impl FnOnce(String) -> E) -> Result<T, E> {
@@ -15,6 +31,7 @@ pub(crate) fn guard<T, E>(load: impl FnOnce() -> Result<T, E>, error: impl FnOnc
     match catch_unwind(AssertUnwindSafe(load)) {
         Ok(result) => result,
         Err(payload) => {
+            note_caught();
             let what = payload
                 .downcast_ref::<&str>()
                 .map(|s| s.to_string())

@@ -67,7 +67,10 @@ fn decode(bytes: &[u8], path: &Path, budget: Option<&MemoryBudget>) -> Result<Rg
     };
     // The decoders are not expected to panic; should one do so on a strange
     // file, that is still an error about the file, not a crash.
-    result.unwrap_or_else(|_| Err(decode_error(path, format, "the decoder failed (panicked)")))
+    result.unwrap_or_else(|_| {
+        crate::panic_guard::note_caught();
+        Err(decode_error(path, format, "the decoder failed (panicked)"))
+    })
 }
 
 fn decode_error(path: &Path, format: &'static str, message: impl ToString) -> ImageError {

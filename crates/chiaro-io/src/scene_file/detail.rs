@@ -45,8 +45,15 @@ impl Resolver<'_> {
         if let Some(asset) = self.assets.get(&full) {
             return Ok(asset.clone());
         }
+        // One budget for the whole scene: an asset may take what the scene
+        // has left, and what it keeps is charged to the scene.
+        let left = self.budget.limit().saturating_sub(self.budget.used()).max(1);
+        let options = crate::gltf::LoadOptions { max_memory: left, ..self.options };
         let asset =
-            crate::asset::load_asset(&full, &self.options).map_err(|e| self.error_at(path, format!("{key}: {e}")))?;
+            crate::asset::load_asset(&full, &options).map_err(|e| self.error_at(path, format!("{key}: {e}")))?;
+        self.budget
+            .charge(&format!("{key} ('{path}')"), crate::memory_budget::asset_bytes(&asset))
+            .map_err(|e| self.error_at(path, e))?;
         for w in &asset.warnings {
             let at = self.error_at(path, format!("{key}: {path}: {w}"));
             self.warnings.push(at.to_string());

@@ -1,0 +1,168 @@
+//! The shadow pass's work follows what is in the light's view and not already
+//! hidden in the map (issue 13, item 6): counted, not timed, with the depth
+//! pass's own counters (`DepthStats`, under the `internals` feature), against
+//! counts worked out here from the scene.
+
+use std::sync::Arc;
+
+use chiaro::shadow::camera::ShadowView;
+use chiaro::shadow::depth_pass::{Casters, render_depth_counted};
+use chiaro::{Material, Mesh, Object, Transform};
+use glam::{Vec2, Vec3};
+
+/// `copies` copies of the triangle (0,0,0), (1,0,0), (0,1,0) in one mesh.
+fn copies(copies: usize) -> Mesh {
+    let positions = vec![Vec3::ZERO, Vec3::X, Vec3::Y];
+    Mesh {
+        normals: vec![Vec3::Z; 3],
+        uvs: vec![Vec2::ZERO; 3],
+        indices: (0..copies).flat_map(|_| [0, 1, 2]).collect(),
+        positions,
+        ..Mesh::default()
+    }
+}
+
+fn caster(mesh: Mesh, position: Vec3) -> Object {
+    Object {
+        name: "caster".into(),
+        mesh: Arc::new(mesh),
+        material: 0,
+        transform: Transform { position, ..Default::default() },
+        cast_shadow: true,
+        receive_shadow: false,
+        visible: true,
+    }
+}
+
+/// A light above the triangle looking down -Z, its box a little wider than it.
+fn view(size: u32) -> ShadowView {
+    ShadowView::orthographic(
+        Vec3::new(0.5, 0.5, 5.0),
+        Vec3::new(0.5, 0.5, 0.0),
+        [-0.6, 0.6, 0.6, -0.6, 0.5, 10.0],
+        size,
+    )
+}
+
+#[test]
+fn hidden_copies_of_a_caster_cost_their_edges_not_the_map() {
+    let size = 2048;
+    let one = Casters::gather(&[caster(copies(1), Vec3::ZERO)], &[Material::default()], false);
+    let (one_map, one_stats) = render_depth_counted(&one, &view(size));
+    let covered = one_map.depth.iter().filter(|d| d.is_finite()).count() as u64;
+    // Half of (1 / 1.2)² of the map, give or take the edges.
+    let expected = (size as f64 / 1.2).powi(2) / 2.0;
+    assert!((covered as f64 - expected).abs() < 0.01 * expected, "{covered} texels, not about {expected}");
+    assert_eq!(one_stats.texels_rastered, covered);
+
+    let n = 10_000u64;
+    let many = Casters::gather(&[caster(copies(n as usize), Vec3::ZERO)], &[Material::default()], false);
+    let (map, stats) = render_depth_counted(&many, &view(size));
+    eprintln!("{stats:?}");
+    assert_eq!(map.depth, one_map.depth, "the map must not change");
+    assert_eq!(stats.triangles_set_up, n);
+    // Each later copy is skipped in every block the first filled: it visits at
+    // most the blocks its three edges cross (perimeter / 8 blocks, about 1.5
+    // each as an edge runs diagonally, 64 texels each), not its 1.4 M texels.
+    let perimeter = (2.0 + 2f64.sqrt()) * size as f64 / 1.2;
+    let per_copy = (perimeter / 8.0 * 1.5 * 64.0) as u64;
+    assert!(
+        stats.texels_rastered <= covered + (n - 1) * per_copy,
+        "{} texels rastered for {n} copies; a copy may visit {per_copy}",
+        stats.texels_rastered
+    );
+    assert!(stats.texels_rastered < n * covered / 20, "no more than 5% of the unculled work");
+}
+
+#[test]
+fn casters_outside_the_light_view_are_not_set_up() {
+    // 100 one-triangle objects on a line along x, one unit apart; the light's
+    // box spans x in [-0.1, 1.1], so only the objects at x = 0 and x = 1 can
+    // reach it (the one at x = 1 by its left corner, x = 1).
+    let objects: Vec<Object> = (0..100).map(|i| caster(copies(1), Vec3::new(i as f32, 0.0, 0.0))).collect();
+    let casters = Casters::gather(&objects, &[Material::default()], false);
+    let (_, stats) = render_depth_counted(&casters, &view(256));
+    assert_eq!(stats.objects_culled, 98);
+    assert_eq!(stats.triangles_in_view_objects, 2);
+
+    // One object whose bounds meet the view, with most triangles outside it:
+    // those are dropped before clipping and setup.
+    let mut mesh = Mesh::default();
+    for i in 0..50u32 {
+        let o = Vec3::new(i as f32 * 2.0, 0.0, 0.0);
+        mesh.positions.extend([o, o + Vec3::X, o + Vec3::Y]);
+        mesh.indices.extend([3 * i, 3 * i + 1, 3 * i + 2]);
+    }
+    mesh.normals = vec![Vec3::Z; mesh.positions.len()];
+    mesh.uvs = vec![Vec2::ZERO; mesh.positions.len()];
+    let casters = Casters::gather(&[caster(mesh, Vec3::ZERO)], &[Material::default()], false);
+    let (map, stats) = render_depth_counted(&casters, &view(256));
+    assert_eq!(stats.objects_culled, 0);
+    assert_eq!(stats.triangles_in_view_objects, 50);
+    // Only the triangle at x = 0 is inside (the next starts at x = 2).
+    assert_eq!(stats.triangles_culled, 49);
+    assert_eq!(stats.triangles_set_up, 1);
+    // The same map as the lone triangle's.
+    let lone = Casters::gather(&[caster(copies(1), Vec3::ZERO)], &[Material::default()], false);
+    assert_eq!(map.depth, render_depth_counted(&lone, &view(256)).0.depth);
+}
+
+#[test]
+fn a_nearer_caster_hides_a_farther_one_whatever_the_order() {
+    // Two overlapping squares at different heights, drawn in both orders: the
+    // map is the nearer one's, and drawn second the farther one is skipped in
+    // every block the nearer one filled.
+    let square = |z: f32| {
+        let mut m =
+            chiaro::primitives::PlaneGeometry { width: 1.0, height: 1.0, width_segments: 4, height_segments: 4 }.mesh();
+        for p in &mut m.positions {
+            *p += Vec3::new(0.5, 0.5, z);
+        }
+        m
+    };
+    let near_first = Casters::gather(
+        &[caster(square(1.0), Vec3::ZERO), caster(square(0.0), Vec3::ZERO)],
+        &[Material::default()],
+        false,
+    );
+    let far_first = Casters::gather(
+        &[caster(square(0.0), Vec3::ZERO), caster(square(1.0), Vec3::ZERO)],
+        &[Material::default()],
+        false,
+    );
+    let (a, sa) = render_depth_counted(&near_first, &view(512));
+    let (b, sb) = render_depth_counted(&far_first, &view(512));
+    assert_eq!(a.depth, b.depth);
+    let covered = a.depth.iter().filter(|d| d.is_finite()).count() as u64;
+    // Far first: both are drawn in full. Near first: the far one only where
+    // blocks are not full (the squares' 8x8-block border).
+    assert_eq!(sb.texels_rastered, 2 * covered);
+    assert!(sa.texels_rastered < covered + covered / 10, "{} for {covered}", sa.texels_rastered);
+    assert!(sa.blocks_skipped > 0 && sb.blocks_skipped == 0);
+}
+
+#[test]
+fn copies_seen_at_a_slant_are_skipped_too() {
+    // The light looks at the triangle obliquely, so its depth varies across
+    // every block: copies are skipped because a block's depth is the first
+    // copy's plane, not because of a depth bound.
+    let size = 1024;
+    let slanted = ShadowView::orthographic(
+        Vec3::new(0.5, -3.0, 4.0),
+        Vec3::new(0.5, 0.5, 0.0),
+        [-0.8, 0.8, 0.8, -0.8, 0.5, 10.0],
+        size,
+    );
+    let one = Casters::gather(&[caster(copies(1), Vec3::ZERO)], &[Material::default()], false);
+    let (one_map, _) = render_depth_counted(&one, &slanted);
+    let covered = one_map.depth.iter().filter(|d| d.is_finite()).count() as u64;
+    let n = 2_000u64;
+    let many = Casters::gather(&[caster(copies(n as usize), Vec3::ZERO)], &[Material::default()], false);
+    let (map, stats) = render_depth_counted(&many, &slanted);
+    assert_eq!(map.depth, one_map.depth);
+    assert!(
+        stats.texels_rastered < covered + n * covered / 10,
+        "{} texels for {n} copies of {covered}",
+        stats.texels_rastered
+    );
+}
