@@ -79,7 +79,8 @@ fn the_seeds_mostly_load() {
     for target in ["gltf", "obj_mtl", "image", "hdr"] {
         let files: Vec<_> = inputs("corpus").into_iter().filter(|(t, _)| t == target).collect();
         let loaded = files.iter().filter(|(_, p)| entry(target)(&std::fs::read(p).unwrap()).is_ok()).count();
-        let errors: Vec<String> = files.iter().filter_map(|(_, p)| entry(target)(&std::fs::read(p).unwrap()).err()).collect();
+        let errors: Vec<String> =
+            files.iter().filter_map(|(_, p)| entry(target)(&std::fs::read(p).unwrap()).err()).collect();
         assert_eq!(loaded, files.len(), "{target}: only {loaded} of {} seeds load: {errors:?}", files.len());
     }
 }

@@ -143,3 +143,135 @@ fn scene_file_textures_are_charged_too() {
     );
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+/// A Radiance file that is only a header declaring `w` x `h`.
+fn hdr_header(w: u32, h: u32) -> Vec<u8> {
+    format!("#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y {h} +X {w}\n").into_bytes()
+}
+
+#[test]
+fn hdr_environments_are_charged_before_decoding() {
+    let dir = std::env::temp_dir().join(format!("chiaro-budget-hdr-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // 16384 x 4096 is within the size limits (2^26 texels) but decodes to
+    // 768 MiB of f32 RGB: with 512 MiB it is refused from the header alone.
+    let path = dir.join("huge.hdr");
+    std::fs::write(&path, hdr_header(16384, 4096)).unwrap();
+    let budget = chiaro_io::memory_budget::MemoryBudget::new(512 << 20);
+    let before = peak_rss();
+    let e = chiaro_io::hdr::read_hdr_within(&path, &budget).unwrap_err().to_string();
+    assert!(peak_rss() - before < 64 << 20, "peak grew by {} MiB", (peak_rss() - before) >> 20);
+    // 2^26 texels x 12 bytes, a scanline of RGBE and 4 MiB of filtered levels.
+    let needed = (1u64 << 26) * 12 + 16384 * 4 + (4 << 20);
+    assert_eq!(needed, 809_566_208);
+    assert_eq!(
+        e,
+        format!(
+            "{}: the 16384x4096 environment map needs 772.1 MiB, which passes the memory budget of 512.0 MiB by 260.1 MiB (--max-memory raises it)",
+            path.display()
+        )
+    );
+    // The same from a scene file, located at its environment.source.
+    let text = "[environment]\nsource = \"huge.hdr\"\n";
+    let options = LoadOptions { max_memory: 512 << 20, ..Default::default() };
+    let Err(e) = chiaro_io::parse_scene_with(text, chiaro_io::SceneFormat::Toml, &dir, "s.toml", &options) else {
+        panic!("accepted an environment past the budget");
+    };
+    let e = e.to_string();
+    assert!(e.starts_with("s.toml:2:") && e.contains("environment.source: "), "{e}");
+    assert!(e.contains("huge.hdr: the 16384x4096 environment map needs 772.1 MiB"), "{e}");
+    // Within a budget that holds it, the header alone is refused as truncated.
+    let e = chiaro_io::hdr::read_hdr(&path).unwrap_err().to_string();
+    assert!(e.contains("truncated"), "{e}");
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn the_assets_of_a_scene_share_one_budget() {
+    let dir = std::env::temp_dir().join(format!("chiaro-budget-share-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // 20,000 triangles of their own vertices: the load is charged 6.6 MiB
+    // (the OBJ's bound), and the mesh kept is 2.1 MiB (60,000 positions and
+    // normals, 12 bytes each, uvs of 8, zero where the file has none, and
+    // 60,000 indices of 4).
+    let mut text = String::new();
+    for i in 0..20_000 {
+        let x = i as f32;
+        text.push_str(&format!("v {x} 0 0\nv {x} 1 0\nv {x} 0 1\n"));
+    }
+    for i in 0..20_000 {
+        text.push_str(&format!("f {} {} {}\n", 3 * i + 1, 3 * i + 2, 3 * i + 3));
+    }
+    std::fs::write(dir.join("a.obj"), &text).unwrap();
+    std::fs::write(dir.join("b.obj"), &text).unwrap();
+    let options = LoadOptions { max_memory: 8 << 20, ..Default::default() };
+    let kept =
+        chiaro_io::memory_budget::asset_bytes(&chiaro_io::mtl::load_obj_asset(&dir.join("a.obj"), &options).unwrap());
+    assert_eq!(kept, 60_000 * (12 + 12 + 8 + 4));
+    let scene = |files: &[&str]| {
+        files
+            .iter()
+            .map(|f| format!("[[objects]]\ngeometry = {{ type = \"mesh\", path = \"{f}\" }}\n"))
+            .collect::<String>()
+    };
+    // Each alone fits in 8 MiB; together the second finds 8 - 2.1 = 5.9 MiB left.
+    for one in ["a.obj", "b.obj"] {
+        assert!(
+            chiaro_io::parse_scene_with(&scene(&[one]), chiaro_io::SceneFormat::Toml, &dir, "s.toml", &options).is_ok()
+        );
+    }
+    let Err(e) = chiaro_io::parse_scene_with(
+        &scene(&["a.obj", "b.obj"]),
+        chiaro_io::SceneFormat::Toml,
+        &dir,
+        "s.toml",
+        &options,
+    ) else {
+        panic!("two assets past the budget together were accepted");
+    };
+    let e = e.to_string();
+    assert!(e.starts_with("s.toml:4:") && e.contains("objects[1] ('object1').geometry: "), "{e}");
+    assert!(e.contains("the OBJ's 20000 triangles needs 6.6 MiB, which passes the memory budget of 5.9 MiB"), "{e}");
+    assert!(e.contains("(the scene's other files already hold 2.1 MiB of --max-memory 8.0 MiB)"), "{e}");
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn a_render_charges_the_loaded_scene_and_its_frame_together() {
+    let dir = std::env::temp_dir().join(format!("chiaro-budget-render-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    chiaro_io::image::write_png_rgba8(&dir.join("t.png"), 512, 512, &vec![200; 512 * 512 * 4]).unwrap();
+    let text = "[renderer]\nwidth = 64\nheight = 64\n[materials.tex]\ntype = \"lambert\"\nmap = \"t.png\"\nnormal_map = \"t.png\"\n\n[[objects]]\ngeometry = { type = \"box\" }\nmaterial = \"tex\"\n";
+    let scene = chiaro_io::parse_scene(text, chiaro_io::SceneFormat::Toml, &dir, "s.toml").unwrap();
+    // Colour (sRGB) and normal (linear) maps of one file are two textures:
+    // 512² texels of f32 RGBA with mips (21 bytes a texel) each.
+    assert_eq!(chiaro_io::memory_budget::texture_bytes(&scene), 2 * 512 * 512 * 21);
+    let passes = chiaro::PassSet::default();
+    let e = chiaro_io::memory_budget::charge_render(&scene, &passes, 8 << 20).unwrap_err();
+    assert!(e.starts_with("the loaded scene ("), "{e}");
+    assert!(e.contains(" of meshes, 10.5 MiB of textures, 0 B of environment) needs 10.5 MiB"), "{e}");
+    assert!(e.contains("passes the memory budget of 8.0 MiB by 2.5 MiB"), "{e}");
+    // With room for the scene, the frame is charged on top of it.
+    let scene_bytes = chiaro_io::memory_budget::scene_bytes(&scene);
+    let frame = chiaro_io::memory_budget::frame_bytes(&scene, &passes);
+    let e = chiaro_io::memory_budget::charge_render(&scene, &passes, scene_bytes + frame - 1).unwrap_err();
+    assert!(e.starts_with("a 64x64 frame with its passes and shadow maps needs"), "{e}");
+    assert!(chiaro_io::memory_budget::charge_render(&scene, &passes, scene_bytes + frame).is_ok());
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn vsm_blur_samples_past_the_cap_are_refused_by_line() {
+    // The VSM blur's cost grows with blur_samples: scene files cap it at 64
+    // (three.js's blurSamples is a loop count too) and say where.
+    let text = "[renderer.shadow_map]\nenabled = true\ntype = \"vsm\"\n\n[[lights]]\ntype = \"spot\"\ncast_shadow = true\nshadow = { blur_samples = 65 }\n";
+    let Err(e) = chiaro_io::parse_scene(text, chiaro_io::SceneFormat::Toml, Path::new("."), "s.toml") else {
+        panic!("accepted 65 blur samples");
+    };
+    let e = e.to_string();
+    assert!(e.starts_with("s.toml:8:") && e.contains("blur_samples") && e.contains("1..=64"), "{e}");
+    assert!(
+        chiaro_io::parse_scene(&text.replace("65", "64"), chiaro_io::SceneFormat::Toml, Path::new("."), "s.toml")
+            .is_ok()
+    );
+}

@@ -209,3 +209,56 @@ fn obj_lines_with_non_finite_numbers_or_bad_indices_are_named() {
         assert!(e.contains(want), "{e}");
     }
 }
+
+fn obj_err(path: &Path) -> String {
+    let e = load_obj_asset(path, &LoadOptions::default()).unwrap_err().to_string();
+    assert!(!e.contains("SECRET") && !e.contains("53 45 43"), "a message quotes the file: {e}");
+    e
+}
+
+#[test]
+fn mtl_maps_and_libraries_through_chains_and_long_paths() {
+    let (_root, asset) = layout("mtlchain");
+    std::fs::create_dir_all(asset.join("sub/deeper")).unwrap();
+    std::fs::write(asset.join("m.obj"), OBJ).unwrap();
+    // Inside: tex.png -> sub/hop.png -> deeper/real.png, a real 2x2 PNG, and
+    // the MTL itself through a link to a folder: both are followed.
+    chiaro_io::image::write_png_rgba8(&asset.join("sub/deeper/real.png"), 2, 2, &[255; 16]).unwrap();
+    symlink("deeper/real.png", asset.join("sub/hop.png")).unwrap();
+    symlink("sub/hop.png", asset.join("tex.png")).unwrap();
+    std::fs::write(asset.join("sub/real.mtl"), "newmtl a\nmap_Kd tex.png\n").unwrap();
+    symlink("sub", asset.join("lib")).unwrap();
+    std::fs::write(asset.join("in.obj"), OBJ.replace("m.mtl", "lib/real.mtl")).unwrap();
+    // The MTL in sub/ names tex.png relative to itself: sub/tex.png -> hop.png.
+    symlink("hop.png", asset.join("sub/tex.png")).unwrap();
+    let a = load_obj_asset(&asset.join("in.obj"), &LoadOptions::default()).unwrap();
+    let map = a.materials[0].map.as_ref().expect("the map through the chain is loaded");
+    assert_eq!((map.texture.width(), map.texture.height()), (2, 2));
+
+    // A chain that ends outside, for a map: first -> sub/last -> ../../outside.
+    symlink("../../outside/secret.bin", asset.join("sub/last")).unwrap();
+    symlink("sub/last", asset.join("first")).unwrap();
+    std::fs::write(asset.join("m.mtl"), "newmtl a\nmap_Kd first\n").unwrap();
+    let e = obj_err(&asset.join("m.obj"));
+    assert!(e.contains("line 2: map_Kd") && e.contains("resolves outside the asset's folder (through a link)"), "{e}");
+
+    // The same chain for the library itself.
+    std::fs::write(asset.join("lib.obj"), OBJ.replace("m.mtl", "first")).unwrap();
+    let e = obj_err(&asset.join("lib.obj"));
+    assert!(e.contains("line 1: mtllib") && e.contains("through a link"), "{e}");
+
+    // A map through more than 4,096 bytes of real path that climbs out.
+    let seg = "e".repeat(150);
+    let chain = |n: usize| vec![seg.as_str(); n].join("/");
+    std::fs::create_dir_all(asset.join("t1")).unwrap();
+    let inner1 = deep_tree(&asset.join("t1"), &seg, 14);
+    symlink(format!("t1/{}", chain(14)), asset.join("a")).unwrap();
+    inner1.create_dir("t2").unwrap();
+    let inner2 = deep_tree(&asset.join("a").join("t2"), &seg, 14);
+    inner1.symlink(format!("t2/{}", chain(14)), "b").unwrap();
+    let up = "../".repeat(14 + 1 + 14 + 1 + 1);
+    inner2.symlink(format!("{up}outside/secret.bin"), "c").unwrap();
+    std::fs::write(asset.join("m.mtl"), "newmtl a\nbump a/b/c\n").unwrap();
+    let e = obj_err(&asset.join("m.obj"));
+    assert!(e.contains("line 2: bump") && e.contains("'a/b/c'") && e.contains("outside the asset's folder"), "{e}");
+}

@@ -168,6 +168,10 @@ fn vsm_moments_and_blur_are_in_the_shadow_budget() {
     // 4 x 8192² VSM maps hold 4.3 GB with their moments: refused.
     let e = with_lights(4, 8192, 8).expect("refused");
     assert!(e.contains("lights[0]: shadow maps would total"), "{e}");
+    // The case: three 8192² VSM lights with 64 blur samples took 40 s;
+    // one such map with its moments is 470 M texels of the 268 M allowed.
+    let e = with_lights(3, 8192, 64).expect("refused");
+    assert!(e.contains("lights[0]: shadow maps would total 469762048 texels; the limit is 268435456"), "{e}");
     // Two 4096² maps fit, but 128 blur samples each would read 8.6 G texels.
     let e = with_lights(2, 4096, 128).expect("refused");
     assert!(e.contains("lights[1]: the VSM blur would read 8589934592 texels"), "{e}");

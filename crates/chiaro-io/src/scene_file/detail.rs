@@ -49,8 +49,19 @@ impl Resolver<'_> {
         // has left, and what it keeps is charged to the scene.
         let left = self.budget.limit().saturating_sub(self.budget.used()).max(1);
         let options = crate::gltf::LoadOptions { max_memory: left, ..self.options };
-        let asset =
-            crate::asset::load_asset(&full, &options).map_err(|e| self.error_at(path, format!("{key}: {e}")))?;
+        let used = self.budget.used();
+        let asset = crate::asset::load_asset(&full, &options).map_err(|e| {
+            let share = if used > 0 {
+                format!(
+                    " (the scene's other files already hold {} of --max-memory {})",
+                    crate::memory_budget::human(used),
+                    crate::memory_budget::human(self.budget.limit())
+                )
+            } else {
+                String::new()
+            };
+            self.error_at(path, format!("{key}: {e}{share}"))
+        })?;
         self.budget
             .charge(&format!("{key} ('{path}')"), crate::memory_budget::asset_bytes(&asset))
             .map_err(|e| self.error_at(path, e))?;
