@@ -45,7 +45,7 @@ fn view(size: u32) -> ShadowView {
 }
 
 #[test]
-fn hidden_copies_of_a_caster_cost_their_edges_not_the_map() {
+fn hidden_copies_of_a_caster_cost_nothing_after_the_first() {
     let size = 2048;
     let one = Casters::gather(&[caster(copies(1), Vec3::ZERO)], &[Material::default()], false);
     let (one_map, one_stats) = render_depth_counted(&one, &view(size));
@@ -58,20 +58,14 @@ fn hidden_copies_of_a_caster_cost_their_edges_not_the_map() {
     let n = 10_000u64;
     let many = Casters::gather(&[caster(copies(n as usize), Vec3::ZERO)], &[Material::default()], false);
     let (map, stats) = render_depth_counted(&many, &view(size));
-    eprintln!("{stats:?}");
     assert_eq!(map.depth, one_map.depth, "the map must not change");
     assert_eq!(stats.triangles_set_up, n);
-    // Each later copy is skipped in every block the first filled: it visits at
-    // most the blocks its three edges cross (perimeter / 8 blocks, about 1.5
-    // each as an edge runs diagonally, 64 texels each), not its 1.4 M texels.
-    let perimeter = (2.0 + 2f64.sqrt()) * size as f64 / 1.2;
-    let per_copy = (perimeter / 8.0 * 1.5 * 64.0) as u64;
-    assert!(
-        stats.texels_rastered <= covered + (n - 1) * per_copy,
-        "{} texels rastered for {n} copies; a copy may visit {per_copy}",
-        stats.texels_rastered
-    );
-    assert!(stats.texels_rastered < n * covered / 20, "no more than 5% of the unculled work");
+    // Each later copy is skipped in every block: inside, the first copy's plane
+    // owns the block; on the edges, the first copy was the block's only
+    // triangle. Only the first copy's texels are visited.
+    assert_eq!(stats.texels_rastered, covered);
+    // Every block of every later copy is skipped (a block counted once per band).
+    assert!(stats.blocks_skipped >= (n - 1) * covered / 64, "{}", stats.blocks_skipped);
 }
 
 #[test]
@@ -160,9 +154,5 @@ fn copies_seen_at_a_slant_are_skipped_too() {
     let many = Casters::gather(&[caster(copies(n as usize), Vec3::ZERO)], &[Material::default()], false);
     let (map, stats) = render_depth_counted(&many, &slanted);
     assert_eq!(map.depth, one_map.depth);
-    assert!(
-        stats.texels_rastered < covered + n * covered / 10,
-        "{} texels for {n} copies of {covered}",
-        stats.texels_rastered
-    );
+    assert_eq!(stats.texels_rastered, covered, "only the first copy is rasterized");
 }

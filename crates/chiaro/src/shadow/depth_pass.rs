@@ -285,7 +285,7 @@ pub fn render_depth_counted(casters: &Casters, view: &ShadowView) -> (ShadowMap,
                 if t.min_y > (y0 as usize + th - 1) as i32 || t.max_y < y0 as i32 {
                     continue;
                 }
-                let (live, hidden, rect) = blocks.live(t);
+                let (live, hidden, rect) = blocks.live(t, &triangles);
                 band_skipped += hidden;
                 if live == 0 {
                     continue;
@@ -294,7 +294,7 @@ pub fn render_depth_counted(casters: &Casters, view: &ShadowView) -> (ShadowMap,
                     cutouts[index as usize].as_ref().map(|c| (c, &casters.cutout_materials[c.cutout as usize]));
                 let within = (rect.0 as u32, rect.2 as u32, (rect.1 - rect.0 + 1) as u32, (rect.3 - rect.2 + 1) as u32);
                 band_rastered += raster_depth(tile, region, within, t, cutout, live, blocks.columns);
-                blocks.update(tile, live, t, cutout.is_none());
+                blocks.update(tile, live, t, index, cutout.is_none());
                 drawn = true;
             }
             if drawn {
@@ -326,6 +326,9 @@ struct Blocks {
     owner: [Option<[f64; 3]>; 16],
     /// Blocks no triangle has been drawn into yet.
     empty: u32,
+    /// The one opaque triangle drawn into a block that was empty: an exact
+    /// copy of it (same vertices and plane) changes nothing there.
+    sole: [Option<u32>; 16],
     /// The plane that owns every block of the tile, if one does.
     tile_owner: Option<[f64; 3]>,
 }
@@ -360,6 +363,7 @@ impl Blocks {
             far: [f32::INFINITY; 16],
             owner: [None; 16],
             empty: u32::MAX,
+            sole: [None; 16],
             tile_owner: None,
         }
     }
@@ -416,7 +420,7 @@ impl Blocks {
     /// The blocks (bit `row * columns + column`) where `t` covers a texel
     /// centre and may come strictly nearer, how many blocks it is hidden in,
     /// and the rectangle of those blocks within its box.
-    fn live(&self, t: &RasterTriangle) -> (u32, u64, Rect) {
+    fn live(&self, t: &RasterTriangle, triangles: &[RasterTriangle]) -> (u32, u64, Rect) {
         let (x0, y0, w, h) = self.region;
         let bx = (t.min_x.max(x0 as i32), t.max_x.min((x0 + w) as i32 - 1));
         let by = (t.min_y.max(y0 as i32), t.max_y.min((y0 + h) as i32 - 1));
@@ -450,7 +454,11 @@ impl Blocks {
                 if Self::outside(&edges, r) {
                     continue;
                 }
-                if Self::above_owner(plane, self.owner[bit], r) || Self::behind(plane, r, self.far[bit]) {
+                let copy = self.sole[bit].is_some_and(|i| {
+                    let s = &triangles[i as usize];
+                    s.x == t.x && s.y == t.y && s.depth_plane == t.depth_plane
+                });
+                if copy || Self::above_owner(plane, self.owner[bit], r) || Self::behind(plane, r, self.far[bit]) {
                     hidden += 1;
                     continue;
                 }
@@ -465,7 +473,7 @@ impl Blocks {
     /// and their owners: `t` (opaque) owns a block it covers whole that was
     /// empty or whose owner it is strictly nearer than everywhere; any other
     /// drawing leaves the block without one.
-    fn update(&mut self, tile: &[f32], live: u32, t: &RasterTriangle, opaque: bool) {
+    fn update(&mut self, tile: &[f32], live: u32, t: &RasterTriangle, index: u32, opaque: bool) {
         let (_, _, w, h) = self.region;
         let (w, h) = (w as usize, h as usize);
         let b = BLOCK as usize;
@@ -489,6 +497,7 @@ impl Blocks {
             let nearer = |o: [f64; 3]| least(o, Some(plane), r) > slack(plane, r) + slack(o, r);
             let owns = opaque && Self::covers(&edges, r) && (was_empty || self.owner[bit].is_some_and(nearer));
             self.owner[bit] = if owns { Some(plane) } else { None };
+            self.sole[bit] = if opaque && was_empty { Some(index) } else { None };
             self.empty &= !(1 << bit);
         }
         let n = self.rows * self.columns;
