@@ -198,6 +198,10 @@ fn model_mesh(m: &tobj::Mesh) -> Result<Option<Mesh>, String> {
     if m.indices.is_empty() {
         return Ok(None);
     }
+    // Whole triangles only (the OBJ check refuses shorter faces first).
+    if m.indices.len() % 3 != 0 {
+        return Err(format!("{} face indices are not whole triangles", m.indices.len()));
+    }
     if let Some(&bad) = m.indices.iter().find(|&&i| i as usize >= count) {
         return Err(format!("face index {bad} out of range"));
     }

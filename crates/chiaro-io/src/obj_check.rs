@@ -40,6 +40,11 @@ pub fn check_obj_text(text: &str) -> Result<ObjCounts, String> {
             "vn" => &mut counts.normals,
             "f" => {
                 let corners = words.count() as u64;
+                // tobj passes a one- or two-corner face on as a partial
+                // triangle, which MikkTSpace then indexes past the mesh (found by fuzzing).
+                if corners < 3 {
+                    return Err(format!("line {}: a face needs at least three corners; this one has {corners}", i + 1));
+                }
                 counts.triangles += corners.saturating_sub(2);
                 if counts.triangles > MAX_OBJ_TRIANGLES {
                     return Err(format!(
@@ -140,6 +145,14 @@ mod tests {
         assert!(e.contains("uv 2, but the file has 1 uvs"), "{e}");
         let e = check_obj_text("v 0 0 0\nf 1 -4 1\n").unwrap_err();
         assert!(e.contains("position -4"), "{e}");
+    }
+
+    #[test]
+    fn faces_with_fewer_than_three_corners_are_named() {
+        let e = check_obj_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1\n").unwrap_err();
+        assert_eq!(e, "line 5: a face needs at least three corners; this one has 1");
+        let e = check_obj_text("v 0 0 0\nv 1 0 0\nf 1 2\n").unwrap_err();
+        assert_eq!(e, "line 3: a face needs at least three corners; this one has 2");
     }
 
     #[test]

@@ -46,6 +46,15 @@ pub enum TangentError {
     /// MikkTSpace gave up, e.g. on degenerate triangles.
     #[error("MikkTSpace could not build tangents (degenerate mesh)")]
     Failed,
+    /// The index list is not whole triangles of existing vertices (MikkTSpace
+    /// reads past the mesh then).
+    #[error("the mesh's {indices} indices are not whole triangles of its {vertices} vertices")]
+    BadIndices {
+        /// Length of the index list.
+        indices: usize,
+        /// Vertices the mesh has.
+        vertices: usize,
+    },
     /// MikkTSpace panics on infinite uvs and loops forever on NaN positions.
     #[error("vertex {vertex} has a non-finite {attribute}; tangents need finite positions, normals and uvs")]
     NotFinite {
@@ -118,6 +127,10 @@ pub fn with_mikktspace(mesh: &Mesh) -> Result<Mesh, TangentError> {
     }
     if let Some((attribute, vertex)) = first_non_finite(mesh) {
         return Err(TangentError::NotFinite { attribute, vertex });
+    }
+    let vertices = mesh.positions.len();
+    if mesh.indices.len() % 3 != 0 || mesh.indices.iter().any(|&i| i as usize >= vertices) {
+        return Err(TangentError::BadIndices { indices: mesh.indices.len(), vertices });
     }
     let mut corners = Corners { mesh, tangents: vec![[0.0; 4]; mesh.indices.len()] };
     if !mikktspace::generate_tangents(&mut corners) {
