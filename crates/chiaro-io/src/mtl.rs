@@ -199,7 +199,7 @@ fn model_mesh(m: &tobj::Mesh) -> Result<Option<Mesh>, String> {
         return Ok(None);
     }
     // Whole triangles only (the OBJ check refuses shorter faces first).
-    if m.indices.len() % 3 != 0 {
+    if !m.indices.len().is_multiple_of(3) {
         return Err(format!("{} face indices are not whole triangles", m.indices.len()));
     }
     if let Some(&bad) = m.indices.iter().find(|&&i| i as usize >= count) {

@@ -70,3 +70,29 @@ fn a_key_spelled_like_the_panic_message_is_an_unknown_key() {
     assert!(e.starts_with("s.json:5:") && e.contains("unknown field"), "{e}");
     assert!(chiaro_io::fuzz_entry::scene(text.as_bytes(), chiaro_io::SceneFormat::Json).is_err());
 }
+
+#[test]
+fn a_mesh_of_only_degenerate_triangles_gets_no_mikktspace_tangents() {
+    // "f 6/1/1 6/3/2 2/2/2": two corners at one position, different uvs and
+    // normals. mikktspace 0.3 segfaulted on a mesh with no other triangle.
+    let input = regression("render", "obj-partial-face-tangents");
+    let path = obj_and_mtl("degenerate", &input[1..]);
+    // The OBJ loads (that part without tangents, so the derivative frame) instead of crashing.
+    let asset = chiaro_io::mtl::load_obj_asset(&path, &LoadOptions::default()).unwrap();
+    assert!(asset.parts.iter().any(|p| p.mesh.tangents.is_empty()));
+    let (v6, v2, v3) =
+        (glam::Vec3::new(1.0, -1.0, 1.0), glam::Vec3::new(1.0, -1.0, -1.0), glam::Vec3::new(1.0, 1.0, -1.0));
+    let uv = [glam::Vec2::ZERO, glam::Vec2::ONE, glam::Vec2::X];
+    let mesh = |positions: Vec<glam::Vec3>| chiaro::Mesh {
+        normals: vec![glam::Vec3::Z; positions.len()],
+        uvs: (0..positions.len()).map(|i| uv[i % 3]).collect(),
+        indices: (0..positions.len() as u32).collect(),
+        positions,
+        ..Default::default()
+    };
+    let e = chiaro::tangent::with_mikktspace(&mesh(vec![v6, v6, v2])).unwrap_err();
+    assert_eq!(e, chiaro::tangent::TangentError::Failed);
+    assert_eq!(e.to_string(), "MikkTSpace could not build tangents (degenerate mesh)");
+    // One good triangle beside it is enough for MikkTSpace.
+    assert!(chiaro::tangent::with_mikktspace(&mesh(vec![v6, v6, v2, v3, v6, v2])).is_ok());
+}

@@ -129,8 +129,14 @@ pub fn with_mikktspace(mesh: &Mesh) -> Result<Mesh, TangentError> {
         return Err(TangentError::NotFinite { attribute, vertex });
     }
     let vertices = mesh.positions.len();
-    if mesh.indices.len() % 3 != 0 || mesh.indices.iter().any(|&i| i as usize >= vertices) {
+    if !mesh.indices.len().is_multiple_of(3) || mesh.indices.iter().any(|&i| i as usize >= vertices) {
         return Err(TangentError::BadIndices { indices: mesh.indices.len(), vertices });
+    }
+    // mikktspace 0.3 reads out of bounds (a segfault, found by fuzzing) when
+    // every triangle is degenerate by its own test: two corners at one position.
+    let p = |i: u32| mesh.positions[i as usize];
+    if mesh.indices.chunks_exact(3).all(|t| p(t[0]) == p(t[1]) || p(t[0]) == p(t[2]) || p(t[1]) == p(t[2])) {
+        return Err(TangentError::Failed);
     }
     let mut corners = Corners { mesh, tangents: vec![[0.0; 4]; mesh.indices.len()] };
     if !mikktspace::generate_tangents(&mut corners) {
