@@ -125,6 +125,10 @@ fn load_obj_and_mtl(path: &Path, options: &LoadOptions) -> Result<Asset, AssetEr
                 return Err(tobj::LoadError::OpenFileFailed);
             }
         };
+        if let Err(e) = crate::obj_check::check_mtl_text(&mtl_text) {
+            s.error = Some(AssetError::new(&full, format!("not a usable MTL file: {e}")));
+            return Err(tobj::LoadError::OpenFileFailed);
+        }
         match tobj::load_mtl_buf(&mut mtl_text.as_bytes()) {
             Ok((materials, map)) => {
                 let first = s.materials;
@@ -193,6 +197,10 @@ fn model_mesh(m: &tobj::Mesh) -> Result<Option<Mesh>, String> {
     let count = m.positions.len() / 3;
     if m.indices.is_empty() {
         return Ok(None);
+    }
+    // Whole triangles only (the OBJ check refuses shorter faces first).
+    if !m.indices.len().is_multiple_of(3) {
+        return Err(format!("{} face indices are not whole triangles", m.indices.len()));
     }
     if let Some(&bad) = m.indices.iter().find(|&&i| i as usize >= count) {
         return Err(format!("face index {bad} out of range"));

@@ -40,6 +40,11 @@ pub fn check_obj_text(text: &str) -> Result<ObjCounts, String> {
             "vn" => &mut counts.normals,
             "f" => {
                 let corners = words.count() as u64;
+                // tobj passes a one- or two-corner face on as a partial
+                // triangle, which MikkTSpace then indexes past the mesh (found by fuzzing).
+                if corners < 3 {
+                    return Err(format!("line {}: a face needs at least three corners; this one has {corners}", i + 1));
+                }
                 counts.triangles += corners.saturating_sub(2);
                 if counts.triangles > MAX_OBJ_TRIANGLES {
                     return Err(format!(
@@ -97,6 +102,22 @@ pub fn check_obj_text(text: &str) -> Result<ObjCounts, String> {
     Ok(counts)
 }
 
+/// Checks MTL text before `tobj` reads it: a colour statement (`Ka`, `Kd`,
+/// `Ks`, `Ke`) with fewer than three numbers panics inside tobj 4.0
+/// (`parse_float3` unwraps a short array; found by fuzzing). Errors read
+/// "line N: ...".
+pub fn check_mtl_text(text: &str) -> Result<(), String> {
+    for (i, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        let Some(keyword @ ("Ka" | "Kd" | "Ks" | "Ke")) = words.next() else { continue };
+        let found = words.take(3).count();
+        if found < 3 {
+            return Err(format!("line {}: {keyword} needs three numbers (r g b), found {found}", i + 1));
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -124,5 +145,23 @@ mod tests {
         assert!(e.contains("uv 2, but the file has 1 uvs"), "{e}");
         let e = check_obj_text("v 0 0 0\nf 1 -4 1\n").unwrap_err();
         assert!(e.contains("position -4"), "{e}");
+    }
+
+    #[test]
+    fn faces_with_fewer_than_three_corners_are_named() {
+        let e = check_obj_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1\n").unwrap_err();
+        assert_eq!(e, "line 5: a face needs at least three corners; this one has 1");
+        let e = check_obj_text("v 0 0 0\nv 1 0 0\nf 1 2\n").unwrap_err();
+        assert_eq!(e, "line 3: a face needs at least three corners; this one has 2");
+    }
+
+    #[test]
+    fn short_mtl_colours_are_named() {
+        assert!(check_mtl_text("newmtl a\nKd 1 0.5 0\nKs 1 1 1 extra\n").is_ok());
+        assert_eq!(
+            check_mtl_text("newmtl a\nKa 0.1 0.1\n").unwrap_err(),
+            "line 2: Ka needs three numbers (r g b), found 2"
+        );
+        assert_eq!(check_mtl_text("Ke\n").unwrap_err(), "line 1: Ke needs three numbers (r g b), found 0");
     }
 }

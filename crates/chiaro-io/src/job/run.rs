@@ -17,7 +17,7 @@ use super::outputs::Outputs;
 use super::spec::{JobSpec, view_path};
 use super::views::{View, views};
 use crate::image::{Pass, PassData, PassKind, write_pass};
-use crate::memory_budget::{MemoryBudget, frame_bytes, mesh_bytes};
+use crate::memory_budget::charge_render;
 
 /// What was loaded: a scene file's scene, or a bare model to stage per view.
 pub enum Source {
@@ -384,13 +384,9 @@ fn run(
             passes.object_id = true;
             passes.shadow |= view.catcher.is_some();
         }
-        // The loaded scene and the frame's buffers, charged before the render.
-        let budget = MemoryBudget::new(spec.memory_limit());
-        budget.charge("the scene's meshes", mesh_bytes(scene)).map_err(anyhow::Error::msg)?;
-        let (w, h) = (scene.renderer.width, scene.renderer.height);
-        budget
-            .charge(&format!("a {w}x{h} frame with its passes and shadow maps"), frame_bytes(scene, &passes))
-            .map_err(anyhow::Error::msg)?;
+        // The loaded scene (meshes, textures, environment) and the frame's
+        // buffers, charged together before the render.
+        charge_render(scene, &passes, spec.memory_limit()).map_err(anyhow::Error::msg)?;
         let start = Instant::now();
         let frame = renderer
             .render(scene, &scene.camera, passes)

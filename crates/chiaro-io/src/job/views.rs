@@ -68,7 +68,9 @@ impl Lighting {
             Some("none") => Some(None),
             Some("neutral") => Some(Some(Arc::new(Environment::neutral()))),
             Some(path) => {
-                let map = crate::hdr::read_hdr(&inputs.join(path))?;
+                // Charged from its header before any pixel memory is reserved.
+                let budget = crate::memory_budget::MemoryBudget::new(spec.memory_limit());
+                let map = crate::hdr::read_hdr_within(&inputs.join(path), &budget)?;
                 Some(Some(Arc::new(Environment::from_equirect(map))))
             }
         };
