@@ -199,7 +199,7 @@ fn asset_scene(asset: crate::asset::Asset) -> Scene {
     scene.lights.extend(asset.lights.iter().copied());
     let (lo, hi) = asset.bounds().unwrap_or((Vec3::splat(-1.0), Vec3::ONE));
     let (center, radius) = ((lo + hi) * 0.5, ((hi - lo).length() * 0.5).max(1e-3));
-    scene.camera = asset.cameras.first().copied().unwrap_or(Camera {
+    scene.camera = asset.cameras.first().map(|c| c.camera).unwrap_or(Camera {
         projection: Projection::Perspective { fov_y: 50f32.to_radians() },
         near: radius * 0.01,
         far: radius * 10.0,
