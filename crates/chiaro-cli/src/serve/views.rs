@@ -53,34 +53,19 @@ impl Drop for Scratch {
 pub const VIEWS: [&str; 9] =
     ["color", "uv", "depth", "normal", "object_id", "shadow", "light_depth", "depth_mismatch", "difference"];
 
-fn flatten3(v: &[Vec3]) -> Vec<f32> {
-    v.iter().flat_map(|c| c.to_array()).collect()
-}
-
-/// A frame pass as `chiaro render --aov` writes it.
+/// A frame pass as `chiaro render --aov` writes it (the job engine's own functions).
 fn frame_pass(frame: &Frame, kind: PassKind, light: usize) -> Result<Pass, HttpError> {
-    let data = match kind {
-        PassKind::Color => PassData::F32 { channels: 3, data: flatten3(&frame.color) },
-        PassKind::Depth => PassData::F32 { channels: 1, data: frame.depth.clone().unwrap_or_default() },
-        PassKind::Uv => PassData::F32 {
-            channels: 2,
-            data: frame.uv.as_deref().unwrap_or_default().iter().flat_map(|u| u.to_array()).collect(),
-        },
-        PassKind::Normal => PassData::F32 { channels: 3, data: flatten3(frame.normal.as_deref().unwrap_or_default()) },
-        PassKind::Albedo => PassData::F32 { channels: 3, data: flatten3(frame.albedo.as_deref().unwrap_or_default()) },
-        PassKind::ObjectId => PassData::U32 { data: frame.object_id.clone().unwrap_or_default() },
+    match kind {
         PassKind::Shadow => unreachable!("shadow_pass"),
-        PassKind::LightDepth => {
-            return match frame.light_depth.get(light) {
-                Some(Some((w, h, data))) => {
-                    Ok(Pass { kind, width: *w, height: *h, data: PassData::F32 { channels: 1, data: data.clone() } })
-                }
-                Some(None) => Err(HttpError::new(409, "no light depth map: renderer.shadow_map.enabled is off")),
-                None => Err(no_light(frame, light)),
-            };
-        }
-    };
-    Ok(Pass { kind, width: frame.width, height: frame.height, data })
+        PassKind::LightDepth => match frame.light_depth.get(light) {
+            Some(None) => Err(HttpError::new(409, "no light depth map: renderer.shadow_map.enabled is off")),
+            None => Err(no_light(frame, light)),
+            Some(Some(_)) => {
+                chiaro_io::job::light_depth_pass(frame, light).map_err(|e| HttpError::new(500, e.to_string()))
+            }
+        },
+        kind => Ok(chiaro_io::job::frame_pass(frame, kind)),
+    }
 }
 
 fn no_light(frame: &Frame, light: usize) -> HttpError {
