@@ -30,18 +30,87 @@ pub(crate) fn srgb8_decode_table() -> [f32; 256] {
 }
 
 /// Encode a linear value to an 8-bit sRGB byte: clamp, encode, round (unorm8
-/// conversion), exactly as [`linear_to_srgb8_reference`] but by a binary search
-/// over the 255 linear thresholds where the byte steps up (no `powf` per pixel).
+/// conversion), exactly as [`linear_to_srgb8_reference`] but by a table
+/// lookup and one threshold compare (no `powf` per pixel; see [`Srgb8Encoder`]).
 #[inline]
 pub fn linear_to_srgb8(c: f32) -> u8 {
-    let c = if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };
-    let (buckets, thresholds) = srgb8_tables();
-    // c * 4096 is exact, so bucket i starts at i/4096 <= c; step up past thresholds.
-    let mut b = buckets[((c * 4096.0) as usize).min(4096)] as usize;
-    while b < 255 && c >= thresholds[b] {
-        b += 1;
+    Srgb8Encoder::get().encode(c)
+}
+
+/// The 8-bit sRGB encode as tables, fetched once for a run of pixels.
+#[derive(Clone, Copy)]
+pub struct Srgb8Encoder {
+    /// The byte at each bucket start i/4096, i in 0..=4096 (u32 for vector gathers).
+    buckets: &'static [u32; 4097],
+    /// thresholds[b] = the smallest linear value that encodes to byte b + 1;
+    /// thresholds[255] = +∞.
+    thresholds: &'static [f32; 256],
+}
+
+impl Srgb8Encoder {
+    /// The shared tables (built once per process).
+    #[inline]
+    pub fn get() -> Srgb8Encoder {
+        let (buckets, thresholds) = srgb8_tables();
+        Srgb8Encoder { buckets, thresholds }
     }
-    b as u8
+
+    /// [`linear_to_srgb8`]. Byte steps are at least 1/(255·12.92) ≈ 3.0e-4
+    /// apart in linear light (the sRGB curve's steepest part is its linear
+    /// toe) and buckets are 1/4096 ≈ 2.4e-4 wide, so at most one threshold
+    /// lies inside a bucket: one compare finishes the search (a test checks
+    /// every f32 in [0, 1] against the reference).
+    #[inline(always)]
+    pub fn encode(self, c: f32) -> u8 {
+        let c = if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };
+        // c * 4096 is exact, so bucket i starts at i/4096 <= c.
+        let b = self.buckets[((c * 4096.0) as usize).min(4096)];
+        (b + (c >= self.thresholds[b as usize]) as u32) as u8
+    }
+
+    /// [`Srgb8Encoder::encode`] of every value (`out.len() == values.len()`):
+    /// eight at a time with AVX2 gathers where the CPU has it, the same bytes
+    /// (integer results of the same comparisons) either way.
+    pub fn encode_slice(self, values: &[f32], out: &mut [u8]) {
+        assert_eq!(values.len(), out.len());
+        #[cfg(target_arch = "x86_64")]
+        if crate::simd::Isa::Avx2.supported() {
+            // SAFETY: AVX2 is present (checked above).
+            return unsafe { self.encode_slice_avx2(values, out) };
+        }
+        for (o, &c) in out.iter_mut().zip(values) {
+            *o = self.encode(c);
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn encode_slice_avx2(self, values: &[f32], out: &mut [u8]) {
+        use std::arch::x86_64::*;
+        let n = values.len() / 8 * 8;
+        let (zero, one, scale) = (_mm256_setzero_ps(), _mm256_set1_ps(1.0), _mm256_set1_ps(4096.0));
+        let last = _mm256_set1_epi32(4096);
+        for i in (0..n).step_by(8) {
+            // SAFETY: i + 8 <= n <= len for the loads and stores; gather
+            // indices are in 0..=4096 (buckets) and 0..=255 (thresholds).
+            unsafe {
+                let v = _mm256_loadu_ps(values.as_ptr().add(i));
+                // NaN -> 0, then clamp to [0, 1] (max, then min, as f32::clamp).
+                let v = _mm256_and_ps(v, _mm256_cmp_ps::<_CMP_ORD_Q>(v, v));
+                let v = _mm256_min_ps(_mm256_max_ps(v, zero), one);
+                let index = _mm256_min_epi32(_mm256_cvttps_epi32(_mm256_mul_ps(v, scale)), last);
+                let b = _mm256_i32gather_epi32::<4>(self.buckets.as_ptr().cast(), index);
+                let t = _mm256_i32gather_ps::<4>(self.thresholds.as_ptr(), b);
+                // A true compare is all ones (−1): subtracting it steps up once.
+                let b = _mm256_sub_epi32(b, _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GE_OQ>(v, t)));
+                let words = _mm_packus_epi32(_mm256_castsi256_si128(b), _mm256_extracti128_si256::<1>(b));
+                _mm_storel_epi64(out.as_mut_ptr().add(i).cast(), _mm_packus_epi16(words, words));
+            }
+        }
+        for (o, &c) in out[n..].iter_mut().zip(&values[n..]) {
+            *o = self.encode(c);
+        }
+    }
 }
 
 /// The defining computation of [`linear_to_srgb8`].
@@ -54,20 +123,23 @@ pub fn linear_to_srgb8_reference(c: f32) -> u8 {
 /// or more. Found by bisection on the f32 bit pattern (monotonic for c >= 0).
 #[cfg(test)]
 fn srgb8_thresholds() -> &'static [f32; 255] {
-    &srgb8_tables().1
+    srgb8_tables().1[..255].try_into().expect("255 thresholds")
 }
 
-/// The byte at each of 4097 bucket starts i/4096, and the thresholds.
-fn srgb8_tables() -> &'static ([u8; 4097], [f32; 255]) {
-    static TABLES: std::sync::OnceLock<([u8; 4097], [f32; 255])> = std::sync::OnceLock::new();
-    TABLES.get_or_init(|| {
-        let thresholds = srgb8_threshold_search();
-        let mut buckets = [0u8; 4097];
+/// The byte at each of 4097 bucket starts i/4096, and the thresholds (+∞ after the last).
+fn srgb8_tables() -> (&'static [u32; 4097], &'static [f32; 256]) {
+    static TABLES: std::sync::OnceLock<([u32; 4097], [f32; 256])> = std::sync::OnceLock::new();
+    let (buckets, thresholds) = TABLES.get_or_init(|| {
+        let found = srgb8_threshold_search();
+        let mut buckets = [0u32; 4097];
         for (i, b) in buckets.iter_mut().enumerate() {
-            *b = thresholds.partition_point(|&t| t <= i as f32 / 4096.0) as u8;
+            *b = found.partition_point(|&t| t <= i as f32 / 4096.0) as u32;
         }
+        let mut thresholds = [f32::INFINITY; 256];
+        thresholds[..255].copy_from_slice(&found);
         (buckets, thresholds)
-    })
+    });
+    (buckets, thresholds)
 }
 
 fn srgb8_threshold_search() -> [f32; 255] {
@@ -175,6 +247,34 @@ mod tests {
         }
         for c in [-1.0, 0.0, 1.0, 2.0, f32::INFINITY, f32::NAN] {
             assert_eq!(linear_to_srgb8(c), linear_to_srgb8_reference(c));
+        }
+    }
+
+    #[test]
+    fn slice_encode_equals_the_formula() {
+        // Both sides of every threshold, specials, and odd lengths (the scalar tail).
+        let mut values: Vec<f32> = srgb8_thresholds()
+            .iter()
+            .flat_map(|&t| [f32::from_bits(t.to_bits() - 1), t, f32::from_bits(t.to_bits() + 1)])
+            .collect();
+        values.extend([-1.0, -0.0, 0.0, 1.0, 2.0, f32::INFINITY, f32::NEG_INFINITY, f32::NAN, 0.5, 1e-9]);
+        for len in [values.len(), values.len() - 3, 7] {
+            let mut out = vec![0u8; len];
+            Srgb8Encoder::get().encode_slice(&values[..len], &mut out);
+            for (c, b) in values.iter().zip(out) {
+                assert_eq!(b, linear_to_srgb8_reference(*c), "{c}");
+            }
+        }
+    }
+
+    #[test]
+    fn each_bucket_holds_at_most_one_threshold() {
+        // The premise of `Srgb8Encoder::encode`'s single compare.
+        let t = srgb8_thresholds();
+        for i in 0..4096 {
+            let (lo, hi) = (i as f32 / 4096.0, (i + 1) as f32 / 4096.0);
+            let inside = t.iter().filter(|&&x| x > lo && x < hi).count();
+            assert!(inside <= 1, "bucket {i} holds {inside} thresholds");
         }
     }
 }

@@ -137,11 +137,19 @@ fn neutral(mut color: Vec3) -> Vec3 {
 /// Encodes linear colours to 8-bit sRGB RGB (3 bytes each), tone mapping and
 /// exposure applied first: the one definition of the frame's 8-bit output.
 pub(crate) fn encode_srgb8(colors: &[Vec3], bytes: &mut [u8], tone_mapping: ToneMapping, exposure: f32) {
-    use crate::color::linear_to_srgb8 as encode;
+    let encoder = crate::color::Srgb8Encoder::get();
     let tone = tone_mapping != ToneMapping::None || exposure != 1.0;
-    for (b, &c) in bytes.chunks_exact_mut(3).zip(colors) {
-        let c = if tone { tone_mapping.apply(c, exposure) } else { c };
-        b.copy_from_slice(&[encode(c.x), encode(c.y), encode(c.z)]);
+    // Every channel is encoded alike, so runs of pixels go as flat runs of
+    // channels through the vector encoder (tone mapped first, in a row buffer).
+    const RUN: usize = 64;
+    let mut mapped = [0f32; 3 * RUN];
+    for (bytes, colors) in bytes.chunks_mut(3 * RUN).zip(colors.chunks(RUN)) {
+        let flat = &mut mapped[..3 * colors.len()];
+        for (m, &c) in flat.chunks_exact_mut(3).zip(colors) {
+            let c = if tone { tone_mapping.apply(c, exposure) } else { c };
+            m.copy_from_slice(&[c.x, c.y, c.z]);
+        }
+        encoder.encode_slice(flat, &mut bytes[..flat.len()]);
     }
 }
 

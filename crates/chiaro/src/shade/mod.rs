@@ -436,7 +436,7 @@ impl<'a> TileOutput<'a> {
     }
 
     /// Writes what the resolve found for pixel (x, y) into every image it has.
-    #[inline]
+    #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn put(
         &mut self,

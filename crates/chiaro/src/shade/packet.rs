@@ -188,6 +188,9 @@ fn tile_with<const N: usize>(
     scratch: &mut Scratch,
     out: &mut TileOutput,
 ) {
+    if vis.samples == 1 {
+        return tile_single::<N>(ctx, vis, x0, y0, passes, list, scratch, out);
+    }
     let Scratch { items, first, slot, counts, next, order, shaded, colors } = scratch;
     let pixels = (vis.width * vis.height) as usize;
     let samples = vis.samples as usize;
@@ -368,6 +371,147 @@ fn tile_with<const N: usize>(
                     ctx.shadow_values(it.tri, px, py, out.shadow(x, y));
                 }
                 None => out.shadow(x, y).fill(1.0),
+            }
+        }
+    }
+}
+
+/// [`tile_with`] for one sample per pixel, the common case: every pixel is
+/// one item, so the per-pixel item list, its dedupe and the weighted resolve
+/// are skipped. Pixels are grouped by triangle (the same counting sort), each
+/// packet's points are the pixel centres, and results go straight into the
+/// frame's images with the resolve's arithmetic (`0 + c·1`), so the bytes are
+/// those of the general path.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn tile_single<const N: usize>(
+    ctx: &ShadeContext,
+    vis: &VisBuffer,
+    x0: u32,
+    y0: u32,
+    passes: PassSet,
+    list: &[u32],
+    scratch: &mut Scratch,
+    out: &mut TileOutput,
+) {
+    let Scratch { slot, counts, next, order, .. } = scratch;
+    let tile_width = vis.width as usize;
+    let pixels = tile_width * vis.height as usize;
+    let ids = &vis.id[..pixels];
+    // Group pixels by triangle: slot = position in the bin list (background
+    // and unlisted ids after it), then a counting sort of packed (y, x).
+    let (background_slot, unlisted_slot) = (list.len(), list.len() + 1);
+    let slots = list.len() + 2;
+    slot.clear();
+    counts.clear();
+    counts.resize(slots + 1, 0);
+    let mut last = (NO_TRIANGLE, background_slot as u32);
+    for &id in ids {
+        if id != last.0 {
+            let s = if id == NO_TRIANGLE { background_slot } else { list.binary_search(&id).unwrap_or(unlisted_slot) };
+            last = (id, s as u32);
+        }
+        slot.push(last.1);
+        counts[last.1 as usize + 1] += 1;
+    }
+    for s in 0..slots {
+        counts[s + 1] += counts[s];
+    }
+    order.clear();
+    order.resize(pixels, 0);
+    next.clear();
+    next.extend_from_slice(counts);
+    let (mut x, mut y) = (0u32, 0u32);
+    for &s in slot.iter() {
+        order[next[s as usize] as usize] = (y << 16) | x;
+        next[s as usize] += 1;
+        x += 1;
+        if x as usize == tile_width {
+            (x, y) = (0, y + 1);
+        }
+    }
+    let attrs = passes.albedo || passes.depth || passes.uv || passes.normal;
+    let constant_background = ctx.environment.is_none() || ctx.background_rays.is_none();
+    let xy = |packed: u32| ((packed & 0xffff) as usize, (packed >> 16) as usize);
+    // The resolve of one item covering the whole pixel (weight 1).
+    let resolved = |c: Vec3| Vec3::ZERO + c * 1.0;
+    // One shaded pixel into the frame's images (inlined: a closure here was
+    // called out of line, without the kernel's target features).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn put_shaded(
+        ctx: &ShadeContext,
+        passes: PassSet,
+        (x0, y0): (u32, u32),
+        out: &mut TileOutput,
+        (x, y): (usize, usize),
+        tri: u32,
+        color: Vec3,
+        f: &Shaded,
+    ) {
+        let resolved = |c: Vec3| Vec3::ZERO + c * 1.0;
+        let id = if passes.object_id { ctx.triangles[tri as usize].object } else { u32::MAX };
+        out.put((x, y), resolved(color), resolved(f.albedo), f.depth, f.uv, f.normal, id);
+        if passes.shadow {
+            let (px, py) = ((x0 as usize + x) as f64 + 0.5, (y0 as usize + y) as f64 + 0.5);
+            ctx.shadow_values(tri, px, py, out.shadow(x, y));
+        }
+    }
+    let empty = Shaded { albedo: Vec3::ZERO, normal: Vec3::NAN, uv: Vec2::NAN, depth: f32::INFINITY };
+    for s in 0..slots {
+        let group = &order[counts[s] as usize..counts[s + 1] as usize];
+        if group.is_empty() {
+            continue;
+        }
+        if s == background_slot {
+            for &packed in group {
+                let (x, y) = xy(packed);
+                let color = if constant_background {
+                    ctx.background
+                } else {
+                    ctx.background_at((x0 as usize + x) as f64 + 0.5, (y0 as usize + y) as f64 + 0.5)
+                };
+                out.put((x, y), resolved(color), Vec3::ZERO, f32::INFINITY, Vec2::NAN, Vec3::NAN, u32::MAX);
+                if passes.shadow {
+                    out.shadow(x, y).fill(1.0);
+                }
+            }
+            continue;
+        }
+        let (fx, fy) = xy(group[0]);
+        let tri = ids[fy * tile_width + fx];
+        let uniforms = if s == unlisted_slot { None } else { Uniforms::new(ctx, tri, x0, y0) };
+        let Some(u) = uniforms else {
+            for &packed in group {
+                let (x, y) = xy(packed);
+                let tri = ids[y * tile_width + x];
+                let f = ctx.shade(tri, (x0 as usize + x) as f64 + 0.5, (y0 as usize + y) as f64 + 0.5);
+                let shaded = if attrs { Shaded::from(f) } else { empty };
+                put_shaded(ctx, passes, (x0, y0), out, (x, y), tri, f.color, &shaded);
+            }
+            continue;
+        };
+        for chunk in group.chunks(N) {
+            let mask = M::<N>::first(chunk.len());
+            let mut lx = [0.5f32; N];
+            let mut ly = [0.5f32; N];
+            for (k, &packed) in chunk.iter().enumerate() {
+                let (x, y) = xy(packed);
+                (lx[k], ly[k]) = (x as f32 + 0.5, y as f32 + 0.5);
+            }
+            let r = shade_packet::<N>(ctx, &u, F(lx), F(ly), (x0, y0), mask);
+            for (k, &packed) in chunk.iter().enumerate() {
+                let shaded = if attrs {
+                    Shaded {
+                        albedo: r.albedo.lane(k),
+                        normal: r.normal.lane(k),
+                        uv: Vec2::new(r.u.0[k], r.v.0[k]),
+                        depth: r.depth.0[k],
+                    }
+                } else {
+                    empty
+                };
+                put_shaded(ctx, passes, (x0, y0), out, xy(packed), tri, r.color.lane(k), &shaded);
             }
         }
     }

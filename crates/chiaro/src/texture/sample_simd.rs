@@ -135,14 +135,64 @@ fn cast_mask<const N: usize, const K: usize>(m: M<N>) -> M<K> {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
-unsafe fn sample_avx2(t: &Texture, s: &Sampler, uv: &UvPacket<8>, mask: M<8>) -> [Vec4; 8] {
-    t.sample_body(s, uv, mask)
+unsafe fn sample_avx2(t: &Texture, s: &Sampler, uv: &UvPacket<8>, mask: M<8>) -> Rgba<8> {
+    t.sample_body::<8, true>(s, uv, mask)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
-unsafe fn sample_avx512(t: &Texture, s: &Sampler, uv: &UvPacket<16>, mask: M<16>) -> [Vec4; 16] {
-    t.sample_body(s, uv, mask)
+unsafe fn sample_avx512(t: &Texture, s: &Sampler, uv: &UvPacket<16>, mask: M<16>) -> Rgba<16> {
+    t.sample_body::<16, true>(s, uv, mask)
+}
+
+/// `base[offset[i]]` for every lane: one vector gather on AVX2 (N = 8) and
+/// AVX-512 (N = 16) when `GATHER`, else lane by lane; the same values either way.
+///
+/// # Safety
+/// Every `base + offset[i]` must be a readable f32; `GATHER` only where the
+/// CPU has AVX2 (N = 8) or AVX-512 F (N = 16).
+#[inline(always)]
+unsafe fn gather<const N: usize, const GATHER: bool>(base: *const f32, offset: I<N>) -> F<N> {
+    #[cfg(target_arch = "x86_64")]
+    if GATHER {
+        use std::arch::x86_64::*;
+        if N == 8 {
+            // SAFETY: the caller's contract; I<8> / F<8> are [i32; 8] / [f32; 8].
+            return unsafe {
+                let v = gather8(base, std::mem::transmute_copy::<I<N>, __m256i>(&offset));
+                std::mem::transmute_copy::<__m256, F<N>>(&v)
+            };
+        }
+        if N == 16 {
+            // SAFETY: as above, 16 lanes.
+            return unsafe {
+                let v = gather16(base, std::mem::transmute_copy::<I<N>, __m512i>(&offset));
+                std::mem::transmute_copy::<__m512, F<N>>(&v)
+            };
+        }
+    }
+    let mut out = [0f32; N];
+    for i in 0..N {
+        // SAFETY: the caller's contract.
+        out[i] = unsafe { *base.add(offset.0[i] as usize) };
+    }
+    F(out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn gather8(base: *const f32, offset: std::arch::x86_64::__m256i) -> std::arch::x86_64::__m256 {
+    // SAFETY: the caller's contract (see `gather`).
+    unsafe { std::arch::x86_64::_mm256_i32gather_ps::<4>(base, offset) }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+unsafe fn gather16(base: *const f32, offset: std::arch::x86_64::__m512i) -> std::arch::x86_64::__m512 {
+    // SAFETY: the caller's contract (see `gather`).
+    unsafe { std::arch::x86_64::_mm512_i32gather_ps::<4>(offset, base) }
 }
 
 /// AoS lanes back to structure of arrays.
@@ -154,22 +204,17 @@ fn to_soa<const N: usize>(t: &[Vec4; N]) -> Rgba<N> {
             out[c][i] = v[c];
         }
     }
-    out.map(F)
+    [F(out[0]), F(out[1]), F(out[2]), F(out[3])]
 }
 
 impl Texture {
     /// [`Texture::sample`] for the lanes of `mask`; lanes outside it read 0.
-    #[inline(always)]
-    pub fn sample_packet<const N: usize>(&self, sampler: &Sampler, uv: &UvPacket<N>, mask: M<N>) -> Rgba<N> {
-        to_soa(&self.sample_packet_aos(sampler, uv, mask))
-    }
-
-    /// [`Texture::sample_packet`] with one RGBA texel per lane. Out of line
-    /// (inlined into every map slot of every kernel it multiplied compile
-    /// time), so the 8- and 16-lane forms are compiled for AVX2 / AVX-512
-    /// here and chosen by width, each only where the CPU has it.
+    ///
+    /// Out of line (inlined into every map slot of every kernel it
+    /// multiplied compile time), so the 8- and 16-lane forms are compiled for
+    /// AVX2 / AVX-512 here and chosen by width, each only where the CPU has it.
     #[inline]
-    pub fn sample_packet_aos<const N: usize>(&self, sampler: &Sampler, uv: &UvPacket<N>, mask: M<N>) -> [Vec4; N] {
+    pub fn sample_packet<const N: usize>(&self, sampler: &Sampler, uv: &UvPacket<N>, mask: M<N>) -> Rgba<N> {
         #[cfg(target_arch = "x86_64")]
         {
             use crate::simd::Isa;
@@ -190,12 +235,19 @@ impl Texture {
     }
 
     #[inline(never)]
-    fn sample_lanes<const N: usize>(&self, sampler: &Sampler, uv: &UvPacket<N>, mask: M<N>) -> [Vec4; N] {
-        self.sample_body(sampler, uv, mask)
+    fn sample_lanes<const N: usize>(&self, sampler: &Sampler, uv: &UvPacket<N>, mask: M<N>) -> Rgba<N> {
+        self.sample_body::<N, false>(sampler, uv, mask)
     }
 
     #[inline(always)]
-    fn sample_body<const N: usize>(&self, sampler: &Sampler, uv: &UvPacket<N>, mask: M<N>) -> [Vec4; N] {
+    /// `GATHER`: the caller runs with AVX2 (N = 8) or AVX-512 (N = 16), so
+    /// texel loads may use the vector gathers.
+    fn sample_body<const N: usize, const GATHER: bool>(
+        &self,
+        sampler: &Sampler,
+        uv: &UvPacket<N>,
+        mask: M<N>,
+    ) -> Rgba<N> {
         let (u, v) = (sanitize(uv.u), sanitize(uv.v));
         let (w, h) = (self.size.x, self.size.y);
         let (ax, ay) = (uv.dudx * w, uv.dvdx * h);
@@ -211,7 +263,7 @@ impl Texture {
             && sampler.max_anisotropy() == 1
         {
             // Trilinear with linear magnification: λ = 0 is exactly bilinear level 0.
-            return self.packet_between_levels(magnify.select(F::ZERO, lambda), true, sampler, u, v, mask);
+            return self.trilinear::<N, GATHER>(magnify.select(F::ZERO, lambda), sampler, u, v, mask);
         }
         let mut out = [Vec4::ZERO; N];
         let mag = magnify & mask;
@@ -245,6 +297,104 @@ impl Texture {
                     out[i] = min[i];
                 }
             }
+        }
+        to_soa(&out)
+    }
+
+    /// `LINEAR_MIPMAP_LINEAR` ([`Texture::packet_between_levels`] with
+    /// linear filtering) in structure-of-arrays form when the packet's lanes
+    /// share their lower level (the common case: λ varies slowly across 8 or
+    /// 16 neighbouring pixels): texels loaded per channel and blended 8 or 16
+    /// lanes at a time, with `Vec4::lerp`'s arithmetic (a·(1 − s) + b·s), so
+    /// the same bits as the lane-by-lane path.
+    #[inline(always)]
+    fn trilinear<const N: usize, const GATHER: bool>(
+        &self,
+        lambda: F<N>,
+        sampler: &Sampler,
+        u: F<N>,
+        v: F<N>,
+        mask: M<N>,
+    ) -> Rgba<N> {
+        let last = (self.levels.len() - 1) as f32;
+        let lambda = lambda.max(F::ZERO);
+        let beyond = lambda.ge(F::splat(last));
+        let d = beyond.select(F::splat(last), lambda.floor());
+        let f = beyond.select(F::ZERO, lambda - d);
+        let di = d.to_i32();
+        // The first active lane's level, and whether every active lane has it.
+        let mut first = None;
+        let mut uniform = true;
+        for i in 0..N {
+            if mask.lane(i) {
+                let l = *first.get_or_insert(di.0[i]);
+                uniform &= di.0[i] == l;
+            }
+        }
+        let first = first.unwrap_or(0);
+        if !uniform {
+            return to_soa(&self.packet_between_levels(lambda, true, sampler, u, v, mask));
+        }
+        let level = first as usize;
+        let lower = self.bilinear_soa::<N, GATHER>(level, sampler, u, v);
+        let blend = f.gt(F::ZERO) & mask;
+        let mut out = lower;
+        if blend.any() {
+            // Blending lanes have λ < last, so level + 1 exists.
+            let upper = self.bilinear_soa::<N, GATHER>(level + 1, sampler, u, v);
+            let g = F::ONE - f;
+            for c in 0..4 {
+                out[c] = blend.select(lower[c] * g + upper[c] * f, lower[c]);
+            }
+        }
+        for c in &mut out {
+            *c = mask.select(*c, F::ZERO);
+        }
+        out
+    }
+
+    /// Bilinear filtering of every lane within one level, as SoA: the
+    /// footprint of [`Texture::bilinear_taps`], texels loaded per channel.
+    #[inline(always)]
+    fn bilinear_soa<const N: usize, const GATHER: bool>(
+        &self,
+        level: usize,
+        sampler: &Sampler,
+        u: F<N>,
+        v: F<N>,
+    ) -> Rgba<N> {
+        let taps = self.bilinear_taps(I::splat(level as i32), sampler, u, v);
+        let texels = self.levels[level].texels();
+        // Every index is wrapped into the level, so in range; checked once here
+        // instead of per load.
+        let (mut lo, mut hi) = (0i32, 0i32);
+        for k in 0..4 {
+            for i in 0..N {
+                lo = lo.min(taps.index[k].0[i]);
+                hi = hi.max(taps.index[k].0[i]);
+            }
+        }
+        assert!(lo >= 0 && (hi as usize) < texels.len(), "texel index outside its level");
+        let base = texels.as_ptr().cast::<f32>();
+        // Channel c of tap k for every lane (no closures or array maps here:
+        // those are compiled out of line, without the caller's target features).
+        let mut t = [[F::<N>::ZERO; 4]; 4];
+        for k in 0..4 {
+            // Float offsets of each lane's texel (< 4 · 16384² · 4/3 < 2^31).
+            let offset = taps.index[k].shift_left(2);
+            for c in 0..4 {
+                // SAFETY: every offset is a texel inside the level (asserted
+                // above) and c < 4; GATHER only from AVX2 / AVX-512 callers.
+                t[k][c] = unsafe { gather::<N, GATHER>(base.add(c), offset) };
+            }
+        }
+        let (a, b) = (taps.a, taps.b);
+        let (a1, b1) = (F::ONE - a, F::ONE - b);
+        let mut out = [F::ZERO; 4];
+        for c in 0..4 {
+            let lower = t[0][c] * a1 + t[1][c] * a;
+            let upper = t[2][c] * a1 + t[3][c] * a;
+            out[c] = lower * b1 + upper * b;
         }
         out
     }
