@@ -1,7 +1,9 @@
-//! Compressed glTF: each Draco (KHR_draco_mesh_compression) and quantized
-//! (KHR_mesh_quantization) Khronos sample renders the image its uncompressed
-//! original renders, and a required extension Chiaro lacks is named first.
-//! Models: tests/data/gltf (Khronos glTF-Sample-Assets, with their licences).
+//! Compressed glTF: each Draco (KHR_draco_mesh_compression), quantized
+//! (KHR_mesh_quantization) and meshopt (EXT_/KHR_meshopt_compression) Khronos
+//! sample renders the image its uncompressed original renders, and a required
+//! extension Chiaro lacks is named first. Models: tests/data/gltf (Khronos
+//! glTF-Sample-Assets, with their licences; the meshopt variants made by
+//! tests/data/make_compressed.sh).
 
 use std::path::{Path, PathBuf};
 
@@ -73,15 +75,15 @@ fn quantized_morph_cube_renders_as_the_float_one() {
 
 #[test]
 fn an_unsupported_required_extension_is_named_first() {
-    let doc = r#"{"asset": {"version": "2.0"}, "extensionsUsed": ["EXT_meshopt_compression"],
-        "extensionsRequired": ["EXT_meshopt_compression"],
+    let doc = r#"{"asset": {"version": "2.0"}, "extensionsUsed": ["EXT_lights_image_based"],
+        "extensionsRequired": ["EXT_lights_image_based"],
         "accessors": [{"componentType": 5126, "count": 3, "type": "VEC3"}],
         "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}]}"#;
     let e = load_gltf_slice(doc.as_bytes(), Path::new("."), Path::new("m.gltf"), &LoadOptions::default())
         .err()
         .unwrap()
         .to_string();
-    assert!(e.contains("requires extension EXT_meshopt_compression, which Chiaro does not support"), "{e}");
+    assert!(e.contains("requires extension EXT_lights_image_based, which Chiaro does not support"), "{e}");
     assert!(e.contains("KHR_draco_mesh_compression") && !e.contains("Missing"), "{e}");
 }
 
@@ -159,4 +161,159 @@ fn a_webp_texture_renders_as_the_png_it_was_made_from() {
     std::fs::create_dir_all(&bad).unwrap();
     let e = load_gltf(&webp_box(&bad, true), &LoadOptions::default()).err().unwrap().to_string();
     assert!(e.contains("images[0]") && e.contains("WebP"), "{e}");
+}
+
+/// Every triangle of the asset as its three world positions.
+fn triangles(asset: &chiaro_io::asset::Asset) -> Vec<[glam::Vec3; 3]> {
+    let mut out = Vec::new();
+    for p in &asset.parts {
+        for t in p.mesh.indices.chunks_exact(3) {
+            out.push([0, 1, 2].map(|k| p.mesh.positions[t[k] as usize]));
+        }
+    }
+    out
+}
+
+/// The largest distance from a triangle of `a` to its nearest triangle of
+/// `b` (corners matched up to rotation, which keeps the winding).
+fn triangle_distance(a: &[[glam::Vec3; 3]], b: &[[glam::Vec3; 3]]) -> f32 {
+    a.iter()
+        .map(|ta| {
+            b.iter()
+                .flat_map(|tb| {
+                    (0..3).map(move |r| (0..3).map(|k| ta[k].distance(tb[(k + r) % 3])).fold(0.0f32, f32::max))
+                })
+                .fold(f32::INFINITY, f32::min)
+        })
+        .fold(0.0, f32::max)
+}
+
+#[test]
+fn meshopt_boxes_render_and_load_as_the_uncompressed_box() {
+    let original = load_gltf(&data("Box/glTF/Box.gltf"), &LoadOptions::default()).unwrap();
+    let plain = image("Box/glTF/Box.gltf");
+    let (lo, hi) = original.bounds().unwrap();
+    for (rel, what) in [
+        ("Box/glTF-Meshopt/Box.glb", "EXT_meshopt_compression, 14-bit positions"),
+        ("Box/glTF-Meshopt-Exp/Box.glb", "EXT_meshopt_compression, EXPONENTIAL positions, OCTAHEDRAL normals"),
+    ] {
+        let asset = load_gltf(&data(rel), &LoadOptions::default()).unwrap_or_else(|e| panic!("{rel}: {e}"));
+        assert!(asset.warnings.is_empty(), "{rel}: {:?}", asset.warnings);
+        let (a, b) = (triangles(&original), triangles(&asset));
+        assert_eq!(a.len(), b.len(), "{rel}");
+        // gltfpack quantizes positions to 14 bits of the largest extent: half a step at most.
+        let step = (hi - lo).max_element() / ((1 << 14) - 1) as f32;
+        let d = triangle_distance(&a, &b).max(triangle_distance(&b, &a));
+        assert!(d <= step, "{rel} ({what}): triangles moved by {d}, over the quantization step {step}");
+        // The box's faces are axis-aligned: 8-bit octahedral normals are exact there.
+        let (max, off) = compare(&plain, &image(rel));
+        assert!(max <= 2 && off == 0, "{rel} ({what}): max difference {max}, {off} channels over 2");
+    }
+}
+
+#[test]
+fn meshopt_textured_and_coloured_models_render_as_their_originals() {
+    // KHR_meshopt_compression (vertex codec v1): OCTAHEDRAL normals, 12-bit uvs dequantized by
+    // KHR_texture_transform, and (VertexColorTest) COLOR_0 through the COLOR filter.
+    for (plain, packed) in [
+        ("BoxTextured/BoxTextured.glb", "BoxTextured/glTF-Meshopt/BoxTextured.glb"),
+        ("VertexColorTest/VertexColorTest.glb", "VertexColorTest/glTF-Meshopt/VertexColorTest.glb"),
+    ] {
+        let (a, b) = (image(plain), image(packed));
+        assert!(a.chunks(3).filter(|p| p != &[a[0], a[1], a[2]]).count() > 500, "{plain}: nothing drawn");
+        // 12-bit uvs move a lookup by under 1/4096 of the texture: where that crosses a texel
+        // edge (the textures here are magnified, sharp-edged) one pixel takes the neighbouring
+        // texel. So: a few isolated pixels (under 0.5% of channels), and the same image on average.
+        let (_, off) = compare(&a, &b);
+        let mean = a.iter().zip(&b).map(|(x, y)| x.abs_diff(*y) as f64).sum::<f64>() / a.len() as f64;
+        assert!(off * 200 <= a.len() && mean < 0.3, "{packed}: {off} channels over 2, mean difference {mean}");
+    }
+}
+
+/// The meshopt Box GLB with its JSON changed by `edit` (the binary chunk kept).
+fn edited_meshopt_box(edit: impl FnOnce(&mut serde_json::Value), bin_edit: impl FnOnce(&mut Vec<u8>)) -> Vec<u8> {
+    let glb = std::fs::read(data("Box/glTF-Meshopt/Box.glb")).unwrap();
+    let u32_at = |at: usize| u32::from_le_bytes(glb[at..at + 4].try_into().unwrap()) as usize;
+    let json_len = u32_at(12);
+    let mut doc: serde_json::Value = serde_json::from_slice(&glb[20..20 + json_len]).unwrap();
+    let bin_at = 20 + json_len;
+    let mut bin = glb[bin_at + 8..bin_at + 8 + u32_at(bin_at)].to_vec();
+    edit(&mut doc);
+    bin_edit(&mut bin);
+    let mut json = serde_json::to_vec(&doc).unwrap();
+    while json.len() % 4 != 0 {
+        json.push(b' ');
+    }
+    while bin.len() % 4 != 0 {
+        bin.push(0);
+    }
+    let mut out = Vec::new();
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&((28 + json.len() + bin.len()) as u32).to_le_bytes());
+    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&json);
+    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(&bin);
+    out
+}
+
+fn load_bytes(bytes: &[u8], options: &LoadOptions) -> Result<chiaro_io::asset::Asset, String> {
+    load_gltf_slice(bytes, Path::new("."), Path::new("box.glb"), options).map_err(|e| e.to_string())
+}
+
+#[test]
+fn bad_meshopt_views_are_errors_naming_the_buffer_view() {
+    // The rebuilt file itself loads.
+    assert!(load_bytes(&edited_meshopt_box(|_| {}, |_| {}), &LoadOptions::default()).is_ok());
+    let ext = |doc: &mut serde_json::Value, view: usize| -> serde_json::Value {
+        doc["bufferViews"][view]["extensions"]["EXT_meshopt_compression"].clone()
+    };
+    let set = |view: usize, key: &'static str, value: serde_json::Value| {
+        move |doc: &mut serde_json::Value| {
+            doc["bufferViews"][view]["extensions"]["EXT_meshopt_compression"][key] = value;
+        }
+    };
+    let cases: Vec<(Box<dyn FnOnce(&mut serde_json::Value)>, &str)> = vec![
+        (Box::new(set(0, "byteStride", 6.into())), "multiple of 4"),
+        (Box::new(set(2, "count", 35.into())), "multiple of 3"),
+        (Box::new(set(0, "count", (1u64 << 40).into())), "more than the view's byteLength"),
+        (Box::new(set(0, "byteLength", 100000.into())), "past the end of buffers[0]"),
+        (Box::new(set(0, "buffer", 9.into())), "buffer 9 does not exist"),
+        (Box::new(set(0, "mode", "STRIPS".into())), "mode is \"STRIPS\""),
+        (Box::new(set(0, "filter", "COLOR".into())), "filter is \"COLOR\""),
+        (Box::new(set(0, "filter", "QUATERNION".into())), "byteStride 4 is not allowed with filter QUATERNION"),
+        (
+            Box::new(|doc: &mut serde_json::Value| {
+                // Shorten the stream by a byte: the tail no longer lines up.
+                let mut e = ext(doc, 1);
+                e["byteLength"] = (e["byteLength"].as_u64().unwrap() - 1).into();
+                doc["bufferViews"][1]["extensions"]["EXT_meshopt_compression"] = e;
+            }),
+            "does not decode as ATTRIBUTES",
+        ),
+    ];
+    for (edit, want) in cases {
+        let e = load_bytes(&edited_meshopt_box(edit, |_| {}), &LoadOptions::default())
+            .map(|_| format!("{want}: loaded"))
+            .unwrap_or_else(|e| e);
+        assert!(e.contains("bufferViews[") && e.contains("EXT_meshopt_compression") && e.contains(want), "{want}: {e}");
+    }
+    // Noise in place of the index stream: an error, not a panic.
+    let noise = edited_meshopt_box(
+        |_| {},
+        |bin| {
+            for (i, b) in bin.iter_mut().enumerate().skip(1) {
+                *b = (i as u8).wrapping_mul(151) ^ 0x5a;
+            }
+        },
+    );
+    let e = load_bytes(&noise, &LoadOptions::default()).unwrap_err();
+    assert!(e.contains("does not decode"), "{e}");
+    // The decoded views are charged to the memory budget.
+    let e = load_bytes(&edited_meshopt_box(|_| {}, |_| {}), &LoadOptions { max_memory: 600, ..LoadOptions::default() })
+        .unwrap_err();
+    assert!(e.contains("memory budget"), "{e}");
 }

@@ -84,7 +84,8 @@ pub fn data_uri(uri: &str) -> Option<Result<Vec<u8>, String>> {
 }
 
 /// Loads every buffer: the blob for the GLB chunk, else its URI. Each must be
-/// at least its declared `byteLength`.
+/// at least its declared `byteLength`. A meshopt placeholder buffer is not
+/// read: it starts as zeros and receives the decoded compressed views.
 pub fn load_buffers(
     doc: &gltf::Document,
     blob: Option<&[u8]>,
@@ -102,6 +103,7 @@ pub fn load_buffers(
         }
         budget.charge(&format!("buffers[{}] ({declared} bytes)", buffer.index()), declared).map_err(err)?;
         let bytes = match buffer.source() {
+            _ if super::meshopt::is_placeholder(doc, &buffer, blob.is_some()) => vec![0; declared as usize],
             gltf::buffer::Source::Bin => match blob {
                 Some(b) => b.to_vec(),
                 None => return Err(err("refers to the GLB binary chunk, but the file has none".into())),
@@ -116,6 +118,7 @@ pub fn load_buffers(
         }
         out.push(bytes);
     }
+    super::meshopt::decompress_views(doc, &mut out, budget).map_err(|e| AssetError::new(file, e))?;
     Ok(out)
 }
 

@@ -41,7 +41,9 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_unlit",
     "KHR_mesh_quantization",
     "KHR_texture_transform",
+    "EXT_meshopt_compression",
     "EXT_texture_webp",
+    "KHR_meshopt_compression",
 ];
 
 /// The `gltf` crate's validation, less what Chiaro handles itself: the
