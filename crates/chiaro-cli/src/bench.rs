@@ -58,6 +58,7 @@ pub fn overdraw_scene(layers: usize, width: u32, height: u32) -> Scene {
         texture,
         sampler: Sampler::default().with_wrap(Wrap::Repeat),
         transform: UvTransform { repeat: glam::Vec2::splat(8.0), ..UvTransform::default() },
+        channel: 0,
     };
     let material = Material { kind: MaterialKind::Phong, map: Some(map), ..Material::default() };
     let mesh = Arc::new(PlaneGeometry { width: 4.0, height: 4.0, width_segments: 1, height_segments: 1 }.mesh());

@@ -366,7 +366,8 @@ fn mtl_material(
             repeat: st.scale.unwrap_or(Vec2::ONE),
             ..UvTransform::default()
         };
-        Ok((TextureMap { texture, sampler, transform }, st))
+        // OBJ meshes have one uv set.
+        Ok((TextureMap { texture, sampler, transform, channel: 0 }, st))
     };
     if let Some(t) = &m.diffuse_texture {
         out.map = Some(map("map_Kd", t, ColorSpace::Srgb)?.0);

@@ -370,7 +370,7 @@ fn occlusion_texture_reads_texcoord_1() {
         };
         let path = write_quad(&dir, &format!("ao{set}"), &q);
         let (asset, frame) = render_quad(&path, PassSet::default(), true);
-        assert_eq!(asset.materials[0].standard.ao_map_channel, set);
+        assert_eq!(asset.materials[0].standard.ao_map.as_ref().unwrap().channel, set);
         assert!(asset.warnings.iter().all(|w| !w.contains("TEXCOORD")), "{:?}", asset.warnings);
         // Left and right quarters of the middle row (ambient light only: all AO).
         let left = frame.color[8 * 16 + 3].x;
@@ -383,6 +383,109 @@ fn occlusion_texture_reads_texcoord_1() {
     assert!(l1 > 0.2 && r1 < 0.01, "texCoord 1: {l1} {r1}");
     // The control through TEXCOORD_0 shows the opposite.
     assert!(r0 > 0.2 && l0 < 0.01, "texCoord 0: {l0} {r0}");
+}
+
+/// A 16x16 texture whose texel (column i, row j from the top) is (16i + 8, 16j + 8, 0):
+/// red tells u, green v, to the texel.
+fn uv_texture() -> (u32, u32, Vec<u8>) {
+    (16, 16, (0..16u8).flat_map(|j| (0..16u8).flat_map(move |i| [16 * i + 8, 16 * j + 8, 0])).collect())
+}
+
+/// The texel a nearest lookup at glTF uv (u, v) reads from [`uv_texture`], as linear colour.
+fn uv_texel(u: f32, v: f32) -> Vec3 {
+    let (i, j) = ((u * 16.0).floor().clamp(0.0, 15.0), (v * 16.0).floor().clamp(0.0, 15.0));
+    let c = |k: f32| chiaro::color::srgb_to_linear((16.0 * k + 8.0) / 255.0);
+    Vec3::new(c(i), c(j), 0.0)
+}
+
+/// glTF uv of [`UPRIGHT`] and [`TURNED`] at world (x, y) on the quad.
+fn upright_uv(x: f32, y: f32) -> (f32, f32) {
+    ((x + 1.0) / 2.0, (1.0 - y) / 2.0)
+}
+fn turned_uv(x: f32, y: f32) -> (f32, f32) {
+    ((y + 1.0) / 2.0, (x + 1.0) / 2.0)
+}
+
+/// World (x, y) of pixel p's centre in [`render_quad`]'s 16x16 view of [-1, 1]².
+fn pixel_world(p: usize) -> (f32, f32) {
+    (-1.0 + ((p % 16) as f32 + 0.5) / 8.0, 1.0 - ((p / 16) as f32 + 0.5) / 8.0)
+}
+
+#[test]
+fn every_map_reads_its_texcoord_set() {
+    let dir = tmp_dir("texcoord-all");
+    let uv_image = uv_texture();
+    // (case, material JSON, which pass holds the map's colour, the uvs it should read).
+    let unlit = r#""extensions":{"KHR_materials_unlit":{}}"#;
+    let cases: Vec<(&str, String, &str, fn(f32, f32) -> (f32, f32))> = vec![
+        // Unlit: the packet shader's material kind (maps on set 1 go through the scalar shader).
+        ("base colour, set 1", format!(r#"{{"pbrMetallicRoughness":{{"baseColorTexture":{{"index":0,"texCoord":1}}}},{unlit}}}"#), "albedo", turned_uv),
+        ("base colour, set 0", format!(r#"{{"pbrMetallicRoughness":{{"baseColorTexture":{{"index":0}}}},{unlit}}}"#), "albedo", upright_uv),
+        // KHR_texture_transform's texCoord overrides the texture info's.
+        (
+            "base colour, transform texCoord 1",
+            format!(r#"{{"pbrMetallicRoughness":{{"baseColorTexture":{{"index":0,"texCoord":0,"extensions":{{"KHR_texture_transform":{{"texCoord":1}}}}}}}}}}"#),
+            "albedo",
+            turned_uv,
+        ),
+        // Standard material, black base, no lights: the colour is the emissive map.
+        (
+            "emissive, set 1",
+            r#"{"pbrMetallicRoughness":{"baseColorFactor":[0,0,0,1],"metallicFactor":0},"emissiveFactor":[1,1,1],"emissiveTexture":{"index":0,"texCoord":1}}"#.to_string(),
+            "color",
+            turned_uv,
+        ),
+    ];
+    for (case, material, pass, expected_uv) in cases {
+        let q = Quad {
+            uv0: UPRIGHT,
+            uv1: Some(TURNED),
+            tangent: None,
+            material: &material,
+            node: "",
+            images: std::slice::from_ref(&uv_image),
+        };
+        let path = write_quad(&dir, &case.replace([' ', ','], "_"), &q);
+        let (asset, frame) = render_quad(&path, PassSet { albedo: true, ..PassSet::default() }, false);
+        assert!(asset.warnings.is_empty(), "{case}: {:?}", asset.warnings);
+        let image = if pass == "albedo" { frame.albedo.unwrap() } else { frame.color.clone() };
+        let mut worst = 0.0f32;
+        for (p, got) in image.iter().enumerate() {
+            let (x, y) = pixel_world(p);
+            let (u, v) = expected_uv(x, y);
+            worst = worst.max((*got - uv_texel(u, v)).abs().max_element());
+        }
+        assert!(worst < 2e-3, "{case}: pixels differ from the texels at the analytic uv by up to {worst}");
+    }
+}
+
+#[test]
+fn a_normal_map_on_texcoord_1_uses_that_sets_tangent_frame() {
+    let dir = tmp_dir("normal-set1");
+    // As in file_tangents_match_mikktspace_and_the_map_convention: through TURNED uvs
+    // the tangent-space (0.4, 0.3, 0.866) lands at world (-0.3, 0.4, 0.866).
+    let n = Vec3::new(0.4, 0.3, 0.866).normalize();
+    let texel = (n * 0.5 + 0.5) * 255.0;
+    let rgb: Vec<u8> =
+        (0..16).flat_map(|_| [texel.x.round() as u8, texel.y.round() as u8, texel.z.round() as u8]).collect();
+    for (set, expect) in [(1, Vec3::new(-0.3, 0.4, 0.866)), (0, Vec3::new(0.4, 0.3, 0.866))] {
+        let material = format!(
+            r#"{{"pbrMetallicRoughness":{{"metallicFactor":0}},"normalTexture":{{"index":0,"texCoord":{set}}}}}"#
+        );
+        let q = Quad {
+            uv0: UPRIGHT,
+            uv1: Some(TURNED),
+            tangent: None,
+            material: &material,
+            node: "",
+            images: &[(4, 4, rgb.clone())],
+        };
+        let path = write_quad(&dir, &format!("set{set}"), &q);
+        let (asset, frame) = render_quad(&path, PassSet { normal: true, ..PassSet::default() }, false);
+        assert!(asset.parts[0].mesh.has_tangents(), "MikkTSpace tangents were made");
+        let got = frame.normal.unwrap()[8 * 16 + 8];
+        assert!(angle_deg(got, expect.normalize()) < 2.0, "texCoord {set}: normal {got}, expected {expect}");
+    }
 }
 
 /// The normal pass at the middle of a generated normal-mapped quad.

@@ -537,6 +537,11 @@ emissive_map = { path = "tex.png", min_filter = "linear_mipmap_nearest" }
 [materials.e]
 map = { path = "tex.png", min_filter = "nearest_mipmap_nearest" }
 emissive_map = { path = "tex.png", min_filter = "linear_mipmap_linear" }
+
+[materials.f]
+type = "standard"
+ao_map = { path = "tex.png", channel = 1 }
+normal_map = { path = "tex.png", channel = 0 }
 "#;
     let s = toml_in(&dir, t).unwrap();
     let by_name = |n: &str| s.materials.iter().find(|m| m.name == n).unwrap();
@@ -571,6 +576,12 @@ emissive_map = { path = "tex.png", min_filter = "linear_mipmap_linear" }
     assert_eq!(d.map.as_ref().unwrap().sampler.min_filter, MinFilter::Nearest);
     assert_eq!(d.map.as_ref().unwrap().sampler.mag_filter, MagFilter::Linear);
     assert_eq!(d.emissive_map.as_ref().unwrap().sampler.min_filter, MinFilter::LinearMipmapNearest);
+    // The uv set: `channel`, 0 unless given.
+    let f = by_name("f");
+    assert_eq!(f.standard.ao_map.as_ref().unwrap().channel, 1);
+    assert_eq!(f.normal_map.as_ref().unwrap().channel, 0);
+    assert_eq!(a.channel, 0);
+    refuse_toml("[materials.a]\nmap = { path = \"tex.png\", channel = 2 }\n", "channel", &["channel", "0", "1"]);
     let e = by_name("e");
     assert_eq!(e.map.as_ref().unwrap().sampler.min_filter, MinFilter::NearestMipmapNearest);
     assert_eq!(e.emissive_map.as_ref().unwrap().sampler.min_filter, MinFilter::LinearMipmapLinear);

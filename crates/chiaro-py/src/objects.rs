@@ -137,7 +137,8 @@ impl Texture {
             center: self.center.into(),
             ..UvTransform::default()
         };
-        Ok(TextureMap { texture, sampler, transform })
+        // Python meshes have one uv set.
+        Ok(TextureMap { texture, sampler, transform, channel: 0 })
     }
 }
 

@@ -71,9 +71,11 @@ pub fn transform_scene(
                 return None;
             }
             let mut mesh: Cow<crate::mesh::Mesh> = Cow::Borrowed(&object.mesh);
-            let wants_mikktspace =
-                materials.get(object.material).is_some_and(|m| m.tangents == TangentSource::MikkTSpace);
-            if wants_mikktspace && let Ok(generated) = crate::tangent::with_mikktspace(&mesh) {
+            let material = materials.get(object.material);
+            let wants_mikktspace = material.is_some_and(|m| m.tangents == TangentSource::MikkTSpace);
+            // On the uv set the normal map reads.
+            let set = material.and_then(|m| m.normal_map.as_ref()).map_or(0, |n| n.channel);
+            if wants_mikktspace && let Ok(generated) = crate::tangent::with_mikktspace_on(&mesh, set) {
                 mesh = Cow::Owned(generated);
             }
             let model = object.transform.matrix();

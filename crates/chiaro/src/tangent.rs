@@ -166,6 +166,23 @@ pub fn with_mikktspace(mesh: &Mesh) -> Result<Mesh, TangentError> {
     Ok(out)
 }
 
+/// [`with_mikktspace`] on uv set `set` (0 = `uvs`, 1 = `uvs1`): the frame a
+/// normal map reading the second set (glTF `texCoord: 1`) is meant for.
+pub fn with_mikktspace_on(mesh: &Mesh, set: u32) -> Result<Mesh, TangentError> {
+    if set == 0 {
+        return with_mikktspace(mesh);
+    }
+    if mesh.uvs1.len() != mesh.positions.len() {
+        return Err(TangentError::NoUvs);
+    }
+    // The generator reads `uvs`: swap the sets in, and back out of the result.
+    let mut swapped = mesh.clone();
+    std::mem::swap(&mut swapped.uvs, &mut swapped.uvs1);
+    let mut out = with_mikktspace(&swapped)?;
+    std::mem::swap(&mut out.uvs, &mut out.uvs1);
+    Ok(out)
+}
+
 /// The handedness w for an analytic frame: +1 when B = cross(N, T) points the
 /// way v increases (`dp_dv`), -1 when the uv map is mirrored there.
 #[inline]
@@ -212,6 +229,23 @@ mod tests {
             let expect = if left { Vec4::new(1.0, 0.0, 0.0, 1.0) } else { Vec4::new(-1.0, 0.0, 0.0, -1.0) };
             assert!((*t - expect).length() < 1e-5, "{p} {t}");
         }
+    }
+
+    #[test]
+    fn mikktspace_on_the_second_set_follows_it() {
+        // Set 1 is set 0 turned a quarter: u runs along +y, so T = +y there.
+        let mut m = mirrored_strip();
+        m.uvs = m.positions.iter().map(|p| Vec2::new(p.x, p.y)).collect();
+        m.uvs1 = m.positions.iter().map(|p| Vec2::new(p.y, -p.x)).collect();
+        let t0 = with_mikktspace_on(&m, 0).unwrap();
+        let t1 = with_mikktspace_on(&m, 1).unwrap();
+        assert!(t0.tangents.iter().all(|t| (*t - Vec4::new(1.0, 0.0, 0.0, 1.0)).length() < 1e-5));
+        assert!(t1.tangents.iter().all(|t| (*t - Vec4::new(0.0, 1.0, 0.0, 1.0)).length() < 1e-5), "{:?}", t1.tangents);
+        // The sets stay where they were.
+        assert_eq!(t1.uvs[..], t0.uvs[..]);
+        assert_eq!(t1.uvs1[..], t0.uvs1[..]);
+        m.uvs1.clear();
+        assert_eq!(with_mikktspace_on(&m, 1), Err(TangentError::NoUvs));
     }
 
     #[test]

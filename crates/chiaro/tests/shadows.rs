@@ -617,7 +617,7 @@ fn alpha_tested_casters_cast_cut_out_shadows() {
     let rgba = [255, 255, 255, 0, 255, 255, 255, 255];
     let texture = Arc::new(Texture::from_rgba8(2, 1, &rgba, ColorSpace::Srgb).unwrap());
     let sampler = Sampler { mag_filter: MagFilter::Nearest, min_filter: MinFilter::Nearest, ..Sampler::default() };
-    let map = TextureMap { texture, sampler, transform: Default::default() };
+    let map = TextureMap { texture, sampler, transform: Default::default(), channel: 0 };
     let cutout = chiaro::Material {
         alpha_mode: chiaro::scene::AlphaMode::Mask { cutoff: 0.5 },
         map: Some(map),

@@ -51,7 +51,9 @@ impl Loader<'_> {
         Ok(t)
     }
 
-    /// A texture slot: image, sampler and (KHR_texture_transform) uv transform.
+    /// A texture slot: image, sampler, (KHR_texture_transform) uv transform
+    /// and the uv set it reads (`texCoord`, which the transform's own
+    /// `texCoord` overrides).
     fn map(
         &mut self,
         texture: gltf::Texture,
@@ -59,22 +61,26 @@ impl Loader<'_> {
         transform: Option<gltf::texture::TextureTransform>,
         space: ColorSpace,
     ) -> Result<Option<TextureMap>, AssetError> {
-        Ok(self.map_on_set(texture, tex_coord, transform, space, 0)?.map(|(m, _)| m))
+        let t = transform.map(|t| Transform {
+            offset: t.offset(),
+            rotation: t.rotation(),
+            scale: t.scale(),
+            tex_coord: t.tex_coord(),
+        });
+        self.map_on_set(texture, tex_coord, t, space)
     }
 
-    /// [`Self::map`] for a slot that can read uv sets up to `max_set`; returns
-    /// the map with the set it reads (sets past `max_set` fall back to 0).
+    /// [`Self::map`] with the transform already read. Chiaro meshes carry
+    /// TEXCOORD_0 and TEXCOORD_1; a map on a later set reads TEXCOORD_0.
     fn map_on_set(
         &mut self,
         texture: gltf::Texture,
         tex_coord: u32,
-        transform: Option<gltf::texture::TextureTransform>,
+        transform: Option<Transform>,
         space: ColorSpace,
-        max_set: u32,
-    ) -> Result<Option<(TextureMap, u32)>, AssetError> {
-        let mut set = transform.as_ref().and_then(|t| t.tex_coord()).unwrap_or(tex_coord);
-        if set > max_set {
-            // Only the AO map reads the second uv set; the others read the first.
+    ) -> Result<Option<TextureMap>, AssetError> {
+        let mut set = transform.as_ref().and_then(|t| t.tex_coord).unwrap_or(tex_coord);
+        if set > 1 {
             self.warnings
                 .push(format!("textures[{}] uses TEXCOORD_{set}; TEXCOORD_0 is used instead", texture.index()));
             set = 0;
@@ -105,9 +111,8 @@ impl Loader<'_> {
             },
             anisotropy: 1,
         };
-        let transform =
-            transform.map_or(UvTransform::default(), |t| gltf_uv_transform(t.offset(), t.rotation(), t.scale()));
-        Ok(Some((TextureMap { texture: image, sampler, transform }, set)))
+        let transform = transform.map_or(UvTransform::default(), |t| gltf_uv_transform(t.offset, t.rotation, t.scale));
+        Ok(Some(TextureMap { texture: image, sampler, transform, channel: set }))
     }
 
     pub(super) fn material(&mut self, m: gltf::Material) -> Result<Material, AssetError> {
@@ -122,9 +127,10 @@ impl Loader<'_> {
             None => None,
         };
         let ao = match m.occlusion_texture() {
-            Some(o) => self
-                .map_on_set(o.texture(), o.tex_coord(), None, ColorSpace::Linear, 1)?
-                .map(|(t, set)| (t, o.strength(), set)),
+            Some(o) => {
+                let t = Transform::from_json(o.extension_value("KHR_texture_transform"));
+                self.map_on_set(o.texture(), o.tex_coord(), t, ColorSpace::Linear)?.map(|t| (t, o.strength()))
+            }
             None => None,
         };
         let emissive_map = match m.emissive_texture() {
@@ -132,7 +138,10 @@ impl Loader<'_> {
             None => None,
         };
         let normal = match m.normal_texture() {
-            Some(n) => self.map(n.texture(), n.tex_coord(), None, ColorSpace::Linear)?.map(|t| (t, n.scale())),
+            Some(n) => {
+                let t = Transform::from_json(n.extension_value("KHR_texture_transform"));
+                self.map_on_set(n.texture(), n.tex_coord(), t, ColorSpace::Linear)?.map(|t| (t, n.scale()))
+            }
             None => None,
         };
         let alpha_mode = match m.alpha_mode() {
@@ -163,12 +172,45 @@ impl Loader<'_> {
                 metalness_map: metal_rough.clone(),
                 roughness_map: metal_rough,
                 ao_map_intensity: ao.as_ref().map_or(1.0, |a| a.1),
-                ao_map_channel: ao.as_ref().map_or(0, |a| a.2),
                 ao_map: ao.map(|a| a.0),
                 emissive_intensity: m.emissive_strength().unwrap_or(1.0),
                 ..StandardParams::default()
             },
             ..Material::default()
+        })
+    }
+}
+
+/// The uv set a normal map reads (as [`Loader::map_on_set`] picks it).
+pub(super) fn normal_map_set(n: &gltf::material::NormalTexture) -> u32 {
+    let t = Transform::from_json(n.extension_value("KHR_texture_transform"));
+    let set = t.and_then(|t| t.tex_coord).unwrap_or(n.tex_coord());
+    if set > 1 { 0 } else { set }
+}
+
+/// KHR_texture_transform's values (the `gltf` crate reads them on texture
+/// infos; normal and occlusion textures are read from their JSON here).
+struct Transform {
+    offset: [f32; 2],
+    rotation: f32,
+    scale: [f32; 2],
+    tex_coord: Option<u32>,
+}
+
+impl Transform {
+    fn from_json(ext: Option<&serde_json::Value>) -> Option<Transform> {
+        let ext = ext?;
+        let pair = |key: &str, default: [f32; 2]| {
+            ext.get(key)
+                .and_then(|v| v.as_array())
+                .filter(|a| a.len() == 2)
+                .map_or(default, |a| [0, 1].map(|i| a[i].as_f64().map_or(default[i], |x| x as f32)))
+        };
+        Some(Transform {
+            offset: pair("offset", [0.0, 0.0]),
+            rotation: ext.get("rotation").and_then(|r| r.as_f64()).map_or(0.0, |r| r as f32),
+            scale: pair("scale", [1.0, 1.0]),
+            tex_coord: ext.get("texCoord").and_then(|t| t.as_u64()).map(|t| t.min(u32::MAX as u64) as u32),
         })
     }
 }

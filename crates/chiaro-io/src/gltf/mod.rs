@@ -9,8 +9,9 @@
 //! - Missing normals become flat normals, as the spec asks.
 //! - Tangents: the file's TANGENT when present (see `file_tangent` for its
 //!   handedness under the v flip), else MikkTSpace made here for primitives
-//!   whose material has a normal map. TEXCOORD_1 becomes `Mesh::uvs1`, read
-//!   by occlusion textures with `texCoord: 1`.
+//!   whose material has a normal map (on the uv set that map reads).
+//!   TEXCOORD_1 becomes `Mesh::uvs1`, read by every texture with `texCoord: 1`
+//!   (or KHR_texture_transform's `texCoord: 1`).
 //! - Buffers are read here, not by the `gltf` crate: URIs stay inside the
 //!   asset's folder unless allowed, declared sizes are checked against real
 //!   ones, and every accessor range is checked before it is read.
@@ -408,11 +409,14 @@ impl Loader<'_> {
         // The spec ignores TANGENT where NORMAL is missing (flat normals instead).
         if let Some(ts) = tangents.filter(|_| has_normals) {
             mesh.tangents = ts.iter().map(|&t| file_tangent(Mat3::from_mat4(world), t)).collect();
-        } else if prim.material().normal_texture().is_some() && mesh.has_uvs() {
+        } else if let Some(normal_map) = prim.material().normal_texture()
+            && mesh.has_uvs()
+        {
             // glTF asks for MikkTSpace where the file has no tangents. Generated
             // here from the v-flipped uvs (the map's green is "up" = +v), so
-            // they land in the same convention as the file's own.
-            match chiaro::tangent::with_mikktspace(&mesh) {
+            // they land in the same convention as the file's own; on the uv set
+            // the normal map reads.
+            match chiaro::tangent::with_mikktspace_on(&mesh, material::normal_map_set(&normal_map)) {
                 Ok(m) => mesh = m,
                 Err(e) => self.warnings.push(format!("no MikkTSpace tangents ({e}); the derivative frame is used")),
             }

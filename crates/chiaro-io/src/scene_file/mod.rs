@@ -670,7 +670,6 @@ impl Resolver<'_> {
             roughness_map: data(self, &m.roughness_map, "roughness_map")?,
             ao_map: data(self, &m.ao_map, "ao_map")?,
             ao_map_intensity: m.ao_map_intensity,
-            ao_map_channel: 0,
             emissive_intensity: m.emissive_intensity,
             env_map_intensity: m.env_map_intensity,
         };
@@ -720,6 +719,7 @@ impl Resolver<'_> {
                 offset: None,
                 rotation: None,
                 center: None,
+                channel: None,
             },
             TextureDesc::Table(table) => table.clone(),
         };
@@ -758,7 +758,14 @@ impl Resolver<'_> {
             center: table.center.map_or(Vec2::ZERO, |v| v.0),
             affine: None,
         };
-        Ok(TextureMap { texture, sampler, transform })
+        let channel = table.channel.unwrap_or(0);
+        if channel > 1 {
+            return Err(self.error_at(
+                &table.path,
+                format!("{key}.channel is {channel}; it must be 0 (the mesh's uvs) or 1 (its second uv set)"),
+            ));
+        }
+        Ok(TextureMap { texture, sampler, transform, channel })
     }
 }
 

@@ -405,6 +405,9 @@ pub struct TextureTable {
     pub rotation: Option<f32>,
     #[serde(default)]
     pub center: Option<V2>,
+    /// The uv set read: 0 (the mesh's uvs) or 1 (its second set, glTF TEXCOORD_1).
+    #[serde(default)]
+    pub channel: Option<u32>,
 }
 
 fn opt_anisotropy<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<u32>, D::Error> {

@@ -203,9 +203,6 @@ pub struct StandardParams {
     /// Strength of `ao_map`, 0 (none) .. 1 (full, the default; three.js
     /// `aoMapIntensity`).
     pub ao_map_intensity: f32,
-    /// The uv set the AO map reads: 0 = `Mesh::uvs`, 1 = `Mesh::uvs1` (three.js
-    /// `Texture.channel`; glTF occlusion textures often use `TEXCOORD_1`).
-    pub ao_map_channel: u32,
     /// Multiplies `emissive` on every lit material, lambert and phong too
     /// (three.js `emissiveIntensity`).
     pub emissive_intensity: f32,
@@ -222,7 +219,6 @@ impl Default for StandardParams {
             roughness_map: None,
             ao_map: None,
             ao_map_intensity: 1.0,
-            ao_map_channel: 0,
             emissive_intensity: 1.0,
             env_map_intensity: 1.0,
         }

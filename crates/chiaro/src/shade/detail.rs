@@ -45,12 +45,6 @@ impl SurfacePoint<'_> {
     }
 }
 
-/// Whether the material perturbs normals at all (saves the work otherwise).
-#[inline]
-pub fn has_detail(material: &Material) -> bool {
-    material.normal_map.is_some() || material.bump_map.is_some()
-}
-
 /// The shading normal after the material's normal or bump map.
 pub fn shading_normal(material: &Material, object: &Object, p: &SurfacePoint) -> Vec3 {
     if let Some(map) = &material.normal_map {

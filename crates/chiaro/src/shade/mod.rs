@@ -38,6 +38,34 @@ pub struct ShadeContext<'a> {
     pub shadows: &'a crate::shadow::ShadowSet,
 }
 
+/// A pixel's uv sets, each with its screen derivatives: (uv, ∂uv/∂x, ∂uv/∂y).
+/// Every map reads the set its `channel` names.
+#[derive(Clone, Copy, Debug)]
+pub struct UvSets {
+    pub uv0: (Vec2, Vec2, Vec2),
+    /// The second set, when the material reads it and the meshes have it.
+    pub uv1: Option<(Vec2, Vec2, Vec2)>,
+}
+
+impl UvSets {
+    /// The set `map` reads (the first where there is no second).
+    #[inline]
+    pub fn of(&self, map: &crate::texture::TextureMap) -> (Vec2, Vec2, Vec2) {
+        match (map.channel, self.uv1) {
+            (1, Some(set)) => set,
+            _ => self.uv0,
+        }
+    }
+}
+
+/// Whether any map of the material reads the second uv set.
+pub fn reads_uv1(m: &Material) -> bool {
+    let s = &m.standard;
+    [&m.map, &m.emissive_map, &m.normal_map, &m.bump_map, &s.metalness_map, &s.roughness_map, &s.ao_map]
+        .into_iter()
+        .any(|t| t.as_ref().is_some_and(|t| t.channel == 1))
+}
+
 /// The shaded result of one triangle at one pixel.
 #[derive(Clone, Copy, Debug)]
 pub struct Fragment {
@@ -67,7 +95,13 @@ impl ShadeContext<'_> {
         let smooth_normal = normal;
         let object = &self.objects[tri.object as usize];
         let material = &self.materials[object.material];
-        if detail::has_detail(material) {
+        let uvs = UvSets {
+            uv0: (uv, duv_dx, duv_dy),
+            uv1: (!vb.uv1.is_empty() && reads_uv1(material)).then(|| b.interpolate([vb.uv1[i0], vb.uv1[i1], vb.uv1[i2]])),
+        };
+        if let Some(map) = material.normal_map.as_ref().or(material.bump_map.as_ref()) {
+            // The set of the map that perturbs (a normal map wins over a bump map).
+            let (uv, duv_dx, duv_dy) = uvs.of(map);
             let vertices = [i0, i1, i2];
             let point = detail::SurfacePoint { bary: &b, vertices, buffer: vb, normal, uv, duv_dx, duv_dy };
             normal = detail::shading_normal(material, object, &point);
@@ -89,6 +123,7 @@ impl ShadeContext<'_> {
         let mut diffuse = material.color;
         let mut alpha = material.opacity;
         if let Some(map) = &material.map {
+            let (uv, duv_dx, duv_dy) = uvs.of(map);
             let texel = map.sample(uv, duv_dx, duv_dy);
             diffuse *= texel.truncate();
             alpha *= texel.w;
@@ -100,17 +135,11 @@ impl ShadeContext<'_> {
         }
         let mut emissive = material.emissive;
         if let Some(map) = &material.emissive_map {
+            let (uv, duv_dx, duv_dy) = uvs.of(map);
             emissive *= map.sample(uv, duv_dx, duv_dy).truncate();
         }
-        let standard = (material.kind == MaterialKind::Standard).then(|| {
-            // The AO map may read the second uv set (falls back to the first).
-            let ao_uv = if material.standard.ao_map_channel == 1 && !vb.uv1.is_empty() {
-                b.interpolate([vb.uv1[i0], vb.uv1[i1], vb.uv1[i2]])
-            } else {
-                (uv, duv_dx, duv_dy)
-            };
-            standard::Surface::new(&material.standard, diffuse, uv, duv_dx, duv_dy, ao_uv)
-        });
+        let standard =
+            (material.kind == MaterialKind::Standard).then(|| standard::Surface::new(&material.standard, diffuse, &uvs));
         let color = match material.kind {
             MaterialKind::Basic => diffuse,
             MaterialKind::Lambert | MaterialKind::Phong | MaterialKind::Standard => {

@@ -425,7 +425,8 @@ impl<'a> Uniforms<'a> {
         let tri = &ctx.triangles[index as usize];
         let object = &ctx.objects[tri.object as usize];
         let material = &ctx.materials[object.material];
-        if material.kind == MaterialKind::Standard {
+        // Maps on the second uv set are read by the scalar shader too (rare: glTF texCoord 1).
+        if material.kind == MaterialKind::Standard || (!ctx.vertices.uv1.is_empty() && super::reads_uv1(material)) {
             return None;
         }
         let vertices = tri.vertices.map(|v| v as usize);

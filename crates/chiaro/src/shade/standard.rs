@@ -25,26 +25,22 @@ pub struct Surface {
 }
 
 impl Surface {
-    /// Reads the maps and builds the surface from a base colour. `ao_uv` is the
-    /// uv (and its screen derivatives) of the AO map's uv set.
-    pub fn new(
-        params: &StandardParams,
-        base: Vec3,
-        uv: Vec2,
-        duv_dx: Vec2,
-        duv_dy: Vec2,
-        ao_uv: (Vec2, Vec2, Vec2),
-    ) -> Surface {
+    /// Reads the maps, each on its uv set, and builds the surface from a base colour.
+    pub fn new(params: &StandardParams, base: Vec3, uvs: &super::UvSets) -> Surface {
+        let sample = |map: &crate::texture::TextureMap| {
+            let (uv, dx, dy) = uvs.of(map);
+            map.sample(uv, dx, dy)
+        };
         let mut metalness = params.metalness;
         let mut roughness = params.roughness;
         if let Some(map) = &params.metalness_map {
-            metalness *= map.sample(uv, duv_dx, duv_dy).z;
+            metalness *= sample(map).z;
         }
         if let Some(map) = &params.roughness_map {
-            roughness *= map.sample(uv, duv_dx, duv_dy).y;
+            roughness *= sample(map).y;
         }
         let ao = match &params.ao_map {
-            Some(map) => (map.sample(ao_uv.0, ao_uv.1, ao_uv.2).x - 1.0) * params.ao_map_intensity + 1.0,
+            Some(map) => (sample(map).x - 1.0) * params.ao_map_intensity + 1.0,
             None => 1.0,
         };
         Surface::from_factors(base, metalness, roughness, ao)

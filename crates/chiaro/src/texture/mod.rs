@@ -302,12 +302,16 @@ pub struct TextureMap {
     pub sampler: Sampler,
     /// Offset, repeat, rotation and center applied to mesh uv; default identity.
     pub transform: UvTransform,
+    /// The uv set the map reads: 0 = `Mesh::uvs` (the default), 1 =
+    /// `Mesh::uvs1` (three.js `Texture.channel`, glTF `texCoord`). A mesh
+    /// without a second set reads its first.
+    pub channel: u32,
 }
 
 impl TextureMap {
     /// A map with three.js's default sampler and no uv transform.
     pub fn new(texture: Arc<Texture>) -> Self {
-        TextureMap { texture, sampler: Sampler::default(), transform: UvTransform::default() }
+        TextureMap { texture, sampler: Sampler::default(), transform: UvTransform::default(), channel: 0 }
     }
 
     /// Samples at mesh uv: the uv transform maps the point, and its linear

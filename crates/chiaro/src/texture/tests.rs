@@ -335,6 +335,7 @@ fn texture_map_applies_the_uv_transform() {
         texture: tex.clone(),
         sampler,
         transform: UvTransform { repeat: Vec2::splat(2.0), ..UvTransform::default() },
+        channel: 0,
     };
     let (uv, dx, dy) = (Vec2::new(0.75, 0.3), Vec2::new(0.1, 0.0), Vec2::new(0.0, 0.05));
     let want = tex.sample(&sampler, Vec2::new(1.5, 0.6), dx * 2.0, dy * 2.0);
