@@ -317,3 +317,67 @@ fn bad_meshopt_views_are_errors_naming_the_buffer_view() {
         .unwrap_err();
     assert!(e.contains("memory budget"), "{e}");
 }
+
+/// The embedded image of a GLB's images[0].
+fn glb_image(rel: &str) -> Vec<u8> {
+    let glb = std::fs::read(data(rel)).unwrap();
+    let u32_at = |at: usize| u32::from_le_bytes(glb[at..at + 4].try_into().unwrap()) as usize;
+    let json_len = u32_at(12);
+    let doc: serde_json::Value = serde_json::from_slice(&glb[20..20 + json_len]).unwrap();
+    let view = &doc["bufferViews"][doc["images"][0]["bufferView"].as_u64().unwrap() as usize];
+    let off = 20 + json_len + 8 + view["byteOffset"].as_u64().unwrap_or(0) as usize;
+    glb[off..off + view["byteLength"].as_u64().unwrap() as usize].to_vec()
+}
+
+#[test]
+fn ktx2_basis_textures_decode_and_render_as_the_png() {
+    let png = chiaro_io::image::decode_image(&glb_image("BoxTextured/BoxTextured.glb"), "png").unwrap();
+    let plain = image("BoxTextured/BoxTextured.glb");
+    // (variant, mean texel difference allowed, mean image difference allowed; 8-bit levels):
+    // ETC1S is lossy at basisu's default quality (1.24 measured), UASTC near-lossless (0.12).
+    for (codec, mean_texel, max_mean_pixel) in [("ETC1S", 3.0, 1.0), ("UASTC", 0.5, 0.1)] {
+        let rel = format!("BoxTextured/glTF-KTX2-{codec}/BoxTextured.glb");
+        let ktx2 = glb_image(&rel);
+        assert_eq!(&ktx2[1..4], b"KTX");
+        let decoded = chiaro_io::image::decode_image(&ktx2, "ktx2").unwrap_or_else(|e| panic!("{codec}: {e}"));
+        assert_eq!((decoded.width, decoded.height), (png.width, png.height));
+        let mean = png.pixels.iter().zip(&decoded.pixels).map(|(a, b)| a.abs_diff(*b) as f64).sum::<f64>()
+            / png.pixels.len() as f64;
+        println!("{codec}: mean texel difference from the PNG {mean:.2}");
+        assert!(mean < mean_texel, "{codec}: the transcoded texels differ from the PNG's by {mean} on average");
+        let asset = load_gltf(&data(&rel), &LoadOptions::default()).unwrap();
+        assert!(asset.warnings.is_empty(), "{codec}: {:?}", asset.warnings);
+        let img = image(&rel);
+        let m = plain.iter().zip(&img).map(|(a, b)| a.abs_diff(*b) as f64).sum::<f64>() / plain.len() as f64;
+        println!("{codec}: mean image difference {m:.2}");
+        assert!(m < max_mean_pixel, "{codec}: the render differs from the PNG one by {m} on average");
+    }
+}
+
+#[test]
+fn a_bad_ktx2_texture_names_the_texture_and_why() {
+    let glb = std::fs::read(data("BoxTextured/glTF-KTX2-ETC1S/BoxTextured.glb")).unwrap();
+    let ktx2 = glb_image("BoxTextured/glTF-KTX2-ETC1S/BoxTextured.glb");
+    let at = glb.windows(ktx2.len()).position(|w| w == ktx2.as_slice()).unwrap();
+    let mut bad = glb.clone();
+    // Keep the identifier and header, scramble the rest.
+    for (i, b) in bad[at + 80..at + ktx2.len()].iter_mut().enumerate() {
+        *b = (i as u8).wrapping_mul(151) ^ 0x5a;
+    }
+    let e =
+        load_gltf_slice(&bad, Path::new("."), Path::new("box.glb"), &LoadOptions::default()).err().unwrap().to_string();
+    println!("{e}");
+    assert!(
+        e.contains("textures[0]") && e.contains("images[0]") && e.contains("image/ktx2") && e.contains("KTX2"),
+        "{e}"
+    );
+    // A header claiming a huge image is refused by size before anything is transcoded.
+    let mut huge = glb.clone();
+    huge[at + 20..at + 28].copy_from_slice(&[0xff, 0xff, 0, 0, 0xff, 0xff, 0, 0]);
+    let e = load_gltf_slice(&huge, Path::new("."), Path::new("box.glb"), &LoadOptions::default())
+        .err()
+        .unwrap()
+        .to_string();
+    println!("{e}");
+    assert!(e.contains("textures[0]") && (e.contains("65535") || e.contains("KTX2")), "{e}");
+}

@@ -26,22 +26,40 @@ impl Loader<'_> {
     }
 
     fn texture(&mut self, texture: gltf::Texture, space: ColorSpace) -> Result<Arc<Texture>, AssetError> {
-        // EXT_texture_webp names a WebP image in place of (or beside) the core `source`.
-        let webp = texture
-            .extension_value("EXT_texture_webp")
-            .and_then(|w| w.get("source"))
-            .and_then(|s| s.as_u64())
-            .and_then(|i| self.document.images().nth(i as usize));
-        let image = webp.or_else(|| texture.source()).ok_or_else(|| {
-            self.error(format!("textures[{}].source: missing, and no EXT_texture_webp source either", texture.index()))
-        })?;
+        // KHR_texture_basisu (KTX2) and EXT_texture_webp name an image in place of
+        // (or beside) the core `source`; as three.js, the extension's is used.
+        let extension_source = |name: &str| {
+            texture
+                .extension_value(name)
+                .and_then(|w| w.get("source"))
+                .and_then(|s| s.as_u64())
+                .and_then(|i| self.document.images().nth(i as usize))
+        };
+        let image = extension_source("KHR_texture_basisu")
+            .or_else(|| extension_source("EXT_texture_webp"))
+            .or_else(|| texture.source())
+            .ok_or_else(|| {
+                self.error(format!(
+                    "textures[{}].source: missing, and no KHR_texture_basisu or EXT_texture_webp source either",
+                    texture.index()
+                ))
+            })?;
         let key = (image.index(), space == ColorSpace::Srgb);
         if let Some(t) = self.textures.get(&key) {
             return Ok(t.clone());
         }
-        let what = format!("images[{}]", image.index());
+        // Which texture and image, by name and where its bytes come from, for messages.
+        let what = {
+            let name = image.name().map_or(String::new(), |n| format!(" \"{n}\""));
+            let source = match image.source() {
+                gltf::image::Source::Uri { uri, .. } if uri.starts_with("data:") => " (a data: URI)".to_string(),
+                gltf::image::Source::Uri { uri, .. } => format!(" ({uri})"),
+                gltf::image::Source::View { mime_type, .. } => format!(" ({mime_type} in a buffer view)"),
+            };
+            format!("textures[{}]: images[{}]{name}{source}", texture.index(), image.index())
+        };
         let bytes = self.image_bytes(&image).map_err(|e| self.error(format!("{what}: {e}")))?;
-        let name = format!("{}#{what}", self.file.display());
+        let name = format!("{}#images[{}]", self.file.display(), image.index());
         let decoded = crate::image::decode_image_within(&bytes, &name, &self.budget)
             .map_err(|e| self.error(format!("{what}: {e}")))?;
         let t = Texture::from_rgba8(decoded.width, decoded.height, &decoded.pixels, space)

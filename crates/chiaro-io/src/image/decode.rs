@@ -1,4 +1,4 @@
-//! PNG and JPEG decoding to RGBA8.
+//! PNG, JPEG, WebP and KTX2 (Basis Universal) decoding to RGBA8.
 
 use std::io::Cursor;
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -15,6 +15,9 @@ use crate::memory_budget::MemoryBudget;
 
 const PNG_MAGIC: &[u8] = b"\x89PNG\r\n\x1a\n";
 const JPEG_MAGIC: &[u8] = &[0xFF, 0xD8, 0xFF];
+
+/// The KTX 2.0 file identifier («KTX 20»\r\n\x1a\n).
+const KTX2_MAGIC: &[u8] = &[0xAB, 0x4B, 0x54, 0x58, 0x20, 0x32, 0x30, 0xBB, 0x0D, 0x0A, 0x1A, 0x0A];
 
 /// A RIFF container whose form type is WEBP (bytes 8..12).
 fn is_webp(bytes: &[u8]) -> bool {
@@ -68,11 +71,13 @@ fn decode(bytes: &[u8], path: &Path, budget: Option<&MemoryBudget>) -> Result<Rg
         ("JPEG", catch_unwind(AssertUnwindSafe(|| decode_jpeg(bytes, path, budget))))
     } else if is_webp(bytes) {
         ("WebP", catch_unwind(AssertUnwindSafe(|| decode_webp(bytes, path, budget))))
+    } else if bytes.starts_with(KTX2_MAGIC) {
+        ("KTX2", catch_unwind(AssertUnwindSafe(|| decode_ktx2(bytes, path, budget))))
     } else {
         let why = if bytes.is_empty() {
             "the file is empty"
         } else {
-            "it starts with none of the PNG, JPEG and WebP signatures"
+            "it starts with none of the PNG, JPEG, WebP and KTX2 signatures"
         };
         return Err(ImageError::UnknownFormat { path: path.to_path_buf(), why: why.into() });
     };
@@ -181,6 +186,26 @@ fn decode_webp(bytes: &[u8], path: &Path, budget: Option<&MemoryBudget>) -> Resu
         if decoder.has_alpha() { buf } else { buf.chunks_exact(3).flat_map(|c| [c[0], c[1], c[2], 255]).collect() };
     if pixels.len() != expected_len(path, width, height, 4)? {
         return Err(decode_error(path, "WebP", "the decoded size does not match the header"));
+    }
+    Ok(Rgba8Image { width, height, pixels })
+}
+
+/// KTX2 with Basis Universal (ETC1S or UASTC; KHR_texture_basisu), level 0
+/// transcoded to RGBA8 by the pure-Rust `basisu` transcoder. The size comes
+/// from the header and is checked and charged before transcoding. Rows are
+/// top row first, as glTF requires of KTX2 images (KTXorientation "rd").
+fn decode_ktx2(bytes: &[u8], path: &Path, budget: Option<&MemoryBudget>) -> Result<Rgba8Image, ImageError> {
+    let err =
+        |e: basisu::Error| decode_error(path, "KTX2", format!("not a Basis Universal texture Chiaro can read ({e:?})"));
+    let t = basisu::Transcoder::new(bytes).map_err(err)?;
+    if t.is_video() || t.face_count() != 1 || t.layer_count() > 1 {
+        return Err(decode_error(path, "KTX2", "a video, cube map or array texture is not a 2D texture"));
+    }
+    let (width, height) = t.base_dimensions();
+    check_size_within(path, width, height, budget)?;
+    let pixels = t.transcode(0, basisu::TargetFormat::Rgba32, basisu::DecodeFlags::NONE).map_err(err)?;
+    if pixels.len() != expected_len(path, width, height, 4)? {
+        return Err(decode_error(path, "KTX2", "the transcoded size does not match the header"));
     }
     Ok(Rgba8Image { width, height, pixels })
 }
