@@ -241,10 +241,10 @@ fn edited_meshopt_box(edit: impl FnOnce(&mut serde_json::Value), bin_edit: impl 
     edit(&mut doc);
     bin_edit(&mut bin);
     let mut json = serde_json::to_vec(&doc).unwrap();
-    while json.len() % 4 != 0 {
+    while !json.len().is_multiple_of(4) {
         json.push(b' ');
     }
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let mut out = Vec::new();
@@ -276,7 +276,8 @@ fn bad_meshopt_views_are_errors_naming_the_buffer_view() {
             doc["bufferViews"][view]["extensions"]["EXT_meshopt_compression"][key] = value;
         }
     };
-    let cases: Vec<(Box<dyn FnOnce(&mut serde_json::Value)>, &str)> = vec![
+    type Edit<'a> = Box<dyn FnOnce(&mut serde_json::Value) + 'a>;
+    let cases: Vec<(Edit, &str)> = vec![
         (Box::new(set(0, "byteStride", 6.into())), "multiple of 4"),
         (Box::new(set(2, "count", 35.into())), "multiple of 3"),
         (Box::new(set(0, "count", (1u64 << 40).into())), "more than the view's byteLength"),

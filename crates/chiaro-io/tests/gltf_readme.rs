@@ -417,14 +417,15 @@ fn every_map_reads_its_texcoord_set() {
     let uv_image = uv_texture();
     // (case, material JSON, which pass holds the map's colour, the uvs it should read).
     let unlit = r#""extensions":{"KHR_materials_unlit":{}}"#;
-    let cases: Vec<(&str, String, &str, fn(f32, f32) -> (f32, f32))> = vec![
+    type UvOf = fn(f32, f32) -> (f32, f32);
+    let cases: Vec<(&str, String, &str, UvOf)> = vec![
         // Unlit: the packet shader's material kind (maps on set 1 go through the scalar shader).
         ("base colour, set 1", format!(r#"{{"pbrMetallicRoughness":{{"baseColorTexture":{{"index":0,"texCoord":1}}}},{unlit}}}"#), "albedo", turned_uv),
         ("base colour, set 0", format!(r#"{{"pbrMetallicRoughness":{{"baseColorTexture":{{"index":0}}}},{unlit}}}"#), "albedo", upright_uv),
         // KHR_texture_transform's texCoord overrides the texture info's.
         (
             "base colour, transform texCoord 1",
-            format!(r#"{{"pbrMetallicRoughness":{{"baseColorTexture":{{"index":0,"texCoord":0,"extensions":{{"KHR_texture_transform":{{"texCoord":1}}}}}}}}}}"#),
+            r#"{"pbrMetallicRoughness":{"baseColorTexture":{"index":0,"texCoord":0,"extensions":{"KHR_texture_transform":{"texCoord":1}}}}}"#.to_string(),
             "albedo",
             turned_uv,
         ),

@@ -70,9 +70,7 @@ struct Compressed {
 }
 
 /// The meshopt extension object of a buffer view or buffer, with its name.
-fn extension<'a>(
-    ext: Option<&'a serde_json::Map<String, serde_json::Value>>,
-) -> Option<(&'static str, &'a serde_json::Value)> {
+fn extension(ext: Option<&serde_json::Map<String, serde_json::Value>>) -> Option<(&'static str, &serde_json::Value)> {
     let ext = ext?;
     EXTENSIONS.iter().find_map(|&name| ext.get(name).map(|v| (name, v)))
 }
@@ -137,13 +135,13 @@ fn parse(view: &gltf::buffer::View) -> Result<Option<Compressed>, String> {
 fn check(c: &Compressed) -> Result<(), String> {
     let stride = c.stride;
     match c.mode {
-        Mode::Attributes if stride % 4 != 0 || !(4..=256).contains(&stride) => {
+        Mode::Attributes if !stride.is_multiple_of(4) || !(4..=256).contains(&stride) => {
             return Err(format!("byteStride {stride}: ATTRIBUTES needs a multiple of 4 from 4 to 256"));
         }
         Mode::Triangles | Mode::Indices if stride != 2 && stride != 4 => {
             return Err(format!("byteStride {stride}: {} needs 2 or 4", c.mode.name()));
         }
-        Mode::Triangles if c.count % 3 != 0 => {
+        Mode::Triangles if !c.count.is_multiple_of(3) => {
             return Err(format!("count {} is not a multiple of 3 (TRIANGLES)", c.count));
         }
         Mode::Triangles | Mode::Indices if c.filter != Filter::None => {
