@@ -383,6 +383,27 @@ fn occlusion_texture_reads_texcoord_1() {
     assert!(l1 > 0.2 && r1 < 0.01, "texCoord 1: {l1} {r1}");
     // The control through TEXCOORD_0 shows the opposite.
     assert!(r0 > 0.2 && l0 < 0.01, "texCoord 0: {l0} {r0}");
+    // KHR_texture_transform on an occlusion texture: an offset of half the image (it repeats)
+    // swaps the halves on TEXCOORD_0, and its texCoord 1 picks the mirrored set back.
+    for (transform, black_on_right) in [(r#"{"offset":[0.5,0]}"#, true), (r#"{"offset":[0.5,0],"texCoord":1}"#, false)]
+    {
+        let m = format!(
+            r#"{{"pbrMetallicRoughness":{{"metallicFactor":0,"roughnessFactor":1}},"occlusionTexture":{{"index":0,"extensions":{{"KHR_texture_transform":{transform}}}}}}}"#
+        );
+        let q = Quad {
+            uv0: UPRIGHT,
+            uv1: Some(mirrored),
+            tangent: None,
+            material: &m,
+            node: "",
+            images: std::slice::from_ref(&ao),
+        };
+        let path = write_quad(&dir, "ao_transform", &q);
+        let (_, frame) = render_quad(&path, PassSet::default(), true);
+        let (left, right) = (frame.color[8 * 16 + 3].x, frame.color[8 * 16 + 12].x);
+        let (dark, lit) = if black_on_right { (right, left) } else { (left, right) };
+        assert!(lit > 0.2 && dark < 0.01, "{transform}: left {left}, right {right}");
+    }
 }
 
 /// A 16x16 texture whose texel (column i, row j from the top) is (16i + 8, 16j + 8, 0):
