@@ -703,7 +703,7 @@ fn shade_packet<const N: usize>(
                 let n = normal.normalize_or_zero();
                 let tt = tv - n.scale(n.dot(tv));
                 let rcp = F::ONE / tt.length();
-                let good = rcp.is_finite() & rcp.gt(F::ZERO) & !tw.eq(F::ZERO);
+                let good = rcp.is_positive_finite() & !tw.eq(F::ZERO);
                 t = tt.scale(rcp);
                 b = n.cross(t).scale(tw.signum());
                 z = n.select(good, normal);

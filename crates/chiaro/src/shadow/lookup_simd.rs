@@ -44,18 +44,11 @@ fn vector<const N: usize>(m: &Mat4, p: V3<N>) -> V3<N> {
     )
 }
 
-/// Loads `depth[index]` per lane; every index must be below `depth.len()`.
+/// Loads `depth[index]` per lane (a vector gather on AVX2 / AVX-512, see
+/// [`crate::texture::sample_simd::gather_checked`]); every index must be in range.
 #[inline(always)]
 fn gather<const N: usize>(depth: &[f32], index: I<N>) -> F<N> {
-    let mut r = [0f32; N];
-    let len = depth.len();
-    for i in 0..N {
-        let k = index.0[i] as usize;
-        assert!(k < len);
-        // SAFETY: checked just above (a compare per lane keeps the loop a gather).
-        r[i] = unsafe { *depth.get_unchecked(k) };
-    }
-    F(r)
+    crate::texture::sample_simd::gather_checked(depth, index)
 }
 
 /// A packet of receivers prepared for one 2D view (the vector [`super::lookup::Probe`]).

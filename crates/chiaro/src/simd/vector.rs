@@ -131,11 +131,23 @@ impl<const N: usize> F<N> {
     }
     #[inline(always)]
     pub fn is_nan(self) -> M<N> {
-        self.cmp(self, |a, _| a.is_nan())
+        // x != x (an unordered compare): one vector instruction, where
+        // `f32::is_nan` per lane was kept scalar by LLVM.
+        #[allow(clippy::eq_op)]
+        self.cmp(self, |a, b| a != b)
+    }
+    /// 0 < x < ∞ (false for NaN), as two integer compares on the bits: the
+    /// float form was folded by LLVM into a per-lane class test.
+    #[inline(always)]
+    pub fn is_positive_finite(self) -> M<N> {
+        let bits = self.to_bits();
+        bits.gt(I::splat(0)) & bits.lt(I::splat(0x7f80_0000))
     }
     #[inline(always)]
     pub fn is_finite(self) -> M<N> {
-        self.cmp(self, |a, _| a.is_finite())
+        // |x| < ∞ (false for NaN), a vector compare; `f32::is_finite` fused
+        // with neighbouring compares into per-lane integer tests.
+        self.abs().cmp(F::splat(f32::INFINITY), |a, b| a < b)
     }
 
     /// `f32::min` per lane (a NaN lane takes the other operand).
@@ -226,7 +238,12 @@ impl<const N: usize> F<N> {
     /// The sign of each lane as ±1 (`f32::signum`; NaN stays NaN).
     #[inline(always)]
     pub fn signum(self) -> Self {
-        self.map(f32::signum)
+        // 1 with x's sign bit, NaN for NaN: `f32::signum`'s values, as bit operations.
+        let mut r = [0f32; N];
+        for i in 0..N {
+            r[i] = f32::from_bits((self.0[i].to_bits() & 0x8000_0000) | 1f32.to_bits());
+        }
+        self.is_nan().select(F::splat(f32::NAN), F(r))
     }
 }
 
@@ -282,6 +299,18 @@ impl<const N: usize> I<N> {
             r[i] = if self.0[i] == o.0[i] { u32::MAX } else { 0 };
         }
         M(r)
+    }
+    #[inline(always)]
+    pub fn gt(self, o: Self) -> M<N> {
+        let mut r = [0u32; N];
+        for i in 0..N {
+            r[i] = if self.0[i] > o.0[i] { u32::MAX } else { 0 };
+        }
+        M(r)
+    }
+    #[inline(always)]
+    pub fn lt(self, o: Self) -> M<N> {
+        o.gt(self)
     }
 }
 
@@ -410,7 +439,7 @@ impl<const N: usize> V3<N> {
     #[inline(always)]
     pub fn normalize_or(self, fallback: Self) -> Self {
         let rcp = F::ONE / self.length();
-        let ok = rcp.is_finite() & rcp.gt(F::ZERO);
+        let ok = rcp.is_positive_finite();
         self.scale(rcp).select(ok, fallback)
     }
     #[inline(always)]
@@ -469,5 +498,46 @@ impl<const N: usize> AddAssign for V3<N> {
     #[inline(always)]
     fn add_assign(&mut self, o: Self) {
         *self = *self + o;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The bit-operation forms of the lane tests give `f32`'s answers on
+    /// every class of value (zeros, subnormals, normals, infinities, NaNs).
+    #[test]
+    fn lane_tests_match_f32() {
+        let specials = [
+            0.0,
+            -0.0,
+            1e-40,
+            -1e-40,
+            f32::MIN_POSITIVE,
+            1.5,
+            -2.0,
+            f32::MAX,
+            f32::MIN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            -f32::NAN,
+            f32::from_bits(0x7f80_0001),
+            f32::from_bits(0xffc0_1234),
+        ];
+        for chunk in specials.chunks(4) {
+            let mut x = F::<4>::splat(0.25);
+            x.0[..chunk.len()].copy_from_slice(chunk);
+            let (nan, finite, sign) = (x.is_nan(), x.is_finite(), x.signum());
+            let positive = x.is_positive_finite();
+            for i in 0..4 {
+                let v = x.0[i];
+                assert_eq!(positive.lane(i), v.is_finite() && v > 0.0, "is_positive_finite({v:?})");
+                assert_eq!(nan.lane(i), v.is_nan(), "is_nan({v:?})");
+                assert_eq!(finite.lane(i), v.is_finite(), "is_finite({v:?})");
+                assert_eq!(sign.0[i].to_bits(), v.signum().to_bits(), "signum({v:?})");
+            }
+        }
     }
 }

@@ -179,6 +179,29 @@ unsafe fn gather<const N: usize, const GATHER: bool>(base: *const f32, offset: I
     F(out)
 }
 
+/// `values[index[i]]` for every lane, bounds-checked once for the packet
+/// (panics on an index outside `values`), with the vector gather where the
+/// running CPU has it for this width (checked at run time: a cached flag).
+#[inline(always)]
+pub fn gather_checked<const N: usize>(values: &[f32], index: I<N>) -> F<N> {
+    let (mut lo, mut hi) = (0i32, 0i32);
+    for i in 0..N {
+        lo = lo.min(index.0[i]);
+        hi = hi.max(index.0[i]);
+    }
+    assert!(lo >= 0 && (hi as usize) < values.len(), "gather index outside its slice");
+    #[cfg(target_arch = "x86_64")]
+    {
+        use crate::simd::Isa;
+        if (N == 8 && Isa::Avx2.supported()) || (N == 16 && Isa::Avx512.supported()) {
+            // SAFETY: every index is inside `values` (asserted); the width's ISA is present.
+            return unsafe { gather::<N, true>(values.as_ptr(), index) };
+        }
+    }
+    // SAFETY: as above.
+    unsafe { gather::<N, false>(values.as_ptr(), index) }
+}
+
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
