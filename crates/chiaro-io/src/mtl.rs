@@ -182,7 +182,7 @@ fn load_obj_and_mtl(path: &Path, options: &LoadOptions) -> Result<Asset, AssetEr
         } else {
             model.name.clone()
         };
-        asset.parts.push(Part { name, mesh: Arc::new(mesh), material });
+        asset.parts.push(Part { name, mesh: Arc::new(mesh), material, placement: None });
     }
     if asset.parts.is_empty() {
         return Err(AssetError::new(path, "the file has no triangles"));

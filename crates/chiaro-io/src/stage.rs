@@ -112,7 +112,7 @@ pub fn stage(asset: &Asset, o: &StageOptions) -> Staged {
     let mut scene = Scene::default();
     scene.renderer.background = chiaro::color::hex_to_linear(0x303030);
     asset.add_to_scene(&mut scene, "asset", Transform::default(), None);
-    let (lo, hi) = asset.bounds().unwrap_or((Vec3::splat(-1.0), Vec3::splat(1.0)));
+    let (lo, hi) = asset.framing_bounds().unwrap_or((Vec3::splat(-1.0), Vec3::splat(1.0)));
     let center = (lo + hi) * 0.5;
     let radius = ((hi - lo).length() * 0.5).max(1e-4);
 

@@ -16,10 +16,16 @@
 //!   ones, and every accessor range is checked before it is read.
 
 mod accessor;
+mod animation;
 mod buffers;
 mod draco;
+mod instancing;
 mod material;
+mod morph;
+mod pose;
 mod precheck;
+mod skin;
+mod variants;
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -29,6 +35,7 @@ use chiaro::camera::{Camera, Projection};
 use chiaro::scene::{Light, LightKind, Material, Object, Scene, Transform};
 use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
 
+pub use animation::AnimationRef;
 pub use buffers::{read_uri, resolve_uri};
 pub use material::gltf_uv_transform;
 
@@ -65,9 +72,13 @@ impl Default for LoadOptions {
 #[derive(Clone, Debug)]
 pub struct Part {
     pub name: String,
+    /// Shared by every instance of an EXT_mesh_gpu_instancing node.
     pub mesh: Arc<Mesh>,
     /// Index into [`Asset::materials`].
     pub material: usize,
+    /// Where the mesh sits in the asset's world space, for a mesh kept in
+    /// its own space (an instance); None: it is already there.
+    pub placement: Option<Mat4>,
 }
 
 /// A loaded asset, in its own world space.
@@ -81,27 +92,54 @@ pub struct Asset {
     pub lights: Vec<Light>,
     /// Things that were read but not fully supported.
     pub warnings: Vec<String>,
+    /// Bounds to frame the asset by, when they differ from [`Asset::bounds`]:
+    /// an animated pose's are the whole animation's, so every time is framed alike.
+    pub framing: Option<(Vec3, Vec3)>,
 }
 
 impl Asset {
-    /// Axis-aligned bounds of every part (None when there is no vertex).
+    /// Axis-aligned bounds of every part (None when there is no vertex); a
+    /// placed part's are its mesh bounds' corners placed.
     pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
-        let mut it = self.parts.iter().flat_map(|p| p.mesh.positions.iter().copied());
+        let mut it = self.parts.iter().flat_map(|p| -> Box<dyn Iterator<Item = Vec3> + '_> {
+            match p.placement {
+                None => Box::new(p.mesh.positions.iter().copied()),
+                Some(m) => {
+                    let Some((lo, hi)) = mesh_bounds(&p.mesh) else { return Box::new(std::iter::empty()) };
+                    Box::new((0..8).map(move |k| {
+                        let pick = |bit: u32, a: f32, b: f32| if k & (1 << bit) == 0 { a } else { b };
+                        m.transform_point3(Vec3::new(pick(0, lo.x, hi.x), pick(1, lo.y, hi.y), pick(2, lo.z, hi.z)))
+                    }))
+                }
+            }
+        });
         let first = it.next()?;
         Some(it.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p))))
     }
 
+    /// The bounds a camera frames: [`Asset::framing`], else [`Asset::bounds`].
+    pub fn framing_bounds(&self) -> Option<(Vec3, Vec3)> {
+        self.framing.or_else(|| self.bounds())
+    }
+
     /// Adds the asset's parts to a scene as objects with `transform`; their
-    /// materials are appended unless `material` overrides them all.
+    /// materials are appended unless `material` overrides them all. A placed
+    /// part (an instance) shares its mesh, its placement folded into the
+    /// object's transform; one that no position/rotation/scale can express (a
+    /// shear from non-uniform scale under rotation) gets a placed copy.
     pub fn add_to_scene(&self, scene: &mut Scene, name: &str, transform: Transform, material: Option<usize>) {
         let base = scene.materials.len();
         if material.is_none() {
             scene.materials.extend(self.materials.iter().cloned());
         }
         for p in &self.parts {
+            let (mesh, transform) = match p.placement {
+                None => (p.mesh.clone(), transform),
+                Some(m) => instancing::object_transform(&p.mesh, transform.matrix() * m),
+            };
             scene.objects.push(Object {
                 name: if p.name.is_empty() { name.to_string() } else { format!("{name}/{}", p.name) },
-                mesh: p.mesh.clone(),
+                mesh,
                 material: material.unwrap_or(base + p.material),
                 transform,
                 cast_shadow: true,
@@ -112,20 +150,75 @@ impl Asset {
     }
 }
 
-/// Loads a .gltf or .glb file.
+fn mesh_bounds(mesh: &Mesh) -> Option<(Vec3, Vec3)> {
+    let mut it = mesh.positions.iter().copied();
+    let first = it.next()?;
+    Some(it.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p))))
+}
+
+/// What to pose a glTF at: an animation at a time, and a material variant.
+/// All `None` is the rest pose (the nodes' own transforms and weights, as
+/// three.js shows a file without playing it) with the default materials.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PoseRequest {
+    /// The animation; with `time` unset it is sampled at t = 0.
+    pub animation: Option<AnimationRef>,
+    /// Seconds into the animation (the first one unless `animation` says); >= 0.
+    pub time: Option<f32>,
+    /// A KHR_materials_variants variant by name.
+    pub variant: Option<String>,
+}
+
+impl PoseRequest {
+    /// Whether this asks for anything but the rest pose.
+    pub fn is_rest(&self) -> bool {
+        *self == PoseRequest::default()
+    }
+
+    /// A text that is equal exactly when two requests are (a cache key).
+    pub fn key(&self) -> String {
+        format!("{:?}|{:?}|{:?}", self.animation, self.time.map(f32::to_bits), self.variant)
+    }
+}
+
+/// Loads a .gltf or .glb file at its rest pose.
 pub fn load_gltf(path: &Path, options: &LoadOptions) -> Result<Asset, AssetError> {
-    let bytes = crate::input_file::read_file(path, buffers::MAX_BYTES).map_err(|e| AssetError::new(path, e))?;
-    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    let base = if base.as_os_str().is_empty() { PathBuf::from(".") } else { base };
-    load_gltf_slice(&bytes, &base, path, options)
+    open_gltf(path, options)?.pose(&PoseRequest::default())
 }
 
 /// Loads glTF from memory; `base` resolves relative URIs, `file` names it in errors.
 pub fn load_gltf_slice(bytes: &[u8], base: &Path, file: &Path, options: &LoadOptions) -> Result<Asset, AssetError> {
-    crate::panic_guard::guard(|| load_document(bytes, base, file, options), |m| AssetError::new(file, m))
+    open_gltf_slice(bytes, base, file, options)?.pose(&PoseRequest::default())
 }
 
-fn load_document(bytes: &[u8], base: &Path, file: &Path, options: &LoadOptions) -> Result<Asset, AssetError> {
+/// Reads a .gltf or .glb file's document, buffers and materials, to be posed
+/// (at any time, with any variant) by [`Model::pose`].
+pub fn open_gltf(path: &Path, options: &LoadOptions) -> Result<Model, AssetError> {
+    let bytes = crate::input_file::read_file(path, buffers::MAX_BYTES).map_err(|e| AssetError::new(path, e))?;
+    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let base = if base.as_os_str().is_empty() { PathBuf::from(".") } else { base };
+    open_gltf_slice(&bytes, &base, path, options)
+}
+
+/// [`open_gltf`] from memory; `base` resolves relative URIs, `file` names it in errors.
+pub fn open_gltf_slice(bytes: &[u8], base: &Path, file: &Path, options: &LoadOptions) -> Result<Model, AssetError> {
+    crate::panic_guard::guard(|| open_document(bytes, base, file, options), |m| AssetError::new(file, m))
+}
+
+/// A read glTF: its document, buffers and materials (textures decoded), from
+/// which [`Model::pose`] makes assets.
+pub struct Model {
+    document: gltf::Document,
+    buffers: Vec<Vec<u8>>,
+    materials: Vec<Material>,
+    file: PathBuf,
+    options: LoadOptions,
+    warnings: Vec<String>,
+    /// Bytes the buffers and textures took of the memory budget.
+    opened: u64,
+}
+
+fn open_document(bytes: &[u8], base: &Path, file: &Path, options: &LoadOptions) -> Result<Model, AssetError> {
     if bytes.is_empty() {
         return Err(AssetError::new(file, "the file is empty"));
     }
@@ -141,6 +234,7 @@ fn load_document(bytes: &[u8], base: &Path, file: &Path, options: &LoadOptions) 
         textures: Default::default(),
         warnings: Vec::new(),
         budget,
+        bounds_only: false,
     };
     // An extension used but neither required nor read changes nothing here: say so once.
     for ext in gltf.document.extensions_used() {
@@ -148,7 +242,139 @@ fn load_document(bytes: &[u8], base: &Path, file: &Path, options: &LoadOptions) 
             loader.warnings.push(format!("uses extension {ext}, which Chiaro ignores (it is not required)"));
         }
     }
-    loader.asset(&gltf.document)
+    let mut materials = Vec::new();
+    for m in gltf.document.materials() {
+        materials.push(loader.material(m)?);
+    }
+    materials.push(material::default_material());
+    let (warnings, opened) = (std::mem::take(&mut loader.warnings), loader.budget.used());
+    Ok(Model {
+        document: gltf.document,
+        buffers,
+        materials,
+        file: file.to_path_buf(),
+        options: *options,
+        warnings,
+        opened,
+    })
+}
+
+/// One node at a pose.
+#[derive(Clone, Debug)]
+pub struct NodeSample {
+    /// Its transform relative to its parent.
+    pub local: Mat4,
+    /// Its transform in the asset's world space.
+    pub world: Mat4,
+    /// Its morph target weights.
+    pub weights: Vec<f32>,
+}
+
+/// Evenly spaced times at which an animation's framing bounds are taken.
+const FRAMING_SAMPLES: usize = 16;
+
+impl Model {
+    /// The animations' names (`animations[K]` for unnamed ones), by index.
+    pub fn animations(&self) -> Vec<String> {
+        animation::names(&self.document)
+    }
+
+    /// The KHR_materials_variants variants' names.
+    pub fn variants(&self) -> Vec<String> {
+        variants::names(&self.document)
+    }
+
+    /// The first and last keyframe times of the animation `which` names.
+    pub fn animation_span(&self, which: &AnimationRef) -> Result<(f32, f32), AssetError> {
+        let err = |e: String| AssetError::new(&self.file, e);
+        let index = animation::resolve(&self.document, which).map_err(err)?;
+        let budget = crate::memory_budget::MemoryBudget::new(self.options.max_memory);
+        let clip = animation::read(&self.document, index, &self.buffers, &budget).map_err(err)?;
+        Ok((clip.start, clip.end))
+    }
+
+    /// The asset at `request`'s pose and variant. With an animation, the
+    /// asset's [`Asset::framing`] holds the bounds over the animation's whole
+    /// span, so a camera framed by it is the same at every time.
+    pub fn pose(&self, request: &PoseRequest) -> Result<Asset, AssetError> {
+        crate::panic_guard::guard(|| self.pose_unguarded(request), |m| AssetError::new(&self.file, m))
+    }
+
+    /// Every node's local and world matrix and morph weights at `request`'s pose, by node index.
+    pub fn node_pose(&self, request: &PoseRequest) -> Result<Vec<NodeSample>, AssetError> {
+        let (clip, time, _) = self.clip(request)?;
+        let pose = pose::NodePose::new(&self.document, clip.as_ref().map(|c| (c, time)));
+        Ok((0..pose.local.len())
+            .map(|i| NodeSample { local: pose.local[i], world: pose.world[i], weights: pose.weights[i].clone() })
+            .collect())
+    }
+
+    /// The request checked: its animation read (if any), its time, and the
+    /// budget with the file's buffers and textures charged.
+    fn clip(
+        &self,
+        request: &PoseRequest,
+    ) -> Result<(Option<animation::Clip>, f32, crate::memory_budget::MemoryBudget), AssetError> {
+        let err = |e: String| AssetError::new(&self.file, e);
+        if let Some(t) = request.time
+            && !(t.is_finite() && t >= 0.0)
+        {
+            return Err(err(format!("time {t}: must be a finite number of seconds, >= 0")));
+        }
+        let selected = match (&request.animation, request.time) {
+            (Some(which), _) => Some(animation::resolve(&self.document, which).map_err(err)?),
+            (None, Some(t)) if self.document.animations().len() == 0 => {
+                return Err(err(format!("time {t}: the file has no animations")));
+            }
+            (None, Some(_)) => Some(0),
+            (None, None) => None,
+        };
+        let budget = crate::memory_budget::MemoryBudget::new(self.options.max_memory);
+        budget.charge("the file's buffers and textures", self.opened).map_err(err)?;
+        let clip =
+            selected.map(|i| animation::read(&self.document, i, &self.buffers, &budget)).transpose().map_err(err)?;
+        Ok((clip, request.time.unwrap_or(0.0), budget))
+    }
+
+    fn pose_unguarded(&self, request: &PoseRequest) -> Result<Asset, AssetError> {
+        let err = |e: String| AssetError::new(&self.file, e);
+        let variant =
+            request.variant.as_deref().map(|v| variants::resolve(&self.document, v)).transpose().map_err(err)?;
+        let (clip, time, budget) = self.clip(request)?;
+        let mut loader = Loader {
+            file: &self.file,
+            base: Path::new("."),
+            options: &self.options,
+            document: &self.document,
+            buffers: &self.buffers,
+            textures: Default::default(),
+            warnings: self.warnings.clone(),
+            budget,
+            bounds_only: false,
+        };
+        let pose = pose::NodePose::new(&self.document, clip.as_ref().map(|c| (c, time)));
+        let mut asset = loader.asset(&self.document, &self.materials, &pose, variant)?;
+        if let Some(clip) = &clip {
+            // The framing holds the whole animation: the union of its bounds at evenly spaced times.
+            loader.bounds_only = true;
+            let mut framing = asset.bounds();
+            for k in 0..=FRAMING_SAMPLES {
+                let t = clip.start + (clip.end - clip.start) * k as f32 / FRAMING_SAMPLES as f32;
+                let pose = pose::NodePose::new(&self.document, Some((clip, t)));
+                loader.warnings.clear();
+                let posed = loader.asset(&self.document, &self.materials, &pose, variant)?;
+                framing = match (framing, posed.bounds()) {
+                    (Some((a, b)), Some((c, d))) => Some((a.min(c), b.max(d))),
+                    (f, g) => f.or(g),
+                };
+                if clip.end <= clip.start {
+                    break;
+                }
+            }
+            asset.framing = framing;
+        }
+        Ok(asset)
+    }
 }
 
 pub(crate) struct Loader<'a> {
@@ -161,6 +387,8 @@ pub(crate) struct Loader<'a> {
     warnings: Vec<String>,
     /// What this file's arrays and textures may take, charged before allocation.
     budget: crate::memory_budget::MemoryBudget,
+    /// Posing only for bounds: no tangents are made.
+    bounds_only: bool,
 }
 
 /// Deepest node hierarchy followed.
@@ -174,14 +402,15 @@ impl Loader<'_> {
         AssetError::new(self.file, message)
     }
 
-    fn asset(&mut self, doc: &gltf::Document) -> Result<Asset, AssetError> {
-        let mut asset = Asset::default();
-        for m in doc.materials() {
-            let m = self.material(m)?;
-            asset.materials.push(m);
-        }
-        let default_material = asset.materials.len();
-        asset.materials.push(material::default_material());
+    fn asset(
+        &mut self,
+        doc: &gltf::Document,
+        materials: &[Material],
+        pose: &pose::NodePose,
+        variant: Option<usize>,
+    ) -> Result<Asset, AssetError> {
+        let mut asset = Asset { materials: materials.to_vec(), ..Asset::default() };
+        let default_material = materials.len() - 1;
         let roots: Vec<gltf::Node> = match doc.default_scene().or_else(|| doc.scenes().next()) {
             Some(scene) => scene.nodes().collect(),
             None => doc.nodes().collect(),
@@ -203,27 +432,58 @@ impl Loader<'_> {
                     node.index()
                 )));
             }
-            let local = Mat4::from_cols_array_2d(&node.transform().matrix());
-            let world = parent * local;
+            let world = parent * pose.local[node.index()];
             if !world.is_finite() {
                 return Err(self.error(format!("nodes[{}]: transform is not finite", node.index())));
             }
             if let Some(mesh) = node.mesh() {
+                let at = format!("nodes[{}]", node.index());
+                // A skinned mesh is placed by its joints; its node's transform is ignored (glTF 2.0 §3.7.3).
+                let joints = match node.skin() {
+                    Some(skin) => Some(
+                        skin::joint_matrices(&skin, &pose.world, self.buffers, &self.budget)
+                            .map_err(|e| self.error(format!("{at}: {e}")))?,
+                    ),
+                    None => None,
+                };
+                let instances = instancing::matrices(&node, doc, self.buffers, &self.budget)
+                    .map_err(|e| self.error(format!("{at}: {e}")))?;
+                let instances = instances.filter(|_| joints.is_none());
+                // Instanced: the mesh stays in its node's space, placed once per instance.
+                let bake = if instances.is_some() || joints.is_some() { Mat4::IDENTITY } else { world };
+                let deform = Deform { weights: &pose.weights[node.index()], joints: joints.as_deref() };
                 for (pi, prim) in mesh.primitives().enumerate() {
                     let what = format!("meshes[{}].primitives[{pi}]", mesh.index());
-                    let Some(m) = self.primitive(&prim, world).map_err(|e| self.error(format!("{what}: {e}")))? else {
+                    let Some(m) =
+                        self.primitive(&prim, bake, &deform).map_err(|e| self.error(format!("{what}: {e}")))?
+                    else {
                         self.warnings.push(format!("{what}: not triangles, skipped"));
                         continue;
                     };
-                    // Instancing one mesh from many nodes copies it per node: bound the total.
-                    triangles += m.triangle_count() as u64;
+                    let copies = instances.as_ref().map_or(1, Vec::len) as u64;
+                    // Every node and instance drawing a mesh adds its triangles to the render: bound the total.
+                    triangles = triangles.saturating_add(m.triangle_count() as u64 * copies);
                     if triangles > MAX_ASSET_TRIANGLES {
                         return Err(self
                             .error(format!("{what}: the asset would have more than {MAX_ASSET_TRIANGLES} triangles")));
                     }
                     let name = mesh.name().or(node.name()).unwrap_or("").to_string();
-                    let material = prim.material().index().unwrap_or(default_material);
-                    asset.parts.push(Part { name, mesh: Arc::new(m), material });
+                    let material = match variant {
+                        Some(v) => variants::material(&prim, v, default_material)
+                            .map_err(|e| self.error(format!("{what}: {e}")))?,
+                        None => None,
+                    };
+                    let material = material.or(prim.material().index()).unwrap_or(default_material);
+                    let mesh = Arc::new(m);
+                    match &instances {
+                        None => asset.parts.push(Part { name, mesh, material, placement: None }),
+                        Some(list) => {
+                            for inst in list {
+                                let placement = Some(world * *inst);
+                                asset.parts.push(Part { name: name.clone(), mesh: mesh.clone(), material, placement });
+                            }
+                        }
+                    }
                 }
             }
             if let Some(cam) = node.camera() {
@@ -261,8 +521,9 @@ impl Loader<'_> {
         accessor::read_finite::<N>(accessor, self.buffers, name, &self.budget)
     }
 
-    /// One primitive baked into world space, or None for points and lines.
-    fn primitive(&mut self, prim: &gltf::Primitive, world: Mat4) -> Result<Option<Mesh>, String> {
+    /// One primitive baked into world space (`world` placing it, unless its
+    /// node is skinned), morphed and skinned by `deform`; None for points and lines.
+    fn primitive(&mut self, prim: &gltf::Primitive, world: Mat4, deform: &Deform) -> Result<Option<Mesh>, String> {
         use gltf::mesh::Mode;
         let mode = prim.mode();
         if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
@@ -285,14 +546,14 @@ impl Loader<'_> {
             }
             None => None,
         };
-        let positions: Vec<Vec3> =
+        let mut positions: Vec<Vec3> =
             self.attribute::<3>(draco.as_ref(), &positions, "POSITION")?.into_iter().map(Vec3::from_array).collect();
         let n = positions.len();
         let attr = |s: gltf::Semantic| prim.get(&s).filter(|a| a.count() > 0);
         let check_count = |what: &str, len: usize| {
             if len != n { Err(format!("{what} has {len} elements but POSITION has {n}")) } else { Ok(()) }
         };
-        let normals = match attr(gltf::Semantic::Normals) {
+        let mut normals = match attr(gltf::Semantic::Normals) {
             Some(a) => {
                 let v: Vec<Vec3> =
                     self.attribute::<3>(draco.as_ref(), &a, "NORMAL")?.into_iter().map(Vec3::from_array).collect();
@@ -325,7 +586,7 @@ impl Loader<'_> {
             }
             None => Vec::new(),
         };
-        let tangents = match attr(gltf::Semantic::Tangents) {
+        let mut tangents = match attr(gltf::Semantic::Tangents) {
             Some(a) => {
                 let v: Vec<Vec4> =
                     self.attribute::<4>(draco.as_ref(), &a, "TANGENT")?.into_iter().map(Vec4::from_array).collect();
@@ -350,6 +611,44 @@ impl Loader<'_> {
                 v
             }
             None => Vec::new(),
+        };
+        morph::apply(
+            prim,
+            deform.weights,
+            morph::Morphable {
+                positions: &mut positions,
+                normals: normals.as_deref_mut(),
+                tangents: tangents.as_deref_mut(),
+            },
+            self.buffers,
+            &self.budget,
+        )?;
+        let mirrored = match deform.joints {
+            Some(matrices) => {
+                let mut sets = Vec::new();
+                for set in 0..2 {
+                    let (Some(j), Some(w)) = (attr(gltf::Semantic::Joints(set)), attr(gltf::Semantic::Weights(set)))
+                    else {
+                        continue;
+                    };
+                    let joints = self.attribute::<4>(draco.as_ref(), &j, &format!("JOINTS_{set}"))?;
+                    let weights = self.attribute::<4>(draco.as_ref(), &w, &format!("WEIGHTS_{set}"))?;
+                    sets.push((joints, weights));
+                }
+                if sets.is_empty() {
+                    return Err("its node has a skin but it has no JOINTS_0 / WEIGHTS_0".into());
+                }
+                self.budget.charge(&format!("skin influences of {n} vertices"), n as u64 * 64)?;
+                let influences = skin::influences(&sets, n, matrices.len())?;
+                Some(skin::apply(
+                    &influences,
+                    matrices,
+                    &mut positions,
+                    normals.as_deref_mut(),
+                    tangents.as_deref_mut(),
+                ))
+            }
+            None => None,
         };
         let raw: Vec<u32> = match (&draco, prim.indices()) {
             (Some(d), _) => d.indices(),
@@ -394,8 +693,10 @@ impl Loader<'_> {
                 "POSITION (accessors[{position_accessor}]) element {k} is not finite once placed by its node's transform"
             ));
         }
-        if flip {
-            for t in mesh.indices.chunks_exact_mut(3) {
+        for t in mesh.indices.chunks_exact_mut(3) {
+            // A mirroring skin matrix reverses winding as a mirroring node does (most of a triangle's corners decide).
+            let skin_flip = mirrored.as_ref().is_some_and(|m| t.iter().filter(|&&i| m[i as usize]).count() >= 2);
+            if flip != skin_flip {
                 t.swap(1, 2);
             }
         }
@@ -407,7 +708,7 @@ impl Loader<'_> {
         // The spec ignores TANGENT where NORMAL is missing (flat normals instead).
         if let Some(ts) = tangents.filter(|_| has_normals) {
             mesh.tangents = ts.iter().map(|&t| file_tangent(Mat3::from_mat4(world), t)).collect();
-        } else if prim.material().normal_texture().is_some() && mesh.has_uvs() {
+        } else if prim.material().normal_texture().is_some() && mesh.has_uvs() && !self.bounds_only {
             // glTF asks for MikkTSpace where the file has no tangents. Generated
             // here from the v-flipped uvs (the map's green is "up" = +v), so
             // they land in the same convention as the file's own.
@@ -418,6 +719,13 @@ impl Loader<'_> {
         }
         Ok(Some(mesh))
     }
+}
+
+/// What moves a primitive's vertices before they are placed: its node's
+/// morph weights and, for a skinned node, its skin's joint matrices.
+struct Deform<'a> {
+    weights: &'a [f32],
+    joints: Option<&'a [Mat4]>,
 }
 
 /// A file TANGENT to Chiaro's convention, baked into world space. glTF's
