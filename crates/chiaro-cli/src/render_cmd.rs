@@ -64,6 +64,25 @@ pub struct RenderArgs {
     /// Render N views evenly around the target (a turntable), loading the scene once.
     #[arg(long, value_name = "N")]
     pub orbit: Option<u32>,
+    /// glTF model: pose it at this many seconds into its animation (the first
+    /// unless --animation says) [default: the rest pose, as the file's nodes
+    /// place it; with --animation, 0].
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
+    pub time: Option<f32>,
+    /// glTF model: the animation to pose, by name, or by index where no
+    /// animation has that name.
+    #[arg(long, value_name = "NAME|INDEX")]
+    pub animation: Option<String>,
+    /// glTF model: render --frames N frames at evenly spaced times from START
+    /// to END seconds, both included (numbered as --orbit numbers views).
+    #[arg(long, value_name = "START:END")]
+    pub time_range: Option<String>,
+    /// The number of frames of --time-range.
+    #[arg(long, value_name = "N")]
+    pub frames: Option<u32>,
+    /// glTF model: the KHR_materials_variants material variant, by name.
+    #[arg(long, value_name = "NAME")]
+    pub variant: Option<String>,
     #[command(flatten)]
     pub asset: crate::asset_cmd::AssetArgs,
 }
@@ -106,6 +125,11 @@ pub fn job_spec(args: &RenderArgs) -> Result<JobSpec> {
         environment: a.environment.clone(),
         tone_mapping: a.tone_mapping.clone(),
         exposure: a.exposure,
+        animation: args.animation.clone(),
+        time: args.time,
+        time_range: args.time_range.clone(),
+        frames: args.frames,
+        variant: args.variant.clone(),
     })
 }
 

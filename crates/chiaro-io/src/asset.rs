@@ -20,3 +20,9 @@ pub fn is_asset_path(path: &Path) -> bool {
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
     matches!(ext.as_str(), "gltf" | "glb" | "obj")
 }
+
+/// Whether a path names a glTF file (.gltf, .glb).
+pub fn is_gltf_path(path: &Path) -> bool {
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
+    matches!(ext.as_str(), "gltf" | "glb")
+}

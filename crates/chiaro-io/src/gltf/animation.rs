@@ -35,17 +35,16 @@ pub fn names(doc: &gltf::Document) -> Vec<String> {
     doc.animations().map(|a| a.name().map_or_else(|| format!("animations[{}]", a.index()), str::to_string)).collect()
 }
 
-/// What a user's choice and the file's animations list, as an error's tail.
+/// The file's animations as an error's tail: "the file has 2 animations: 0 'Walk', 1 (unnamed)".
 fn known(doc: &gltf::Document) -> String {
-    let n = names(doc);
-    if n.is_empty() {
-        "the file has no animations".to_string()
-    } else {
-        format!(
-            "the file has {}: {}",
-            n.len(),
-            n.iter().enumerate().map(|(i, s)| format!("{i} {s}")).collect::<Vec<_>>().join(", ")
-        )
+    let list: Vec<String> = doc
+        .animations()
+        .map(|a| a.name().map_or_else(|| format!("{} (unnamed)", a.index()), |n| format!("{} '{n}'", a.index())))
+        .collect();
+    match list.len() {
+        0 => "the file has no animations".to_string(),
+        1 => format!("the file has 1 animation: {}", list[0]),
+        n => format!("the file has {n} animations: {}", list.join(", ")),
     }
 }
 

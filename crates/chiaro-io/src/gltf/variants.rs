@@ -18,9 +18,9 @@ pub fn resolve(doc: &gltf::Document, name: &str) -> Result<usize, String> {
     let known = names(doc);
     known.iter().position(|n| n == name).ok_or_else(|| {
         if known.is_empty() {
-            format!("--variant {name}: the file has no material variants (KHR_materials_variants)")
+            format!("variant '{name}': the file has no material variants (KHR_materials_variants)")
         } else {
-            format!("no material variant is named '{name}'; the file has: {}", known.join(", "))
+            format!("no material variant is named '{name}'; the file has {}: {}", known.len(), known.join(", "))
         }
     })
 }

@@ -35,21 +35,32 @@ pub struct Loaded {
     pub source: Source,
     /// What loading it warned about.
     pub warnings: Vec<String>,
+    /// A glTF model's document, buffers and materials, posed again for a job
+    /// that asks for an animation, a time or a material variant.
+    pub model: Option<Arc<crate::gltf::Model>>,
 }
 
 /// Loads a scene file or model. `allow_outside_paths` and `max_memory` are
 /// the load's only options, so jobs that agree on them share the result.
 pub fn load(path: &Path, allow_outside_paths: bool, max_memory: u64) -> Result<Loaded, JobError> {
     let options = crate::gltf::LoadOptions { allow_outside_paths, max_memory };
+    let mut model = None;
     let (source, warnings) = if crate::asset::is_asset_path(path) {
-        let asset = crate::asset::load_asset(path, &options).map_err(anyhow::Error::from)?;
+        let asset = if crate::asset::is_gltf_path(path) {
+            let m = crate::gltf::open_gltf(path, &options).map_err(anyhow::Error::from)?;
+            let asset = m.pose(&crate::gltf::PoseRequest::default()).map_err(anyhow::Error::from)?;
+            model = Some(Arc::new(m));
+            asset
+        } else {
+            crate::asset::load_asset(path, &options).map_err(anyhow::Error::from)?
+        };
         let warnings = asset.warnings.iter().map(|w| format!("{}: {w}", path.display())).collect();
         (Source::Asset(Arc::new(asset)), warnings)
     } else {
         let loaded = crate::load_scene_reporting(path, &options).map_err(anyhow::Error::from)?;
         (Source::SceneFile(loaded.scene), loaded.warnings)
     };
-    Ok(Loaded { path: path.to_path_buf(), source, warnings })
+    Ok(Loaded { path: path.to_path_buf(), source, warnings, model })
 }
 
 /// Where a job's relative paths start: `inputs` for the scene and the
@@ -305,6 +316,7 @@ fn view_record(view: &View, index: usize, files: &[(String, PathBuf)], ms: f64) 
         "look_at": c.look_at.to_array(),
         "up": c.up.to_array(),
         "render_ms": ms,
+        "time": view.time,
         "files": files.iter().map(|(what, p)| serde_json::json!({"what": what, "path": p.display().to_string()})).collect::<Vec<_>>(),
     })
 }
@@ -372,13 +384,18 @@ fn run(
     outputs.prepare()?;
 
     let mut warnings = Vec::new();
-    if let Some(w) = views.first().and_then(|v| lighting_warning(&v.scene)) {
-        warnings.push(format!("{}: {w}", loaded.path.display()));
-    }
     let mut records = Vec::with_capacity(n);
     let mut total_ms = 0.0;
-    for (i, (view, (files, ids))) in views.iter().zip(&planned).enumerate() {
+    let mut first: Option<Scene> = None;
+    for (i, (files, ids)) in planned.iter().enumerate() {
+        let view = views.view(i)?;
         let scene = &view.scene;
+        if i == 0 {
+            if let Some(w) = lighting_warning(scene) {
+                warnings.push(format!("{}: {w}", loaded.path.display()));
+            }
+            first = Some(scene.clone());
+        }
         let mut passes = pass_set(&requests);
         if spec.transparent {
             passes.object_id = true;
@@ -401,7 +418,7 @@ fn run(
             write_pass(outputs.staged(id), pass).with_context(|| format!("writing {}", path.display()))?;
         }
         records.push(Record {
-            json: view_record(view, i, files, ms),
+            json: view_record(&view, i, files, ms),
             triangles: frame.stats.input_triangles,
             raster_triangles: frame.stats.raster_triangles,
             casting_lights: frame.shadow_channels,
@@ -418,15 +435,14 @@ fn run(
             }
             text
         } else {
-            let first = views.first().map(|v| &v.scene);
-            let json = document(spec, &requests, first, &records, total_ms);
+            let json = document(spec, &requests, first.as_ref(), &records, total_ms);
             serde_json::to_string_pretty(&json)?
         };
         std::fs::write(outputs.staged(id), text).with_context(|| format!("writing {}", m.display()))?;
     }
     let files = outputs.targets();
     outputs.commit()?;
-    let size = views.first().map_or((0, 0), |v| (v.scene.renderer.width, v.scene.renderer.height));
+    let size = first.as_ref().map_or((0, 0), |s| (s.renderer.width, s.renderer.height));
     let triangles = records.first().map_or(0, |r| r.triangles);
     Ok(JobOutcome { views: n, files, render_ms: total_ms, warnings, size, triangles })
 }

@@ -95,6 +95,23 @@ pub struct JobSpec {
     /// Exposure multiplier before tone mapping, ≥ 0.
     #[serde(default)]
     pub exposure: Option<f32>,
+    /// glTF model: the animation to pose, by name (or by index where no
+    /// animation has that name) [default with `time`: the first].
+    #[serde(default, deserialize_with = "name_or_index")]
+    pub animation: Option<String>,
+    /// glTF model: seconds into the animation [default with `animation`: 0;
+    /// without either, the rest pose].
+    #[serde(default)]
+    pub time: Option<f32>,
+    /// glTF model: "START:END" seconds rendered as `frames` views, END included.
+    #[serde(default, alias = "time_range")]
+    pub time_range: Option<String>,
+    /// How many frames `time_range` renders.
+    #[serde(default)]
+    pub frames: Option<u32>,
+    /// glTF model: the KHR_materials_variants variant, by name.
+    #[serde(default)]
+    pub variant: Option<String>,
 }
 
 /// The default memory budget (`--max-memory`).
@@ -121,10 +138,46 @@ impl JobSpec {
     /// How many views the job renders, when that is known without loading
     /// the scene (all but `--all-cameras`).
     pub fn view_count(&self) -> Option<usize> {
-        match (self.all_cameras, self.orbit) {
-            (true, _) => None,
-            (false, Some(n)) => Some(n as usize),
-            (false, None) => Some(1),
+        match (self.all_cameras, self.orbit, self.frames) {
+            (true, _, _) => None,
+            (false, Some(n), _) | (false, None, Some(n)) => Some(n as usize),
+            (false, None, None) => Some(1),
+        }
+    }
+
+    /// The times of `time_range`'s frames: START + (END - START)·i/(N - 1),
+    /// END included (START alone for one frame); None without a range.
+    pub fn frame_times(&self) -> Result<Option<Vec<f32>>> {
+        let Some(range) = &self.time_range else { return Ok(None) };
+        let bad = || anyhow::anyhow!("--time-range {range}: expected START:END in seconds, e.g. 0:2.5");
+        let (a, b) = range.split_once(':').ok_or_else(bad)?;
+        let (start, end): (f32, f32) = (a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?);
+        if !(start.is_finite() && end.is_finite() && start >= 0.0 && end >= start) {
+            bail!("--time-range {range}: need finite seconds with 0 <= START <= END");
+        }
+        let Some(n) = self.frames else { bail!("--time-range {range} needs --frames N, the number of frames") };
+        if !(1..=MAX_VIEWS).contains(&n) {
+            bail!("--frames {n}: the number of frames must be in 1..={MAX_VIEWS}");
+        }
+        let (s, e) = (f64::from(start), f64::from(end));
+        Ok(Some(
+            (0..n)
+                .map(|i| if n == 1 { start } else { (s + (e - s) * f64::from(i) / f64::from(n - 1)) as f32 })
+                .collect(),
+        ))
+    }
+
+    /// Whether the job poses a glTF (an animation, a time, a range or a variant).
+    pub fn poses(&self) -> bool {
+        self.animation.is_some() || self.time.is_some() || self.time_range.is_some() || self.variant.is_some()
+    }
+
+    /// The glTF pose of the job at `time` (its `time` when None).
+    pub fn pose_request(&self, time: Option<f32>) -> crate::gltf::PoseRequest {
+        crate::gltf::PoseRequest {
+            animation: self.animation.clone().map(crate::gltf::AnimationRef::Name),
+            time: time.or(self.time),
+            variant: self.variant.clone(),
         }
     }
 
@@ -146,11 +199,28 @@ impl JobSpec {
         {
             bail!("--radius {r}: must be a positive distance");
         }
+        if let Some(t) = self.time
+            && !(t.is_finite() && t >= 0.0)
+        {
+            bail!("--time {t}: must be a finite number of seconds, >= 0");
+        }
+        if self.frames.is_some() && self.time_range.is_none() {
+            bail!("--frames needs --time-range START:END");
+        }
+        self.frame_times()?;
+        if self.time_range.is_some() && self.time.is_some() {
+            bail!("--time and --time-range both set the time: give one of them");
+        }
         let chosen = [
             ("--orbit", self.orbit.is_some()),
             ("--camera", self.camera.is_some()),
             ("--all-cameras", self.all_cameras),
         ];
+        if let Some(r) = &self.time_range
+            && let Some(other) = chosen.iter().find(|c| c.1 && c.0 != "--camera")
+        {
+            bail!("--time-range {r} and {} both make several views: give one of them", other.0);
+        }
         let given: Vec<_> = chosen.iter().filter(|c| c.1).map(|c| c.0).collect();
         if given.len() > 1 {
             bail!("{} choose the views in different ways: give one of them", given.join(" and "));
@@ -235,6 +305,20 @@ pub fn view_path(pattern: &Path, i: usize, n: usize) -> PathBuf {
 fn pass_map<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<(String, PathBuf)>, D::Error> {
     let map = std::collections::BTreeMap::<String, PathBuf>::deserialize(d)?;
     Ok(map.into_iter().collect())
+}
+
+/// `"animation": "Walk"` or an index, `"animation": 2`.
+fn name_or_index<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<String>, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Which {
+        Index(u64),
+        Name(String),
+    }
+    Ok(Some(match Which::deserialize(d)? {
+        Which::Index(i) => i.to_string(),
+        Which::Name(n) => n,
+    }))
 }
 
 /// `"max-memory": "4G"` or a number of bytes.

@@ -19,6 +19,7 @@ use crate::stage::{StageOptions, stage};
 
 /// One view: its label (camera name, `orbit_0003`, or `default`), the scene
 /// to render (its `camera` is the view's) and the shadow catcher's object id.
+#[derive(Clone)]
 pub struct View {
     /// The camera's name, `orbit_NNNN`, or `default`.
     pub label: String,
@@ -26,6 +27,92 @@ pub struct View {
     pub scene: Scene,
     /// The ground plane's object id (bare models with `--ground`).
     pub catcher: Option<u32>,
+    /// The glTF animation time the view shows, if it was posed at one.
+    pub time: Option<f32>,
+}
+
+/// A job's views: ready ones, and the frames of a `--time-range`, each posed
+/// and staged only when [`ViewPlan::view`] asks for it (one frame's meshes in
+/// memory at a time).
+pub struct ViewPlan<'a> {
+    items: Vec<Item>,
+    frames: Option<Frames<'a>>,
+}
+
+enum Item {
+    Ready(View),
+    /// Frame `index` at `time` seconds.
+    Frame {
+        index: usize,
+        time: f32,
+    },
+}
+
+/// What a frame needs: the model to pose and how to stage it.
+struct Frames<'a> {
+    model: &'a crate::gltf::Model,
+    loaded: &'a Loaded,
+    spec: &'a JobSpec,
+    lighting: Lighting,
+    options: StageOptions,
+}
+
+impl ViewPlan<'_> {
+    /// How many views.
+    pub fn len(&self) -> usize {
+        self.items.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.items.is_empty()
+    }
+
+    /// View `i`, posed and staged now if it is a frame.
+    pub fn view(&self, i: usize) -> Result<std::borrow::Cow<'_, View>> {
+        match (&self.items[i], &self.frames) {
+            (Item::Ready(v), _) => Ok(std::borrow::Cow::Borrowed(v)),
+            (Item::Frame { index, time }, Some(f)) => {
+                let asset = f.model.pose(&f.spec.pose_request(Some(*time))).map_err(anyhow::Error::from)?;
+                let mut options = f.options;
+                if let Some(name) = &f.spec.camera {
+                    let Some(c) = asset.cameras.iter().find(|c| &c.name == name) else {
+                        bail!("--camera {name}: {}", camera_names(&asset.cameras, &f.loaded.path));
+                    };
+                    options.camera = Some(c.camera);
+                }
+                let staged = stage(&asset, &options);
+                let mut scene = staged.scene;
+                f.lighting.apply(&mut scene);
+                apply_render_options(&mut scene, f.spec)?;
+                let label = format!("frame_{index:04}");
+                Ok(std::borrow::Cow::Owned(View { label, scene, catcher: staged.ground, time: Some(*time) }))
+            }
+            (Item::Frame { .. }, None) => unreachable!("frames are planned with their model"),
+        }
+    }
+}
+
+/// The model a glTF pose option needs, or why there is none.
+fn model_for<'a>(loaded: &'a Loaded, spec: &JobSpec) -> Result<&'a crate::gltf::Model> {
+    let given = [
+        ("--animation", spec.animation.is_some()),
+        ("--time", spec.time.is_some()),
+        ("--time-range", spec.time_range.is_some()),
+        ("--variant", spec.variant.is_some()),
+    ];
+    let given: Vec<_> = given.iter().filter(|g| g.1).map(|g| g.0).collect();
+    match (&loaded.source, &loaded.model) {
+        (Source::Asset(_), Some(m)) => Ok(m),
+        (Source::Asset(_), None) => {
+            bail!("{} apply to glTF models (.gltf, .glb), not {}", given.join(", "), loaded.path.display())
+        }
+        (Source::SceneFile(_), _) => bail!(
+            "{} apply to a bare glTF model; a scene file sets them on its mesh geometry \
+             (geometry = {{ type = \"mesh\", path = ..., animation = ..., time = ..., variant = ... }})",
+            given.join(", ")
+        ),
+    }
 }
 
 /// A named view's (azimuth, elevation) in degrees.
@@ -162,9 +249,19 @@ pub fn orbit_camera(c: &Camera, azimuth: f32, elevation: Option<f32>, radius: Op
 }
 
 /// Every view of the job, in order.
-pub fn views(loaded: &Loaded, spec: &JobSpec, inputs: &Path) -> Result<Vec<View>> {
+pub fn views<'a>(loaded: &'a Loaded, spec: &'a JobSpec, inputs: &Path) -> Result<ViewPlan<'a>> {
     let lighting = Lighting::new(spec, inputs)?;
     let mut out = Vec::new();
+    // A pose other than the rest: the model posed once (a time) or per frame (a range).
+    let posed = if spec.poses() {
+        let model = model_for(loaded, spec)?;
+        match spec.frame_times()? {
+            Some(_) => None,
+            None => Some(Arc::new(model.pose(&spec.pose_request(None)).map_err(anyhow::Error::from)?)),
+        }
+    } else {
+        None
+    };
     match &loaded.source {
         Source::SceneFile(base) => {
             let given = [("--view", spec.view.is_some()), ("--fov", spec.fov.is_some()), ("--ground", spec.ground)];
@@ -183,7 +280,7 @@ pub fn views(loaded: &Loaded, spec: &JobSpec, inputs: &Path) -> Result<Vec<View>
             let mut push = |label: String, camera: Camera| {
                 let mut s = scene.clone();
                 s.camera = camera;
-                out.push(View { label, scene: s, catcher: None });
+                out.push(View { label, scene: s, catcher: None, time: None });
             };
             if let Some(name) = &spec.camera {
                 push(name.clone(), *named(base, name, &loaded.path)?);
@@ -210,7 +307,8 @@ pub fn views(loaded: &Loaded, spec: &JobSpec, inputs: &Path) -> Result<Vec<View>
                 push("default".into(), base.camera);
             }
         }
-        Source::Asset(asset) => {
+        Source::Asset(rest) => {
+            let asset = posed.as_ref().unwrap_or(rest);
             let defaults = chiaro::RendererSettings::default();
             let aspect = spec.width.unwrap_or(defaults.width) as f32 / spec.height.unwrap_or(defaults.height) as f32;
             let options = StageOptions {
@@ -223,12 +321,17 @@ pub fn views(loaded: &Loaded, spec: &JobSpec, inputs: &Path) -> Result<Vec<View>
                 radius: spec.radius,
                 camera: None,
             };
+            if let Some(times) = spec.frame_times()? {
+                let model = model_for(loaded, spec)?;
+                let items = times.into_iter().enumerate().map(|(index, time)| Item::Frame { index, time }).collect();
+                return Ok(ViewPlan { items, frames: Some(Frames { model, loaded, spec, lighting, options }) });
+            }
             let mut push = |label: String, options: StageOptions| -> Result<()> {
                 let staged = stage(asset, &options);
                 let mut scene = staged.scene;
                 lighting.apply(&mut scene);
                 apply_render_options(&mut scene, spec)?;
-                out.push(View { label, scene, catcher: staged.ground });
+                out.push(View { label, scene, catcher: staged.ground, time: spec.time });
                 Ok(())
             };
             if let Some(name) = &spec.camera {
@@ -256,7 +359,7 @@ pub fn views(loaded: &Loaded, spec: &JobSpec, inputs: &Path) -> Result<Vec<View>
             }
         }
     }
-    Ok(out)
+    Ok(ViewPlan { items: out.into_iter().map(Item::Ready).collect(), frames: None })
 }
 
 fn named<'a>(scene: &'a Scene, name: &str, path: &Path) -> Result<&'a Camera> {

@@ -39,18 +39,34 @@ impl Resolver<'_> {
     }
 
     /// A model file (glTF, or OBJ with its MTL) relative to the scene file,
-    /// each file read once.
-    pub(super) fn asset(&mut self, path: &str, key: &str) -> Result<Arc<crate::asset::Asset>, SceneError> {
+    /// each file read once per pose.
+    pub(super) fn asset(
+        &mut self,
+        path: &str,
+        pose: &crate::gltf::PoseRequest,
+        key: &str,
+    ) -> Result<Arc<crate::asset::Asset>, SceneError> {
         let full: PathBuf = self.base_dir.join(path);
-        if let Some(asset) = self.assets.get(&full) {
+        let cache_key = (full.clone(), pose.key());
+        if let Some(asset) = self.assets.get(&cache_key) {
             return Ok(asset.clone());
+        }
+        if !pose.is_rest() && !crate::asset::is_gltf_path(&full) {
+            return Err(
+                self.error_at(path, format!("{key}: animation, time and variant apply to glTF models (.gltf, .glb)"))
+            );
         }
         // One budget for the whole scene: an asset may take what the scene
         // has left, and what it keeps is charged to the scene.
         let left = self.budget.limit().saturating_sub(self.budget.used()).max(1);
         let options = crate::gltf::LoadOptions { max_memory: left, ..self.options };
         let used = self.budget.used();
-        let asset = crate::asset::load_asset(&full, &options).map_err(|e| {
+        let loaded = if pose.is_rest() {
+            crate::asset::load_asset(&full, &options)
+        } else {
+            crate::gltf::open_gltf(&full, &options).and_then(|m| m.pose(pose))
+        };
+        let asset = loaded.map_err(|e| {
             let share = if used > 0 {
                 format!(
                     " (the scene's other files already hold {} of --max-memory {})",
@@ -70,7 +86,7 @@ impl Resolver<'_> {
             self.warnings.push(at.to_string());
         }
         let asset = Arc::new(asset);
-        self.assets.insert(full, asset.clone());
+        self.assets.insert(cache_key, asset.clone());
         Ok(asset)
     }
 }

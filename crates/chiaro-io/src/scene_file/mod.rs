@@ -145,7 +145,7 @@ fn parse_scene_reporting(
 #[derive(Default)]
 pub struct SceneFileCache {
     textures: HashMap<(PathBuf, bool), Arc<Texture>>,
-    assets: HashMap<PathBuf, Arc<crate::asset::Asset>>,
+    assets: HashMap<(PathBuf, String), Arc<crate::asset::Asset>>,
 }
 
 /// [`parse_scene_with`], with warnings, reusing (and filling) `cache`.
@@ -350,7 +350,7 @@ struct Resolver<'a> {
     base_dir: &'a Path,
     textures: HashMap<(PathBuf, bool), Arc<Texture>>,
     options: crate::gltf::LoadOptions,
-    assets: HashMap<PathBuf, Arc<crate::asset::Asset>>,
+    assets: HashMap<(PathBuf, String), Arc<crate::asset::Asset>>,
     warnings: Vec<String>,
     /// What the scene file's own textures may take (`--max-memory`).
     budget: crate::memory_budget::MemoryBudget,
@@ -410,13 +410,18 @@ impl Resolver<'_> {
                     materials.len() - 1
                 }),
             };
-            if let GeometryDesc::Mesh { path } = &o.geometry {
+            if let GeometryDesc::Mesh { path, animation, time, variant } = &o.geometry {
+                let pose = crate::gltf::PoseRequest {
+                    animation: animation.as_ref().map(|a| a.0.clone()),
+                    time: *time,
+                    variant: variant.clone(),
+                };
                 let transform = Transform {
                     position: o.position.map_or(Vec3::ZERO, |v| v.0),
                     rotation: o.rotation.map_or(Vec3::ZERO, |v| v.0 * (std::f32::consts::PI / 180.0)),
                     scale: o.scale.map_or(Vec3::ONE, |v| v.0),
                 };
-                let asset = self.asset(path, &format!("objects[{i}] ('{name}').geometry"))?;
+                let asset = self.asset(path, &pose, &format!("objects[{i}] ('{name}').geometry"))?;
                 let explicit = o.material.is_some().then_some(material);
                 let mut scene = Scene { materials: std::mem::take(&mut materials), ..Scene::default() };
                 asset.add_to_scene(&mut scene, &name, transform, explicit);

@@ -338,6 +338,37 @@ impl<'de> Deserialize<'de> for TextureDesc {
     }
 }
 
+/// A glTF animation: a name (or an index where no animation has that name) or an index.
+#[derive(Debug, Clone)]
+pub struct AnimationDesc(pub crate::gltf::AnimationRef);
+
+impl<'de> Deserialize<'de> for AnimationDesc {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use crate::gltf::AnimationRef;
+        use serde::de::{self, Visitor};
+        struct V;
+        impl Visitor<'_> for V {
+            type Value = AnimationDesc;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("an animation name or index")
+            }
+            fn visit_str<E: de::Error>(self, s: &str) -> Result<AnimationDesc, E> {
+                Ok(AnimationDesc(AnimationRef::Name(s.to_string())))
+            }
+            fn visit_u64<E: de::Error>(self, i: u64) -> Result<AnimationDesc, E> {
+                Ok(AnimationDesc(AnimationRef::Index(usize::try_from(i).unwrap_or(usize::MAX))))
+            }
+            fn visit_i64<E: de::Error>(self, i: i64) -> Result<AnimationDesc, E> {
+                match u64::try_from(i) {
+                    Ok(i) => self.visit_u64(i),
+                    Err(_) => Err(E::custom(format!("animation index {i}: must be >= 0"))),
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
 /// A string or a table, without serde's untagged enums, so that a mistake inside
 /// the table keeps its own message ("unknown field `wrapp`") and position.
 fn string_or_table<'de, D, T, F>(
@@ -457,8 +488,17 @@ pub struct ObjectDesc {
 #[derive(Deserialize, Debug)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum GeometryDesc {
-    /// An OBJ file, relative to the scene file.
-    Mesh { path: String },
+    /// A model file (.obj, .gltf, .glb), relative to the scene file; a glTF
+    /// may be posed (`animation`, `time`) and take a material `variant`.
+    Mesh {
+        path: String,
+        #[serde(default)]
+        animation: Option<AnimationDesc>,
+        #[serde(default)]
+        time: Option<f32>,
+        #[serde(default)]
+        variant: Option<String>,
+    },
     Plane {
         #[serde(default = "one", deserialize_with = "keyed::width")]
         width: f32,

@@ -1,0 +1,144 @@
+//! `chiaro render model.glb --time / --animation / --time-range / --variant`
+//! and the scene file's mesh keys: a frame range writes N numbered files
+//! that equal single `--time` renders byte for byte, a posed render differs
+//! from the rest pose, and bad choices are clear errors with no output.
+//! Models: crates/chiaro-io/tests/data/gltf (Khronos samples, with their licences).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn data(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../chiaro-io/tests/data/gltf").join(rel)
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("chiaro-animation-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+fn chiaro(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_chiaro")).args(args).output().expect("run chiaro")
+}
+
+fn render(model: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args =
+        vec!["render", model.to_str().unwrap(), "-o", out.to_str().unwrap(), "--width", "96", "--height", "72"];
+    args.extend_from_slice(extra);
+    chiaro(&args)
+}
+
+fn ok(o: Output) {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+fn failed(o: Output) -> String {
+    assert!(!o.status.success(), "expected a failure");
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn a_time_range_writes_numbered_frames_equal_to_single_time_renders() {
+    let model = data("CesiumMan/glTF-Binary/CesiumMan.glb");
+    let pattern = tmp("walk_%04d.png");
+    ok(render(
+        &model,
+        &pattern,
+        &["--time-range", "0:1.5", "--frames", "4", "--metadata", tmp("walk.json").to_str().unwrap()],
+    ));
+    // Frames at 0, 0.5, 1.0, 1.5 (END included).
+    let mut frames = Vec::new();
+    for (i, t) in ["0", "0.5", "1", "1.5"].iter().enumerate() {
+        let frame = std::fs::read(tmp(&format!("walk_{i:04}.png"))).unwrap();
+        let single = tmp(&format!("single_{i}.png"));
+        ok(render(&model, &single, &["--time", t]));
+        assert!(frame == std::fs::read(&single).unwrap(), "frame {i} differs from --time {t}");
+        frames.push(frame);
+    }
+    assert!(!tmp("walk_0004.png").exists());
+    // The man walks: frames differ, and t = 0.5 is not the rest pose.
+    assert!(frames[0] != frames[1] && frames[1] != frames[2]);
+    let rest = tmp("rest.png");
+    ok(render(&model, &rest, &[]));
+    assert!(std::fs::read(&rest).unwrap() != frames[1]);
+    let meta: serde_json::Value = serde_json::from_slice(&std::fs::read(tmp("walk.json")).unwrap()).unwrap();
+    let times: Vec<f64> = meta["views"].as_array().unwrap().iter().map(|v| v["time"].as_f64().unwrap()).collect();
+    assert_eq!(times, [0.0, 0.5, 1.0, 1.5]);
+    // --animation by index and by the same name pick the same animation.
+    let by_index = tmp("by_index.png");
+    ok(render(&model, &by_index, &["--animation", "0", "--time", "0.5"]));
+    assert!(std::fs::read(&by_index).unwrap() == frames[1]);
+}
+
+#[test]
+fn bad_animation_choices_are_clear_errors_with_no_output() {
+    let model = data("InterpolationTest/glTF-Binary/InterpolationTest.glb");
+    let out = tmp("bad.png");
+    let e = failed(render(&model, &out, &["--animation", "Bounce"]));
+    assert!(
+        e.contains("no animation is named 'Bounce'") && e.contains("9 animations") && e.contains("1 'Linear Scale'"),
+        "{e}"
+    );
+    let e = failed(render(&model, &out, &["--animation", "12"]));
+    assert!(e.contains("animation index 12 is out of range"), "{e}");
+    for t in ["-1", "nan", "inf"] {
+        let e = failed(render(&model, &out, &["--time", t]));
+        assert!(e.contains("--time ") && e.contains("must be a finite number of seconds"), "{e}");
+    }
+    let e = failed(render(&model, &out, &["--time-range", "0:1"]));
+    assert!(e.contains("needs --frames"), "{e}");
+    let e = failed(render(&model, &out, &["--time-range", "2:1", "--frames", "3"]));
+    assert!(e.contains("0 <= START <= END"), "{e}");
+    let e = failed(render(&model, &out, &["--time-range", "0:1", "--frames", "3", "--orbit", "4"]));
+    assert!(e.contains("--time-range 0:1 and --orbit"), "{e}");
+    let e = failed(render(&model, &out, &["--frames", "3"]));
+    assert!(e.contains("--frames needs --time-range"), "{e}");
+    let e = failed(render(&data("Box/glTF/Box.gltf"), &out, &["--time", "1"]));
+    assert!(e.contains("the file has no animations"), "{e}");
+    let e = failed(render(&model, &out, &["--variant", "midnight"]));
+    assert!(e.contains("variant 'midnight': the file has no material variants"), "{e}");
+    assert!(!out.exists());
+}
+
+#[test]
+fn a_scene_file_poses_its_mesh_geometry() {
+    let dir = tmp("scene");
+    std::fs::create_dir_all(&dir).unwrap();
+    let model = data("CesiumMan/glTF-Binary/CesiumMan.glb");
+    let scene = |extra: &str| {
+        format!(
+            "[renderer]\nwidth = 96\nheight = 72\n[camera]\nposition = [0, 1, 3]\nlook_at = [0, 0.8, 0]\n\
+             [[lights]]\ntype = \"ambient\"\nintensity = 2\n\
+             [[objects]]\ngeometry = {{ type = \"mesh\", path = \"{}\"{extra} }}\n",
+            model.display().to_string().replace('\\', "/")
+        )
+    };
+    let run = |name: &str, extra: &str| {
+        let file = dir.join(format!("{name}.toml"));
+        std::fs::write(&file, scene(extra)).unwrap();
+        let out = dir.join(format!("{name}.png"));
+        let o = chiaro(&["render", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--allow-outside-paths"]);
+        (o, out)
+    };
+    let (o, rest) = run("rest", "");
+    ok(o);
+    let (o, walk) = run("walk", ", animation = 0, time = 0.5");
+    ok(o);
+    let (o, named) = run("named", ", animation = \"0\", time = 0.5");
+    ok(o);
+    let (rest, walk, named) =
+        (std::fs::read(rest).unwrap(), std::fs::read(walk).unwrap(), std::fs::read(named).unwrap());
+    assert!(rest != walk, "time = 0.5 poses the man");
+    assert!(walk == named);
+    let (o, _) = run("bad", ", animation = 3");
+    let e = failed(o);
+    assert!(e.contains("animation index 3 is out of range") && e.contains("objects[0]"), "{e}");
+    let (o, _) = run("negative", ", time = -2.0");
+    let e = failed(o);
+    assert!(e.contains("time -2: must be a finite number of seconds"), "{e}");
+    // The bare-model flags are refused with a scene file, pointing at the keys.
+    let file = dir.join("rest.toml");
+    let o = chiaro(&["render", file.to_str().unwrap(), "-o", dir.join("x.png").to_str().unwrap(), "--time", "1"]);
+    let e = failed(o);
+    assert!(e.contains("a scene file sets them on its mesh geometry"), "{e}");
+}
