@@ -142,3 +142,62 @@ fn a_scene_file_poses_its_mesh_geometry() {
     let e = failed(o);
     assert!(e.contains("a scene file sets them on its mesh geometry"), "{e}");
 }
+
+/// Standard base64 (RFC 4648) for a data URI.
+fn base64(bytes: &[u8]) -> String {
+    const A: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::new();
+    for c in bytes.chunks(3) {
+        let n = (c[0] as u32) << 16 | (*c.get(1).unwrap_or(&0) as u32) << 8 | *c.get(2).unwrap_or(&0) as u32;
+        for k in 0..4 {
+            out.push(if k <= c.len() { A[(n >> (18 - 6 * k) & 63) as usize] as char } else { '=' });
+        }
+    }
+    out
+}
+
+#[test]
+fn variant_picks_the_mapped_material_from_the_cli() {
+    // A unit quad facing +z with an unlit grey material and two variants, red and blue.
+    let mut bin: Vec<u8> = [-1.0f32, -1.0, 0.0, 1.0, -1.0, 0.0, 1.0, 1.0, 0.0, -1.0, 1.0, 0.0]
+        .iter()
+        .chain(&[0.0f32, 0.0, 1.0].repeat(4))
+        .flat_map(|x| x.to_le_bytes())
+        .collect();
+    bin.extend([0u16, 1, 2, 0, 2, 3].iter().flat_map(|i| i.to_le_bytes()));
+    let unlit = |c: f32, d: f32, e: f32| serde_json::json!({"pbrMetallicRoughness": {"baseColorFactor": [c, d, e, 1.0]}, "extensions": {"KHR_materials_unlit": {}}});
+    let doc = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "extensionsUsed": ["KHR_materials_variants", "KHR_materials_unlit"],
+        "extensions": {"KHR_materials_variants": {"variants": [{"name": "Ruby"}, {"name": "Sapphire"}]}},
+        "buffers": [{"uri": format!("data:application/octet-stream;base64,{}", base64(&bin)), "byteLength": bin.len()}],
+        "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 48}, {"buffer": 0, "byteOffset": 48, "byteLength": 48},
+                        {"buffer": 0, "byteOffset": 96, "byteLength": 12}],
+        "accessors": [{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [-1, -1, 0], "max": [1, 1, 0]},
+                      {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3"},
+                      {"bufferView": 2, "componentType": 5123, "count": 6, "type": "SCALAR"}],
+        "materials": [unlit(0.5, 0.5, 0.5), unlit(1.0, 0.0, 0.0), unlit(0.0, 0.0, 1.0)],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1}, "indices": 2, "material": 0,
+            "extensions": {"KHR_materials_variants": {"mappings": [{"material": 1, "variants": [0]}, {"material": 2, "variants": [1]}]}}}]}],
+        "nodes": [{"mesh": 0}],
+        "scenes": [{"nodes": [0]}],
+    });
+    let model = tmp("variants.gltf");
+    std::fs::write(&model, doc.to_string()).unwrap();
+    let centre = |variant: Option<&str>| {
+        let out = tmp(&format!("variant_{}.png", variant.unwrap_or("none")));
+        let mut extra = vec!["--view", "front"];
+        if let Some(v) = variant {
+            extra.extend(["--variant", v]);
+        }
+        ok(render(&model, &out, &extra));
+        let img = chiaro_io::image::read_image(&out).unwrap();
+        let p = img.pixel(48, 36);
+        [p[0], p[1], p[2]]
+    };
+    assert_eq!(centre(None), [188, 188, 188]);
+    assert_eq!(centre(Some("Ruby")), [255, 0, 0]);
+    assert_eq!(centre(Some("Sapphire")), [0, 0, 255]);
+    let e = failed(render(&model, &tmp("x.png"), &["--variant", "Emerald"]));
+    assert!(e.contains("no material variant is named 'Emerald'; the file has 2: Ruby, Sapphire"), "{e}");
+}

@@ -358,7 +358,11 @@ impl Model {
             // The framing holds the whole animation: the union of its bounds at evenly spaced times.
             loader.bounds_only = true;
             let mut framing = asset.bounds();
+            let kept = self.opened + crate::memory_budget::asset_bytes(&asset);
             for k in 0..=FRAMING_SAMPLES {
+                // Each sample's meshes are dropped before the next: its budget holds the file and the posed asset.
+                loader.budget = crate::memory_budget::MemoryBudget::new(self.options.max_memory);
+                loader.budget.charge("the file and its posed asset", kept).map_err(err)?;
                 let t = clip.start + (clip.end - clip.start) * k as f32 / FRAMING_SAMPLES as f32;
                 let pose = pose::NodePose::new(&self.document, Some((clip, t)));
                 loader.warnings.clear();

@@ -18,6 +18,9 @@ pub fn joint_matrices(
 ) -> Result<Vec<Mat4>, String> {
     let at = format!("skins[{}]", skin.index());
     let joints: Vec<usize> = skin.joints().map(|j| j.index()).collect();
+    if joints.is_empty() {
+        return Err(format!("{at}: has no joints"));
+    }
     let inverse: Vec<Mat4> = match skin.inverse_bind_matrices() {
         Some(a) => {
             let m = accessor::read_finite::<16>(&a, buffers, "inverseBindMatrices", budget)
