@@ -102,8 +102,8 @@ fn animations_are_chosen_by_name_or_index_and_bad_choices_say_why() {
     assert!(e.contains("the file has no animations"), "{e}");
 }
 
-/// RiggedSimple: a two-joint cylinder. Vertex 66 (the tip, weight 1 on joint
-/// 1) and vertex 2 (joints 0 and 1, weights 0.7386 / 0.2614) skinned by an
+/// RiggedSimple: a two-joint cylinder. Vertex 66 (the tip, weight 1 on
+/// joint 1) and vertex 2 (joints 0 and 1, weights 0.7386 / 0.2614) skinned by an
 /// independent script: the nodes' matrices and Bone.001's TRS (lerp/slerp of
 /// keyframes 23 and 24 at t = 1.0), M = Σ w·world(joint)·inverseBind, the
 /// normal by M's inverse transpose.
@@ -114,7 +114,7 @@ fn skinned_vertices_land_where_the_joints_put_them() {
     let (r, l) = (&rest.parts[0].mesh, &later.parts[0].mesh);
     assert!(close(r.positions[66], Vec3::new(0.0878061, 4.5750775, -0.4414305), 1e-4), "{}", r.positions[66]);
     assert!(close(l.positions[66], Vec3::new(2.5624711, 3.8080043, -0.4414304), 1e-4), "{}", l.positions[66]);
-    assert!(close(l.normals[66], Vec3::new(0.5438060, 0.8392110, 0.0), 1e-4), "{}", l.normals[66]);
+    assert!(close(l.normals[66], Vec3::new(0.543806, 0.839211, 0.0), 1e-4), "{}", l.normals[66]);
     assert!(close(r.positions[2], Vec3::new(0.0954743, 0.0, 0.4799818), 1e-4), "{}", r.positions[2]);
     assert!(close(l.positions[2], Vec3::new(0.0916784, -0.0093110, 0.4799818), 1e-4), "{}", l.positions[2]);
     assert!(close(l.normals[2], Vec3::new(0.2077154, 0.0317510, 0.9776739), 1e-4), "{}", l.normals[2]);
@@ -297,7 +297,8 @@ fn animated_framing_covers_the_whole_animation_and_matches_at_every_time() {
         let (l, h) = asset.bounds().unwrap();
         assert!(l.cmpge(lo - 1e-4).all() && h.cmple(hi + 1e-4).all(), "{l} {h} inside {lo} {hi}");
     }
-    assert!(close(a.bounds().unwrap().0, b.bounds().unwrap().0, 1e-4) == false || a.bounds() != b.bounds());
+    // The box moves between the two times.
+    assert!(a.bounds() != b.bounds());
     // The rest pose has no separate framing.
     assert!(pose("BoxAnimated/glTF-Binary/BoxAnimated.glb", &PoseRequest::default()).framing.is_none());
 }

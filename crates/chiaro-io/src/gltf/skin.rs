@@ -48,11 +48,14 @@ pub fn joint_matrices(
 /// One vertex's influences: up to 8 (joint, weight) pairs.
 pub type Influences = Vec<[(u32, f32); 8]>;
 
+/// One JOINTS_n / WEIGHTS_n pair as read: 4 joints and 4 weights per vertex.
+pub type InfluenceSet = (Vec<[f32; 4]>, Vec<[f32; 4]>);
+
 /// JOINTS_n / WEIGHTS_n pairs (each `count` long) into per-vertex influences,
 /// checked against the skin's `joints`. Weights are normalized to sum 1
 /// (three.js `normalizeSkinWeights`; a vertex whose weights are all 0 follows
 /// its first joint, as there).
-pub fn influences(sets: &[(Vec<[f32; 4]>, Vec<[f32; 4]>)], count: usize, joints: usize) -> Result<Influences, String> {
+pub fn influences(sets: &[InfluenceSet], count: usize, joints: usize) -> Result<Influences, String> {
     let mut out = vec![[(0u32, 0.0f32); 8]; count];
     for (set, (j, w)) in sets.iter().enumerate() {
         if j.len() != count || w.len() != count {

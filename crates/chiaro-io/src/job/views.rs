@@ -40,7 +40,7 @@ pub struct ViewPlan<'a> {
 }
 
 enum Item {
-    Ready(View),
+    Ready(Box<View>),
     /// Frame `index` at `time` seconds.
     Frame {
         index: usize,
@@ -71,7 +71,7 @@ impl ViewPlan<'_> {
     /// View `i`, posed and staged now if it is a frame.
     pub fn view(&self, i: usize) -> Result<std::borrow::Cow<'_, View>> {
         match (&self.items[i], &self.frames) {
-            (Item::Ready(v), _) => Ok(std::borrow::Cow::Borrowed(v)),
+            (Item::Ready(v), _) => Ok(std::borrow::Cow::Borrowed(&**v)),
             (Item::Frame { index, time }, Some(f)) => {
                 let asset = f.model.pose(&f.spec.pose_request(Some(*time))).map_err(anyhow::Error::from)?;
                 let mut options = f.options;
@@ -359,7 +359,7 @@ pub fn views<'a>(loaded: &'a Loaded, spec: &'a JobSpec, inputs: &Path) -> Result
             }
         }
     }
-    Ok(ViewPlan { items: out.into_iter().map(Item::Ready).collect(), frames: None })
+    Ok(ViewPlan { items: out.into_iter().map(|v| Item::Ready(Box::new(v))).collect(), frames: None })
 }
 
 fn named<'a>(scene: &'a Scene, name: &str, path: &Path) -> Result<&'a Camera> {
