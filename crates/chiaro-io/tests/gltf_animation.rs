@@ -288,17 +288,26 @@ fn bad_skins_and_channels_are_refused_with_the_reason() {
 
 #[test]
 fn animated_framing_covers_the_whole_animation_and_matches_at_every_time() {
-    // BoxAnimated: the box rises and turns; every time is framed by the same bounds.
-    let a = pose("BoxAnimated/glTF-Binary/BoxAnimated.glb", &at(None, Some(0.5)));
-    let b = pose("BoxAnimated/glTF-Binary/BoxAnimated.glb", &at(None, Some(2.5)));
+    // BoxAnimated: the box rises and turns; every time is framed by the same
+    // bounds, the union of the bounds at 17 evenly spaced times of its span.
+    let model = open_gltf(&data("BoxAnimated/glTF-Binary/BoxAnimated.glb"), &LoadOptions::default()).unwrap();
+    let (start, end) = model.animation_span(&AnimationRef::Index(0)).unwrap();
+    let a = model.pose(&at(None, Some(0.5))).unwrap();
+    let b = model.pose(&at(None, Some(2.5))).unwrap();
     assert_eq!(a.framing, b.framing);
+    assert!(a.bounds() != b.bounds(), "the box moves between the two times");
     let (lo, hi) = a.framing.unwrap();
-    for asset in [&a, &b] {
-        let (l, h) = asset.bounds().unwrap();
-        assert!(l.cmpge(lo - 1e-4).all() && h.cmple(hi + 1e-4).all(), "{l} {h} inside {lo} {hi}");
+    for k in 0..=16 {
+        let t = start + (end - start) * k as f32 / 16.0;
+        let (l, h) = model.pose(&at(None, Some(t))).unwrap().bounds().unwrap();
+        assert!(l.cmpge(lo - 1e-5).all() && h.cmple(hi + 1e-5).all(), "t = {t}: {l} {h} inside {lo} {hi}");
     }
-    // The box moves between the two times.
-    assert!(a.bounds() != b.bounds());
+    // Between samples a pose may pass the framing only slightly (here: not by 2% of its size).
+    let slack = (hi - lo) * 0.02;
+    for t in [0.37, 1.11, 2.9] {
+        let (l, h) = model.pose(&at(None, Some(t))).unwrap().bounds().unwrap();
+        assert!(l.cmpge(lo - slack).all() && h.cmple(hi + slack).all(), "t = {t}: {l} {h} vs {lo} {hi}");
+    }
     // The rest pose has no separate framing.
-    assert!(pose("BoxAnimated/glTF-Binary/BoxAnimated.glb", &PoseRequest::default()).framing.is_none());
+    assert!(model.pose(&PoseRequest::default()).unwrap().framing.is_none());
 }

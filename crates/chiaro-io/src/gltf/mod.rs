@@ -216,6 +216,9 @@ pub struct Model {
     warnings: Vec<String>,
     /// Bytes the buffers and textures took of the memory budget.
     opened: u64,
+    /// Framing bounds by animation index, computed once (they do not depend
+    /// on the time asked for, nor on the variant).
+    framing: std::sync::Mutex<std::collections::HashMap<usize, Option<(Vec3, Vec3)>>>,
 }
 
 fn open_document(bytes: &[u8], base: &Path, file: &Path, options: &LoadOptions) -> Result<Model, AssetError> {
@@ -256,6 +259,7 @@ fn open_document(bytes: &[u8], base: &Path, file: &Path, options: &LoadOptions) 
         options: *options,
         warnings,
         opened,
+        framing: Default::default(),
     })
 }
 
@@ -303,6 +307,7 @@ impl Model {
     /// Every node's local and world matrix and morph weights at `request`'s pose, by node index.
     pub fn node_pose(&self, request: &PoseRequest) -> Result<Vec<NodeSample>, AssetError> {
         let (clip, time, _) = self.clip(request)?;
+        let clip = clip.map(|c| c.1);
         let pose = pose::NodePose::new(&self.document, clip.as_ref().map(|c| (c, time)));
         Ok((0..pose.local.len())
             .map(|i| NodeSample { local: pose.local[i], world: pose.world[i], weights: pose.weights[i].clone() })
@@ -314,7 +319,7 @@ impl Model {
     fn clip(
         &self,
         request: &PoseRequest,
-    ) -> Result<(Option<animation::Clip>, f32, crate::memory_budget::MemoryBudget), AssetError> {
+    ) -> Result<(Option<(usize, animation::Clip)>, f32, crate::memory_budget::MemoryBudget), AssetError> {
         let err = |e: String| AssetError::new(&self.file, e);
         if let Some(t) = request.time
             && !(t.is_finite() && t >= 0.0)
@@ -331,8 +336,10 @@ impl Model {
         };
         let budget = crate::memory_budget::MemoryBudget::new(self.options.max_memory);
         budget.charge("the file's buffers and textures", self.opened).map_err(err)?;
-        let clip =
-            selected.map(|i| animation::read(&self.document, i, &self.buffers, &budget)).transpose().map_err(err)?;
+        let clip = selected
+            .map(|i| animation::read(&self.document, i, &self.buffers, &budget).map(|c| (i, c)))
+            .transpose()
+            .map_err(err)?;
         Ok((clip, request.time.unwrap_or(0.0), budget))
     }
 
@@ -352,32 +359,55 @@ impl Model {
             budget,
             bounds_only: false,
         };
-        let pose = pose::NodePose::new(&self.document, clip.as_ref().map(|c| (c, time)));
+        let pose = pose::NodePose::new(&self.document, clip.as_ref().map(|c| (&c.1, time)));
         let mut asset = loader.asset(&self.document, &self.materials, &pose, variant)?;
-        if let Some(clip) = &clip {
-            // The framing holds the whole animation: the union of its bounds at evenly spaced times.
-            loader.bounds_only = true;
-            let mut framing = asset.bounds();
-            let kept = self.opened + crate::memory_budget::asset_bytes(&asset);
-            for k in 0..=FRAMING_SAMPLES {
-                // Each sample's meshes are dropped before the next: its budget holds the file and the posed asset.
-                loader.budget = crate::memory_budget::MemoryBudget::new(self.options.max_memory);
-                loader.budget.charge("the file and its posed asset", kept).map_err(err)?;
-                let t = clip.start + (clip.end - clip.start) * k as f32 / FRAMING_SAMPLES as f32;
-                let pose = pose::NodePose::new(&self.document, Some((clip, t)));
-                loader.warnings.clear();
-                let posed = loader.asset(&self.document, &self.materials, &pose, variant)?;
-                framing = match (framing, posed.bounds()) {
-                    (Some((a, b)), Some((c, d))) => Some((a.min(c), b.max(d))),
-                    (f, g) => f.or(g),
-                };
-                if clip.end <= clip.start {
-                    break;
+        if let Some((index, clip)) = &clip {
+            let cached = self.framing.lock().ok().and_then(|f| f.get(index).copied());
+            asset.framing = match cached {
+                Some(f) => f,
+                None => {
+                    let f = self.framing_bounds(&mut loader, clip, variant, &asset)?;
+                    if let Ok(mut cache) = self.framing.lock() {
+                        cache.insert(*index, f);
+                    }
+                    f
                 }
-            }
-            asset.framing = framing;
+            };
         }
         Ok(asset)
+    }
+
+    /// The union of the asset's bounds at evenly spaced times over the
+    /// animation's span: the same whatever time is rendered, so every frame
+    /// is framed by the same camera.
+    fn framing_bounds(
+        &self,
+        loader: &mut Loader,
+        clip: &animation::Clip,
+        variant: Option<usize>,
+        asset: &Asset,
+    ) -> Result<Option<(Vec3, Vec3)>, AssetError> {
+        let err = |e: String| AssetError::new(&self.file, e);
+        loader.bounds_only = true;
+        let kept = self.opened + crate::memory_budget::asset_bytes(asset);
+        let mut framing: Option<(Vec3, Vec3)> = None;
+        for k in 0..=FRAMING_SAMPLES {
+            // Each sample's meshes are dropped before the next: its budget holds the file and the posed asset.
+            loader.budget = crate::memory_budget::MemoryBudget::new(self.options.max_memory);
+            loader.budget.charge("the file and its posed asset", kept).map_err(err)?;
+            let t = clip.start + (clip.end - clip.start) * k as f32 / FRAMING_SAMPLES as f32;
+            let pose = pose::NodePose::new(&self.document, Some((clip, t)));
+            loader.warnings.clear();
+            let posed = loader.asset(&self.document, &self.materials, &pose, variant)?;
+            framing = match (framing, posed.bounds()) {
+                (Some((a, b)), Some((c, d))) => Some((a.min(c), b.max(d))),
+                (f, g) => f.or(g),
+            };
+            if clip.end <= clip.start {
+                break;
+            }
+        }
+        Ok(framing)
     }
 }
 
@@ -452,6 +482,11 @@ impl Loader<'_> {
                 };
                 let instances = instancing::matrices(&node, doc, self.buffers, &self.budget)
                     .map_err(|e| self.error(format!("{at}: {e}")))?;
+                if instances.is_some() && joints.is_some() {
+                    self.warnings.push(format!(
+                        "{at}: EXT_mesh_gpu_instancing on a skinned node is ignored (its joints place the mesh)"
+                    ));
+                }
                 let instances = instances.filter(|_| joints.is_none());
                 // Instanced: the mesh stays in its node's space, placed once per instance.
                 let bake = if instances.is_some() || joints.is_some() { Mat4::IDENTITY } else { world };
