@@ -201,3 +201,22 @@ fn variant_picks_the_mapped_material_from_the_cli() {
     let e = failed(render(&model, &tmp("x.png"), &["--variant", "Emerald"]));
     assert!(e.contains("no material variant is named 'Emerald'; the file has 2: Ruby, Sapphire"), "{e}");
 }
+
+#[test]
+fn a_jobs_file_renders_frames_as_chiaro_render_does() {
+    let dir = tmp("batch");
+    std::fs::create_dir_all(dir.join("out")).unwrap();
+    let model = data("CesiumMan/glTF-Binary/CesiumMan.glb");
+    let line = serde_json::json!({"scene": model, "output": "b_%04d.png", "width": 96, "height": 72,
+                                  "time-range": "0.25:0.75", "frames": 2, "animation": 0});
+    let jobs = dir.join("jobs.jsonl");
+    std::fs::write(&jobs, format!("{line}\n")).unwrap();
+    let o = chiaro(&["batch", jobs.to_str().unwrap(), "-o", dir.join("out").to_str().unwrap()]);
+    ok(o);
+    for (i, t) in ["0.25", "0.75"].iter().enumerate() {
+        let single = dir.join(format!("single_{i}.png"));
+        ok(render(&model, &single, &["--time", t]));
+        let frame = std::fs::read(dir.join(format!("out/b_{i:04}.png"))).unwrap();
+        assert!(frame == std::fs::read(&single).unwrap(), "batch frame {i} differs from --time {t}");
+    }
+}

@@ -371,6 +371,33 @@ mod tests {
     }
 
     #[test]
+    fn animation_keys_parse_and_frames_include_both_ends() {
+        let j =
+            JobSpec::from_json(r#"{"scene": "m.glb", "time-range": "0:1.5", "frames": 4, "animation": 2}"#).unwrap();
+        assert_eq!(j.animation.as_deref(), Some("2"));
+        assert_eq!(j.view_count(), Some(4));
+        assert_eq!(j.frame_times().unwrap(), Some(vec![0.0, 0.5, 1.0, 1.5]));
+        j.validate().unwrap();
+        let one = JobSpec { frames: Some(1), time_range: Some("2:3".into()), ..j.clone() };
+        assert_eq!(one.frame_times().unwrap(), Some(vec![2.0]));
+        let j = JobSpec::from_json(r#"{"scene": "m.glb", "animation": "Walk", "time": 0.5}"#).unwrap();
+        assert_eq!(j.pose_request(None).time, Some(0.5));
+        assert_eq!(j.pose_request(Some(2.0)).time, Some(2.0));
+        for (range, frames, message) in [
+            ("1", Some(2), "expected START:END"),
+            ("a:b", Some(2), "expected START:END"),
+            ("-1:2", Some(2), "0 <= START <= END"),
+            ("0:inf", Some(2), "0 <= START <= END"),
+            ("0:1", Some(0), "--frames 0"),
+            ("0:1", None, "needs --frames"),
+        ] {
+            let j = JobSpec { scene: "m.glb".into(), time_range: Some(range.into()), frames, ..JobSpec::default() };
+            let e = j.validate().unwrap_err().to_string();
+            assert!(e.contains(message), "{range} {frames:?}: {e}");
+        }
+    }
+
+    #[test]
     fn conflicting_view_choices_are_refused() {
         let j = JobSpec { scene: "s.toml".into(), orbit: Some(4), all_cameras: true, ..JobSpec::default() };
         let e = j.validate().unwrap_err().to_string();
