@@ -200,6 +200,16 @@ fn variant_picks_the_mapped_material_from_the_cli() {
     assert_eq!(centre(Some("Sapphire")), [0, 0, 255]);
     let e = failed(render(&model, &tmp("x.png"), &["--variant", "Emerald"]));
     assert!(e.contains("no material variant is named 'Emerald'; the file has 2: Ruby, Sapphire"), "{e}");
+    // The scene file's key: an orthographic camera straight at the quad.
+    let scene = tmp("variant.toml");
+    let text = "[renderer]\nwidth = 8\nheight = 8\n\
+        [camera]\ntype = \"orthographic\"\nleft = -0.5\nright = 0.5\ntop = 0.5\nbottom = -0.5\nposition = [0, 0, 2]\nlook_at = [0, 0, 0]\n\
+        [[objects]]\ngeometry = { type = \"mesh\", path = \"variants.gltf\", variant = \"Sapphire\" }\n";
+    std::fs::write(&scene, text).unwrap();
+    let out = tmp("variant_scene.png");
+    ok(chiaro(&["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap()]));
+    let img = chiaro_io::image::read_image(&out).unwrap();
+    assert_eq!(&img.pixel(4, 4)[..3], &[0, 0, 255]);
 }
 
 #[test]

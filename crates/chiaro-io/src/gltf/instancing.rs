@@ -63,9 +63,11 @@ pub fn object_transform(
     let (scale, rotation, position) = matrix.to_scale_rotation_translation();
     let (x, y, z) = rotation.to_euler(glam::EulerRot::XYZ);
     let t = chiaro::Transform { position, rotation: Vec3::new(x, y, z), scale };
-    let back = t.matrix();
-    let size = matrix.to_cols_array().iter().fold(0.0f32, |a, v| a.max(v.abs())).max(1e-30);
-    let exact = back.to_cols_array().iter().zip(matrix.to_cols_array()).all(|(a, b)| (a - b).abs() <= 1e-5 * size);
+    // The translation is the matrix's own column; the linear part must come back to within float rounding.
+    let (back, want) = (glam::Mat3::from_mat4(t.matrix()), glam::Mat3::from_mat4(matrix));
+    let size = want.to_cols_array().iter().fold(0.0f32, |a, v| a.max(v.abs())).max(1e-30);
+    let exact = back.to_cols_array().iter().zip(want.to_cols_array()).all(|(a, b)| (a - b).abs() <= 1e-5 * size)
+        && matrix.row(3) == glam::Vec4::W;
     if exact && t.position.is_finite() && t.rotation.is_finite() && t.scale.is_finite() {
         return (mesh.clone(), t);
     }
