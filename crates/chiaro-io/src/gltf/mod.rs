@@ -263,6 +263,14 @@ fn open_document(bytes: &[u8], base: &Path, file: &Path, options: &LoadOptions) 
     })
 }
 
+/// A request checked: the animation read (with its index), the time, and
+/// the budget with the file's buffers and textures charged.
+struct Selected {
+    clip: Option<(usize, animation::Clip)>,
+    time: f32,
+    budget: crate::memory_budget::MemoryBudget,
+}
+
 /// One node at a pose.
 #[derive(Clone, Debug)]
 pub struct NodeSample {
@@ -306,7 +314,7 @@ impl Model {
 
     /// Every node's local and world matrix and morph weights at `request`'s pose, by node index.
     pub fn node_pose(&self, request: &PoseRequest) -> Result<Vec<NodeSample>, AssetError> {
-        let (clip, time, _) = self.clip(request)?;
+        let Selected { clip, time, .. } = self.clip(request)?;
         let clip = clip.map(|c| c.1);
         let pose = pose::NodePose::new(&self.document, clip.as_ref().map(|c| (c, time)));
         Ok((0..pose.local.len())
@@ -316,10 +324,7 @@ impl Model {
 
     /// The request checked: its animation read (if any), its time, and the
     /// budget with the file's buffers and textures charged.
-    fn clip(
-        &self,
-        request: &PoseRequest,
-    ) -> Result<(Option<(usize, animation::Clip)>, f32, crate::memory_budget::MemoryBudget), AssetError> {
+    fn clip(&self, request: &PoseRequest) -> Result<Selected, AssetError> {
         let err = |e: String| AssetError::new(&self.file, e);
         if let Some(t) = request.time
             && !(t.is_finite() && t >= 0.0)
@@ -340,14 +345,14 @@ impl Model {
             .map(|i| animation::read(&self.document, i, &self.buffers, &budget).map(|c| (i, c)))
             .transpose()
             .map_err(err)?;
-        Ok((clip, request.time.unwrap_or(0.0), budget))
+        Ok(Selected { clip, time: request.time.unwrap_or(0.0), budget })
     }
 
     fn pose_unguarded(&self, request: &PoseRequest) -> Result<Asset, AssetError> {
         let err = |e: String| AssetError::new(&self.file, e);
         let variant =
             request.variant.as_deref().map(|v| variants::resolve(&self.document, v)).transpose().map_err(err)?;
-        let (clip, time, budget) = self.clip(request)?;
+        let Selected { clip, time, budget } = self.clip(request)?;
         let mut loader = Loader {
             file: &self.file,
             base: Path::new("."),
