@@ -311,3 +311,79 @@ fn animated_framing_covers_the_whole_animation_and_matches_at_every_time() {
     // The rest pose has no separate framing.
     assert!(model.pose(&PoseRequest::default()).unwrap().framing.is_none());
 }
+
+/// RiggedSimple's two influences re-encoded: the first in JOINTS_0 (u8) with
+/// WEIGHTS_0 (normalized u16), the second in JOINTS_1 (u16) with WEIGHTS_1
+/// (normalized u8), each set's other slots 0. The skin poses as the float
+/// original within the weights' quantization (1/255 of the joints' spread).
+#[test]
+fn eight_influences_and_integer_weights_pose_as_float_weights() {
+    let dir = data("RiggedSimple/glTF");
+    let text = std::fs::read_to_string(dir.join("RiggedSimple.gltf")).unwrap();
+    let bin = std::fs::read(dir.join("RiggedSimple0.bin")).unwrap();
+    let (joints_at, weights_at) = (8528, 928); // bufferViews 1 (u16 VEC4) and 3 (f32 VEC4)
+    let mut extra = Vec::new();
+    let (mut j0, mut w0, mut j1, mut w1) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for v in 0..160 {
+        let joint = |c: usize| u16::from_le_bytes([bin[joints_at + v * 8 + 2 * c], bin[joints_at + v * 8 + 2 * c + 1]]);
+        let weight = |c: usize| {
+            let at = weights_at + v * 16 + 4 * c;
+            f32::from_le_bytes([bin[at], bin[at + 1], bin[at + 2], bin[at + 3]])
+        };
+        j0.extend([joint(0) as u8, 0, 0, 0]);
+        w0.extend([(weight(0) * 65535.0).round() as u16, 0, 0, 0].iter().flat_map(|x| x.to_le_bytes()));
+        j1.extend([joint(1), 0, 0, 0].iter().flat_map(|x| x.to_le_bytes()));
+        w1.extend([(weight(1) * 255.0).round() as u8, 0, 0, 0]);
+    }
+    let offsets: Vec<usize> = [&j0, &w0, &j1, &w1]
+        .iter()
+        .scan(0, |at, part| {
+            let start = *at;
+            *at += part.len();
+            Some(start)
+        })
+        .collect();
+    for part in [&j0, &w0, &j1, &w1] {
+        extra.extend_from_slice(part);
+    }
+    let extra_file = tmp_file("influences.bin", &extra);
+    let mut doc: serde_json::Value = serde_json::from_str(&text).unwrap();
+    doc["buffers"][0]["uri"] = serde_json::json!(dir.join("RiggedSimple0.bin").to_str().unwrap());
+    doc["buffers"].as_array_mut().unwrap().push(serde_json::json!({"uri": extra_file, "byteLength": extra.len()}));
+    let views = doc["bufferViews"].as_array().unwrap().len();
+    let accessors = doc["accessors"].as_array().unwrap().len();
+    for (k, (&at, (len, ty, normalized))) in
+        offsets.iter().zip([(640, 5121, false), (1280, 5123, true), (1280, 5123, false), (640, 5121, true)]).enumerate()
+    {
+        doc["bufferViews"]
+            .as_array_mut()
+            .unwrap()
+            .push(serde_json::json!({"buffer": 1, "byteOffset": at, "byteLength": len}));
+        doc["accessors"].as_array_mut().unwrap().push(
+            serde_json::json!({"bufferView": views + k, "componentType": ty, "normalized": normalized, "count": 160, "type": "VEC4"}),
+        );
+    }
+    let attributes = &mut doc["meshes"][0]["primitives"][0]["attributes"];
+    attributes["JOINTS_0"] = serde_json::json!(accessors);
+    attributes["WEIGHTS_0"] = serde_json::json!(accessors + 1);
+    attributes["JOINTS_1"] = serde_json::json!(accessors + 2);
+    attributes["WEIGHTS_1"] = serde_json::json!(accessors + 3);
+    let options = LoadOptions { allow_outside_paths: true, ..LoadOptions::default() };
+    let model =
+        chiaro_io::gltf::open_gltf_slice(doc.to_string().as_bytes(), &dir, Path::new("r.gltf"), &options).unwrap();
+    let split = model.pose(&at(None, Some(1.0))).unwrap();
+    let float = pose("RiggedSimple/glTF/RiggedSimple.gltf", &at(None, Some(1.0)));
+    let (a, b) = (&split.parts[0].mesh.positions, &float.parts[0].mesh.positions);
+    let worst = a.iter().zip(b).map(|(x, y)| (*x - *y).length()).fold(0.0f32, f32::max);
+    // The joints' placements differ by at most ~2.5 at the bend: 2.5 / 255 ≈ 0.01.
+    assert!(worst < 0.012, "re-encoded skin off by {worst}");
+    assert!(close(a[66], Vec3::new(2.5624711, 3.8080043, -0.4414304), 1e-4), "{}", a[66]);
+}
+
+fn tmp_file(name: &str, bytes: &[u8]) -> String {
+    let dir = std::env::temp_dir().join(format!("chiaro-gltf-animation-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, bytes).unwrap();
+    path.to_str().unwrap().to_string()
+}
