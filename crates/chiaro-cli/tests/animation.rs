@@ -230,3 +230,36 @@ fn a_jobs_file_renders_frames_as_chiaro_render_does() {
         assert!(frame == std::fs::read(&single).unwrap(), "batch frame {i} differs from --time {t}");
     }
 }
+
+#[test]
+fn frames_follow_an_animated_camera_of_the_model() {
+    // Cameras.gltf with an animation moving its perspective camera's node 2 to the right over 1 s.
+    let src = data("Cameras");
+    let dir = tmp("camera");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy(src.join("simpleSquare.bin"), dir.join("simpleSquare.bin")).unwrap();
+    let mut doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(src.join("Cameras.gltf")).unwrap()).unwrap();
+    let keys: Vec<u8> = [0.0f32, 1.0, 0.5, 0.5, 3.0, 2.5, 0.5, 3.0].iter().flat_map(|x| x.to_le_bytes()).collect();
+    doc["buffers"].as_array_mut().unwrap().push(serde_json::json!({
+        "uri": format!("data:application/octet-stream;base64,{}", base64(&keys)), "byteLength": keys.len()}));
+    let views = doc["bufferViews"].as_array_mut().unwrap();
+    views.push(serde_json::json!({"buffer": 1, "byteOffset": 0, "byteLength": 8}));
+    views.push(serde_json::json!({"buffer": 1, "byteOffset": 8, "byteLength": 24}));
+    let accessors = doc["accessors"].as_array_mut().unwrap();
+    let n = accessors.len();
+    accessors.push(serde_json::json!({"bufferView": 2, "componentType": 5126, "count": 2, "type": "SCALAR", "min": [0], "max": [1]}));
+    accessors.push(serde_json::json!({"bufferView": 3, "componentType": 5126, "count": 2, "type": "VEC3"}));
+    doc["animations"] = serde_json::json!([{"name": "Dolly", "samplers": [{"input": n, "output": n + 1}],
+                                            "channels": [{"sampler": 0, "target": {"node": 1, "path": "translation"}}]}]);
+    let model = dir.join("moving.gltf");
+    std::fs::write(&model, doc.to_string()).unwrap();
+    ok(render(&model, &dir.join("dolly_%04d.png"), &["--time-range", "0:1", "--frames", "2", "--camera", "camera_0"]));
+    let frames: Vec<Vec<u8>> = (0..2).map(|i| std::fs::read(dir.join(format!("dolly_{i:04}.png"))).unwrap()).collect();
+    assert!(frames[0] != frames[1], "the camera moved");
+    for (i, t) in ["0", "1"].iter().enumerate() {
+        let single = dir.join(format!("dolly_single_{i}.png"));
+        ok(render(&model, &single, &["--time", t, "--camera", "camera_0", "--animation", "Dolly"]));
+        assert!(frames[i] == std::fs::read(&single).unwrap(), "frame {i} differs from --time {t}");
+    }
+}
