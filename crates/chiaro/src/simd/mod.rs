@@ -51,24 +51,23 @@ impl Isa {
         }
     }
 
-    /// Whether the running CPU can execute this path.
+    /// Whether the running CPU can execute this path. Asked per texture
+    /// packet and per shadow gather, so the answer is cached in one relaxed
+    /// atomic load.
+    #[inline]
     pub fn supported(self) -> bool {
+        use std::sync::atomic::{AtomicU8, Ordering};
+        // Bit 0: known; bit 1: AVX2 family; bit 2: AVX-512 family.
+        static FEATURES: AtomicU8 = AtomicU8::new(0);
+        let mut f = FEATURES.load(Ordering::Relaxed);
+        if f == 0 {
+            f = detect_features();
+            FEATURES.store(f, Ordering::Relaxed);
+        }
         match self {
             Isa::Scalar => true,
-            // Every feature the kernels are compiled with (`#[target_feature]`
-            // in shade/packet.rs and texture/sample_simd.rs) must be present.
-            #[cfg(target_arch = "x86_64")]
-            Isa::Avx2 => avx2_family(),
-            #[cfg(target_arch = "x86_64")]
-            Isa::Avx512 => {
-                avx2_family()
-                    && std::arch::is_x86_feature_detected!("avx512f")
-                    && std::arch::is_x86_feature_detected!("avx512bw")
-                    && std::arch::is_x86_feature_detected!("avx512dq")
-                    && std::arch::is_x86_feature_detected!("avx512vl")
-            }
-            #[cfg(not(target_arch = "x86_64"))]
-            _ => false,
+            Isa::Avx2 => f & 2 != 0,
+            Isa::Avx512 => f & 4 != 0,
         }
     }
 
@@ -87,12 +86,25 @@ impl Isa {
     }
 }
 
-/// AVX2 and the features compiled in beside it: FMA, BMI1/2, LZCNT, POPCNT.
-#[cfg(target_arch = "x86_64")]
-fn avx2_family() -> bool {
-    // Asked once per texture packet: cache the answer.
-    static HAS: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *HAS.get_or_init(detect_avx2_family)
+/// The feature bits of [`Isa::supported`]: every feature the kernels are
+/// compiled with (`#[target_feature]` in shade/packet.rs, texture/sample_simd.rs
+/// and color.rs) must be present.
+#[cold]
+fn detect_features() -> u8 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let avx2 = detect_avx2_family();
+        let avx512 = avx2
+            && std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512bw")
+            && std::arch::is_x86_feature_detected!("avx512dq")
+            && std::arch::is_x86_feature_detected!("avx512vl");
+        1 | if avx2 { 2 } else { 0 } | if avx512 { 4 } else { 0 }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        1
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
