@@ -711,6 +711,43 @@ mod tests {
         n
     }
 
+    /// The structure-of-arrays trilinear path (with and without the vector
+    /// gathers) gives the lane-by-lane path's bits, for every wrap, on
+    /// packets whose lanes share a level and packets that do not.
+    #[test]
+    fn soa_trilinear_is_bit_identical_to_the_lane_path() {
+        let mut rng = Rng(0x5eed_1234);
+        for (w, h) in [(64, 64), (37, 20), (128, 16)] {
+            let tex = texture(w, h, ColorSpace::Srgb, &mut rng);
+            for wrap in [Wrap::Repeat, Wrap::Clamp, Wrap::Mirror] {
+                let sampler = Sampler::default().with_wrap(wrap);
+                for round in 0..200 {
+                    let base = rng.unit() * 5.0;
+                    let mut lambda = F::<8>::ZERO;
+                    let (mut u, mut v) = (F::<8>::ZERO, F::<8>::ZERO);
+                    for i in 0..8 {
+                        // Every other round spreads the lanes over several levels.
+                        lambda.0[i] = if round % 2 == 0 { base.floor() + rng.unit() } else { rng.unit() * 7.0 };
+                        u.0[i] = rng.unit() * 4.0 - 2.0;
+                        v.0[i] = rng.unit() * 4.0 - 2.0;
+                    }
+                    let mask = M::first(if round % 3 == 0 { 5 } else { 8 });
+                    let lanes = to_soa(&tex.packet_between_levels(lambda.max(F::ZERO), true, &sampler, u, v, mask));
+                    let plain = tex.trilinear::<8, false>(lambda, &sampler, u, v, mask);
+                    for c in 0..4 {
+                        assert_eq!(plain[c].0.map(f32::to_bits), lanes[c].0.map(f32::to_bits), "channel {c}");
+                    }
+                    if crate::simd::Isa::Avx2.supported() {
+                        let gathered = tex.trilinear::<8, true>(lambda, &sampler, u, v, mask);
+                        for c in 0..4 {
+                            assert_eq!(gathered[c].0.map(f32::to_bits), lanes[c].0.map(f32::to_bits), "channel {c}");
+                        }
+                    }
+                }
+            }
+        }
+    }
+
     #[test]
     fn uv_transforms_are_applied_once_per_packet() {
         let mut rng = Rng(99);
