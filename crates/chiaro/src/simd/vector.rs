@@ -37,12 +37,48 @@ macro_rules! lanewise {
     }};
 }
 
+/// The basic arithmetic of 8-lane values as explicit 256-bit AVX
+/// instructions. Written as lane loops, LLVM's SLP vectorizer split many of
+/// them into two 128-bit halves with stack traffic between (callgrind: 15% of
+/// a race frame's instructions). An 8-lane value exists only inside the AVX2
+/// kernels (`#[target_feature]`, chosen when the CPU has AVX2; the baseline
+/// path uses 4 lanes), where these inline. The operations are the same IEEE
+/// operations, so the bits do not change.
+#[cfg(target_arch = "x86_64")]
+mod wide {
+    use std::arch::x86_64::*;
+    macro_rules! w {
+        ($name:ident, $intr:ident) => {
+            #[inline]
+            #[target_feature(enable = "avx")]
+            pub unsafe fn $name(a: [f32; 8], b: [f32; 8]) -> [f32; 8] {
+                unsafe {
+                    let (a, b) = (std::mem::transmute::<[f32; 8], __m256>(a), std::mem::transmute::<[f32; 8], __m256>(b));
+                    std::mem::transmute::<__m256, [f32; 8]>($intr(a, b))
+                }
+            }
+        };
+    }
+    w!(add, _mm256_add_ps);
+    w!(sub, _mm256_sub_ps);
+    w!(mul, _mm256_mul_ps);
+    w!(div, _mm256_div_ps);
+}
+
 macro_rules! binop {
     ($ty:ident, $trait:ident, $f:ident, $assign:ident, $fa:ident, $op:tt) => {
         impl<const N: usize> $trait for $ty<N> {
             type Output = Self;
             #[inline(always)]
             fn $f(self, o: Self) -> Self {
+                #[cfg(target_arch = "x86_64")]
+                if N == 8 {
+                    // SAFETY: N == 8: same layout; AVX is present where 8 lanes run (see `wide`).
+                    return unsafe {
+                        let r = wide::$f(std::mem::transmute_copy(&self.0), std::mem::transmute_copy(&o.0));
+                        $ty(std::mem::transmute_copy(&r))
+                    };
+                }
                 $ty(lanewise!(self.0, o.0, |x, y| x $op y))
             }
         }
@@ -70,6 +106,14 @@ impl<const N: usize> Div for F<N> {
     type Output = Self;
     #[inline(always)]
     fn div(self, o: Self) -> Self {
+        #[cfg(target_arch = "x86_64")]
+        if N == 8 {
+            // SAFETY: N == 8: same layout; AVX is present where 8 lanes run (see `wide`).
+            return unsafe {
+                let r = wide::div(std::mem::transmute_copy(&self.0), std::mem::transmute_copy(&o.0));
+                F(std::mem::transmute_copy(&r))
+            };
+        }
         F(lanewise!(self.0, o.0, |x, y| x / y))
     }
 }
