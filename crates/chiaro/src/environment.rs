@@ -2,7 +2,7 @@
 //! diffuse irradiance from 9 spherical-harmonic coefficients (Ramamoorthi &
 //! Hanrahan 2001), specular from a chain of maps prefiltered with the GGX lobe
 //! for rising roughness (the split-sum approximation; the DFG half is
-//! `shade::standard::dfg_approx`).
+//! three.js r187's table, `shade::dfg`).
 //!
 //! Directions map to the image as three.js's equirect lookup does:
 //! u = atan2(z, x)/2π + 0.5, v = asin(y)/π + 0.5, with v = 1 the image's top row.

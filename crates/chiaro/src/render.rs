@@ -534,6 +534,7 @@ pub(crate) fn render_in_pool(
         camera_position: camera.position,
         camera_forward: camera.forward(),
         orthographic: camera.is_orthographic(),
+        view_rotation: glam::Mat3::from_mat4(camera.view_matrix()),
         background: settings.background,
         environment: scene.environment.as_deref(),
         background_rays: scene.environment.as_ref().filter(|e| e.show_background).map(|_| {

@@ -4,6 +4,7 @@
 
 pub mod bump;
 pub mod detail;
+pub mod dfg;
 pub mod lights;
 pub mod normal_map;
 pub mod packet;
@@ -30,6 +31,9 @@ pub struct ShadeContext<'a> {
     /// Unit viewing direction; used as the view vector for orthographic cameras.
     pub camera_forward: glam::Vec3,
     pub orthographic: bool,
+    /// World-to-view rotation: three.js takes `geometryRoughness` from the
+    /// view-space normal's derivatives.
+    pub view_rotation: glam::Mat3,
     pub background: Vec3,
     /// Image-based light for the standard material (diffuse SH + prefiltered specular).
     pub environment: Option<&'a crate::environment::Environment>,
@@ -109,7 +113,10 @@ impl ShadeContext<'_> {
             } else {
                 (uv, duv_dx, duv_dy)
             };
+            let dn = normal_derivatives(&b, [vb.normal[i0], vb.normal[i1], vb.normal[i2]]);
+            let geometry_roughness = geometry_roughness(self.view_rotation, dn);
             standard::Surface::new(&material.standard, diffuse, uv, duv_dx, duv_dy, ao_uv)
+                .at_view(geometry_roughness, normal.dot(view_dir))
         });
         let color = match material.kind {
             MaterialKind::Basic => diffuse,
@@ -197,7 +204,8 @@ impl ShadeContext<'_> {
             }
             None => (Vec3::ZERO, Vec3::ZERO),
         };
-        let (d, s) = surface.indirect(normal, view_dir, irradiance, env_irradiance, env_radiance);
+        let dot_nv = normal.dot(view_dir).clamp(0.0, 1.0);
+        let (d, s) = surface.indirect(irradiance, env_irradiance, env_radiance, dot_nv);
         d + s
     }
 }
@@ -266,6 +274,28 @@ pub(crate) fn flips_normal(side: Side, front_facing: bool) -> bool {
         Side::Back => true,
         Side::Double => !front_facing,
     }
+}
+
+/// Screen derivatives (d/dx, d/dy) of the normalised interpolated vertex
+/// normal: n = m/|m| gives dn = (dm − n (n·dm)) / |m|, with dm exact.
+#[inline]
+pub(crate) fn normal_derivatives(b: &interpolate::Bary, normals: [Vec3; 3]) -> (Vec3, Vec3) {
+    let (m, dm_dx, dm_dy) = b.interpolate(normals);
+    let len = m.length();
+    if len <= 0.0 {
+        return (Vec3::ZERO, Vec3::ZERO);
+    }
+    let n = m / len;
+    ((dm_dx - n * n.dot(dm_dx)) / len, (dm_dy - n * n.dot(dm_dy)) / len)
+}
+
+/// three.js `geometryRoughness` (`lights_physical_fragment`): the largest
+/// |component| of the view-space normal's screen derivatives, so that
+/// curvature under a pixel widens the lobe (Kaplanyan & Hill style).
+#[inline]
+pub(crate) fn geometry_roughness(view_rotation: glam::Mat3, (dn_dx, dn_dy): (Vec3, Vec3)) -> f32 {
+    let dxy = (view_rotation * dn_dx).abs().max((view_rotation * dn_dy).abs());
+    dxy.max_element()
 }
 
 /// Unit normal of a triangle's plane in world space (either orientation).

@@ -1,9 +1,12 @@
-//! three.js `MeshStandardMaterial` (`lights_physical_pars_fragment.glsl.js`,
-//! `bsdfs.glsl.js`): Lambert diffuse and GGX specular with the height-correlated
-//! Smith visibility, metalness / roughness workflow, multi-scattering energy
-//! compensation for indirect light (Fdez-Agüera), the analytic DFG term of
-//! Karis for the split-sum environment lookup, and the AO map applied to
-//! indirect light only.
+//! three.js r187 `MeshStandardMaterial` (`lights_physical_fragment.glsl.js`,
+//! `lights_fragment_begin.glsl.js`, `lights_physical_pars_fragment.glsl.js`,
+//! `bsdfs.glsl.js`): Lambert diffuse scaled by (1 − F) and GGX specular with the
+//! height-correlated Smith visibility, metalness / roughness workflow, the DFG
+//! lookup table ([`super::dfg`]) for the split-sum environment term and the
+//! multi-scattering energy compensation (Fdez-Agüera for indirect light,
+//! Turquin for direct light), minimum roughness 0.045 plus `geometryRoughness`,
+//! and the AO map applied to indirect light only. docs/threejs-r187-standard.md
+//! has every formula with its chunk.
 
 use std::f32::consts::PI;
 
@@ -14,19 +17,35 @@ pub use crate::scene::StandardParams;
 /// A standard-material surface at one point, after its maps were read.
 #[derive(Clone, Copy, Debug)]
 pub struct Surface {
-    /// base colour × (1 − metalness).
+    /// three.js `diffuseColor`: the base colour (the metal's f0).
+    pub base: Vec3,
+    /// three.js `diffuseContribution`: base colour × (1 − metalness).
     pub diffuse: Vec3,
-    /// f0: mix(0.04, base colour, metalness); f90 is 1.
+    /// Metalness in [0, 1].
+    pub metalness: f32,
+    /// three.js `specularColor`: the dielectric f0 (0.04 for the standard material).
     pub specular: Vec3,
-    /// Perceptual roughness in [0.0525, 1] (three.js clamps it so).
+    /// three.js `specularColorBlended`: mix(specular, base colour, metalness).
+    pub specular_blended: Vec3,
+    /// three.js `specularF90` (1 for the standard material).
+    pub f90: f32,
+    /// Perceptual roughness: max(roughness, 0.045) + geometryRoughness, at most 1.
     pub roughness: f32,
+    /// DFG table (scale, bias) at (roughness, dot(N, V)); set by [`Surface::at_view`].
+    pub dfg: Vec2,
+    /// three.js `multiScatteringCompensation` for direct specular.
+    pub ms_compensation: Vec3,
     /// Ambient occlusion factor for indirect light (1 = none).
     pub ao: f32,
 }
 
+/// three.js's minimum perceptual roughness (Filament's MIN_PERCEPTUAL_ROUGHNESS).
+pub const MIN_ROUGHNESS: f32 = 0.045;
+
 impl Surface {
     /// Reads the maps and builds the surface from a base colour. `ao_uv` is the
-    /// uv (and its screen derivatives) of the AO map's uv set.
+    /// uv (and its screen derivatives) of the AO map's uv set. Call
+    /// [`Surface::at_view`] before shading.
     pub fn new(
         params: &StandardParams,
         base: Vec3,
@@ -50,42 +69,65 @@ impl Surface {
         Surface::from_factors(base, metalness, roughness, ao)
     }
 
+    /// The surface from factors (maps already applied), before [`Surface::at_view`].
     pub fn from_factors(base: Vec3, metalness: f32, roughness: f32, ao: f32) -> Surface {
         let metalness = metalness.clamp(0.0, 1.0);
+        let specular = Vec3::splat(0.04);
         Surface {
+            base,
             diffuse: base * (1.0 - metalness),
-            specular: Vec3::splat(0.04).lerp(base, metalness),
-            roughness: roughness.clamp(0.0525, 1.0),
+            metalness,
+            specular,
+            specular_blended: specular.lerp(base, metalness),
+            f90: 1.0,
+            roughness,
+            dfg: Vec2::ZERO,
+            ms_compensation: Vec3::ONE,
             ao,
         }
     }
 
-    /// Direct light: (diffuse, specular) reflected radiance for unit irradiance
-    /// `dot(N, L) × light colour`, to be multiplied by it.
-    #[inline]
-    pub fn direct(&self, l: Vec3, v: Vec3, n: Vec3) -> (Vec3, Vec3) {
-        (self.diffuse * (1.0 / PI), brdf_ggx(l, v, n, self.specular, 1.0, self.roughness))
+    /// Finishes the surface for one view (`lights_physical_fragment` and
+    /// `lights_fragment_begin`): the roughness floor and `geometryRoughness`
+    /// (the largest |component| of the non-perturbed view-space normal's screen
+    /// derivatives), the DFG lookup at dot(N, V) and the direct-light
+    /// multi-scattering compensation.
+    pub fn at_view(mut self, geometry_roughness: f32, dot_nv: f32) -> Surface {
+        self.roughness = (self.roughness.max(MIN_ROUGHNESS) + geometry_roughness).min(1.0);
+        self.dfg = super::dfg::dfg(self.roughness, dot_nv.clamp(0.0, 1.0));
+        // Turquin 2019, eq. 16: 1 + f0 (1/Ess − 1), Ess the white-furnace energy.
+        let ess = self.dfg.x + self.dfg.y;
+        self.ms_compensation = Vec3::ONE + self.specular_blended * (1.0 / ess - 1.0);
+        self
     }
 
-    /// Indirect light (three.js `RE_IndirectDiffuse_Physical` and
+    /// Direct light (`RE_Direct_Physical`): (diffuse, specular) reflected
+    /// radiance for unit irradiance `dot(N, L) × light colour`, to be multiplied by it.
+    #[inline]
+    pub fn direct(&self, l: Vec3, v: Vec3, n: Vec3) -> (Vec3, Vec3) {
+        let specular = brdf_ggx(l, v, n, self.specular_blended, self.f90, self.roughness) * self.ms_compensation;
+        // Light reflected by the specular interface does not reach the diffuse layer
+        // (glTF fresnel_mix): F with the dielectric f0.
+        let h = (l + v).normalize_or_zero();
+        let f = f_schlick(self.specular, self.f90, v.dot(h).clamp(0.0, 1.0));
+        (self.diffuse * (1.0 / PI) * (Vec3::ONE - f), specular)
+    }
+
+    /// Indirect light (`RE_IndirectDiffuse_Physical` and
     /// `RE_IndirectSpecular_Physical`): `irradiance` is ambient + hemisphere
     /// irradiance, `env_irradiance` the environment's irradiance at the normal
     /// and `env_radiance` its prefiltered radiance along the reflection.
-    /// Returns (diffuse, specular) with ambient occlusion applied.
-    pub fn indirect(
-        &self,
-        n: Vec3,
-        v: Vec3,
-        irradiance: Vec3,
-        env_irradiance: Vec3,
-        env_radiance: Vec3,
-    ) -> (Vec3, Vec3) {
-        let dot_nv = n.dot(v).clamp(0.0, 1.0);
-        let (single, multi) = multiscattering(dot_nv, self.specular, 1.0, self.roughness);
-        let total = single + multi;
+    /// Returns (diffuse, specular) with ambient occlusion applied
+    /// (`aomap_fragment`).
+    pub fn indirect(&self, irradiance: Vec3, env_irradiance: Vec3, env_radiance: Vec3, dot_nv: f32) -> (Vec3, Vec3) {
+        let (single_d, multi_d) = multiscattering(self.dfg, self.specular, self.f90);
+        let (single_m, multi_m) = multiscattering(self.dfg, self.base, self.f90);
+        let single = single_d.lerp(single_m, self.metalness);
+        let multi = multi_d.lerp(multi_m, self.metalness);
+        // Energy reflected by the (dielectric) specular lobe does not reach the diffuse layer.
+        let diffuse_weight = self.diffuse * (Vec3::ONE - single_d - multi_d);
         let cosine_weighted = env_irradiance * (1.0 / PI);
-        let diffuse_env = self.diffuse * (1.0 - total.max_element()) * cosine_weighted;
-        let diffuse = irradiance * self.diffuse * (1.0 / PI) + diffuse_env;
+        let diffuse = irradiance * (1.0 / PI) * diffuse_weight + diffuse_weight * cosine_weighted;
         let specular = env_radiance * single + multi * cosine_weighted;
         let spec_ao = if self.ao < 1.0 { specular_occlusion(dot_nv, self.ao, self.roughness) } else { 1.0 };
         (diffuse * self.ao, specular * spec_ao)
@@ -129,25 +171,14 @@ pub fn brdf_ggx(l: Vec3, v: Vec3, n: Vec3, f0: Vec3, f90: f32, roughness: f32) -
     f_schlick(f0, f90, dot_vh) * (v_ggx_smith_correlated(alpha, dot_nl, dot_nv) * d_ggx(alpha, dot_nh))
 }
 
-/// three.js `DFGApprox`: Karis's analytic fit of the split-sum DFG terms
-/// (scale, bias) for f0.
+/// three.js `computeMultiscattering` (Fdez-Agüera 2019): (single, multi)
+/// scattering weights for a DFG pair `fab`.
 #[inline]
-pub fn dfg_approx(dot_nv: f32, roughness: f32) -> Vec2 {
-    let c0 = [-1.0f32, -0.0275, -0.572, 0.022];
-    let c1 = [1.0f32, 0.0425, 1.04, -0.04];
-    let r = [0, 1, 2, 3].map(|i| roughness * c0[i] + c1[i]);
-    let a004 = (r[0] * r[0]).min((-9.28 * dot_nv).exp2()) * r[0] + r[1];
-    Vec2::new(-1.04 * a004 + r[2], 1.04 * a004 + r[3])
-}
-
-/// three.js `computeMultiscattering`: (single, multi) scattering weights.
-#[inline]
-pub fn multiscattering(dot_nv: f32, f0: Vec3, f90: f32, roughness: f32) -> (Vec3, Vec3) {
-    let fab = dfg_approx(dot_nv, roughness);
+pub fn multiscattering(fab: Vec2, f0: Vec3, f90: f32) -> (Vec3, Vec3) {
     let fss_ess = f0 * fab.x + Vec3::splat(f90 * fab.y);
     let ess = fab.x + fab.y;
     let ems = 1.0 - ess;
-    let f_avg = f0 + (Vec3::ONE - f0) * 0.047619;
+    let f_avg = f0 + (Vec3::ONE - f0) * 0.047619; // 1/21
     let fms = fss_ess * f_avg / (Vec3::ONE - ems * f_avg);
     (fss_ess, fms * ems)
 }
@@ -162,25 +193,35 @@ pub fn specular_occlusion(dot_nv: f32, ao: f32, roughness: f32) -> f32 {
 mod tests {
     use super::*;
 
+    fn surface(base: Vec3, metalness: f32, roughness: f32, dot_nv: f32) -> Surface {
+        Surface::from_factors(base, metalness, roughness, 1.0).at_view(0.0, dot_nv)
+    }
+
     #[test]
-    fn white_rough_dielectric_head_on_is_lambert_plus_a_little_specular() {
-        let s = Surface::from_factors(Vec3::ONE, 0.0, 1.0, 1.0);
+    fn white_rough_dielectric_head_on_is_lambert_less_fresnel_plus_a_little_specular() {
+        let s = surface(Vec3::ONE, 0.0, 1.0, 1.0);
         let (d, sp) = s.direct(Vec3::Z, Vec3::Z, Vec3::Z);
-        assert!((d.x - 1.0 / PI).abs() < 1e-6);
-        // F = 0.04, V = 0.5/(2·1) = 0.25, D = 1/π: 0.04 × 0.25 / π ≈ 0.0032.
-        assert!((sp.x - 0.04 * 0.25 / PI).abs() < 5e-5, "{sp}");
+        // (1 − F), F = Schlick at dot(V, H) = 1: fresnel = exp2(−12.54) ≈ 1.7e-4.
+        let fresnel = (-5.55473f32 - 6.98316).exp2();
+        let f = 0.04 * (1.0 - fresnel) + fresnel;
+        assert!((d.x - (1.0 - f) / PI).abs() < 1e-6, "{d}");
+        // F = 0.04, V = 0.5/(2·1) = 0.25, D = 1/π, times the compensation 1 + 0.04 (1/Ess − 1).
+        let ess = s.dfg.x + s.dfg.y;
+        let expected = f * 0.25 / PI * (1.0 + 0.04 * (1.0 / ess - 1.0));
+        assert!((sp.x - expected).abs() < 1e-6, "{sp} vs {expected}");
         assert!(sp.x < 0.02 * d.x);
     }
 
     #[test]
     fn smooth_metal_has_no_diffuse_and_a_base_coloured_highlight() {
         let base = Vec3::new(1.0, 0.5, 0.2);
-        let s = Surface::from_factors(base, 1.0, 0.0, 1.0);
+        let s = surface(base, 1.0, 0.0, 1.0);
+        assert_eq!(s.roughness, MIN_ROUGHNESS);
         let (d, sp) = s.direct(Vec3::Z, Vec3::Z, Vec3::Z);
         assert_eq!(d, Vec3::ZERO);
         let ratio = sp / sp.x;
         assert!((ratio - base).abs().max_element() < 1e-3, "{ratio}");
-        let (di, _) = s.indirect(Vec3::Z, Vec3::Z, Vec3::ONE, Vec3::ONE, Vec3::ONE);
+        let (di, _) = s.indirect(Vec3::ONE, Vec3::ONE, Vec3::ONE, 1.0);
         assert_eq!(di, Vec3::ZERO);
     }
 
@@ -188,7 +229,7 @@ mod tests {
     fn highlight_falls_with_roughness() {
         let mut last = f32::INFINITY;
         for r in [0.1, 0.3, 0.5, 0.7, 1.0] {
-            let s = Surface::from_factors(Vec3::ONE, 0.0, r, 1.0);
+            let s = surface(Vec3::ONE, 0.0, r, 1.0);
             let peak = s.direct(Vec3::Z, Vec3::Z, Vec3::Z).1.x;
             assert!(peak < last);
             last = peak;
@@ -196,23 +237,31 @@ mod tests {
     }
 
     #[test]
+    fn geometry_roughness_adds_to_the_floor_and_caps_at_one() {
+        let s = Surface::from_factors(Vec3::ONE, 0.0, 0.0, 1.0).at_view(0.1, 1.0);
+        assert_eq!(s.roughness, MIN_ROUGHNESS + 0.1);
+        let s = Surface::from_factors(Vec3::ONE, 0.0, 0.95, 1.0).at_view(0.1, 1.0);
+        assert_eq!(s.roughness, 1.0);
+    }
+
+    #[test]
     fn white_furnace_energy_is_close_to_one() {
         // A white metal under a uniform white environment (radiance 1,
         // irradiance π) reflects about 1 with energy compensation.
         for r in [0.1f32, 0.5, 1.0] {
-            let s = Surface::from_factors(Vec3::ONE, 1.0, r, 1.0);
-            let (d, sp) = s.indirect(Vec3::Z, Vec3::Z, Vec3::ZERO, Vec3::splat(PI), Vec3::ONE);
-            assert!((d + sp).x > 0.9 && (d + sp).x < 1.1, "r {r}: {}", (d + sp).x);
+            let s = surface(Vec3::ONE, 1.0, r, 1.0);
+            let (d, sp) = s.indirect(Vec3::ZERO, Vec3::splat(PI), Vec3::ONE, 1.0);
+            assert!((d + sp).x > 0.98 && (d + sp).x < 1.02, "r {r}: {}", (d + sp).x);
         }
     }
 
     #[test]
-    fn dfg_is_in_range() {
-        for i in 0..=10 {
-            for j in 0..=10 {
-                let f = dfg_approx(i as f32 / 10.0, j as f32 / 10.0);
-                assert!(f.x >= -0.05 && f.y >= -0.05 && f.x + f.y <= 1.05, "{f}");
-            }
-        }
+    fn direct_compensation_restores_the_white_furnace_energy_of_a_white_metal() {
+        // f0 = 1: the compensated lobe's directional albedo is Ess × (1/Ess) = 1;
+        // check the factor itself.
+        let s = surface(Vec3::ONE, 1.0, 1.0, 0.5);
+        let ess = s.dfg.x + s.dfg.y;
+        assert!((s.ms_compensation.x * ess - 1.0).abs() < 1e-6);
+        assert!(s.ms_compensation.x > 1.2, "rough metal gains energy: {}", s.ms_compensation);
     }
 }

@@ -1,0 +1,167 @@
+// An independent transcription of three.js r187's MeshStandardMaterial GLSL
+// (ShaderChunk/lights_physical_fragment, lights_fragment_begin,
+// lights_physical_pars_fragment, common, aomap_fragment, lights_pars_begin)
+// in double precision, reading the DFG table from three.js's own
+// src/renderers/shaders/DFGLUTData.js. Its printed values are pasted as the
+// expected values of crates/chiaro/tests/standard_r187.rs.
+//
+// Run: mkdir -p /tmp/three && (cd /tmp/three && npm install three@0.187)
+//      node crates/chiaro/tests/data/r187_standard.mjs [/tmp/three/node_modules/three]
+import { readFileSync } from 'node:fs';
+
+const THREE = process.argv[2] ?? '/tmp/three/node_modules/three';
+const src = readFileSync(`${THREE}/src/renderers/shaders/DFGLUTData.js`, 'utf8');
+const body = src.slice(src.indexOf('Uint16Array( [') + 14, src.indexOf('] );'));
+const DATA = [...body.matchAll(/0x[0-9a-f]{4}/g)].map((m) => parseInt(m[0], 16));
+if (DATA.length !== 512) throw new Error('unexpected DFG table size');
+
+function half(h) {
+	const s = h >> 15 ? -1 : 1, e = (h >> 10) & 31, m = h & 1023;
+	return e === 0 ? s * m * 2 ** -24 : s * (1 + m / 1024) * 2 ** (e - 15);
+}
+
+// texture2D( dfgLUT, vec2( roughness, dotNV ) ) with LinearFilter, ClampToEdge, 16x16.
+function dfgLUT(u, v) {
+	const N = 16;
+	const cl = (x, a, b) => Math.min(Math.max(x, a), b);
+	const tx = cl(cl(u, 0, 1) * N - 0.5, 0, N - 1), ty = cl(cl(v, 0, 1) * N - 0.5, 0, N - 1);
+	const x0 = Math.floor(tx), y0 = Math.floor(ty), x1 = Math.min(x0 + 1, N - 1), y1 = Math.min(y0 + 1, N - 1);
+	const fx = tx - x0, fy = ty - y0;
+	const at = (x, y, c) => half(DATA[2 * (y * N + x) + c]);
+	const lerp = (a, b, t) => a * (1 - t) + b * t;
+	return [0, 1].map((c) => lerp(lerp(at(x0, y0, c), at(x1, y0, c), fx), lerp(at(x0, y1, c), at(x1, y1, c), fx), fy));
+}
+
+const add = (a, b) => a.map((x, i) => x + b[i]);
+const sub = (a, b) => a.map((x, i) => x - b[i]);
+const mul = (a, b) => a.map((x, i) => x * (typeof b === 'number' ? b : b[i]));
+const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+const norm = (a) => mul(a, 1 / Math.sqrt(dot(a, a)));
+const mix = (a, b, t) => a.map((x, i) => x * (1 - t) + b[i] * t);
+const sat = (x) => Math.min(Math.max(x, 0), 1);
+const v3 = (x) => [x, x, x];
+const PI = Math.PI;
+
+function F_Schlick(f0, f90, dotVH) {
+	const fresnel = 2 ** ((-5.55473 * dotVH - 6.98316) * dotVH);
+	return add(mul(f0, 1 - fresnel), v3(f90 * fresnel));
+}
+function V_GGX_SmithCorrelated(alpha, dotNL, dotNV) {
+	const a2 = alpha * alpha;
+	const gv = dotNL * Math.sqrt(a2 + (1 - a2) * dotNV * dotNV);
+	const gl = dotNV * Math.sqrt(a2 + (1 - a2) * dotNL * dotNL);
+	return 0.5 / Math.max(gv + gl, 1e-6);
+}
+function D_GGX(alpha, dotNH) {
+	const a2 = alpha * alpha;
+	const denom = dotNH * dotNH * (a2 - 1) + 1;
+	return (a2 / (denom * denom)) / PI;
+}
+function BRDF_GGX(l, v, n, m) {
+	const roughness = Math.max(m.roughness, 0.045);
+	const alpha = roughness * roughness;
+	const h = norm(add(l, v));
+	const dotNL = sat(dot(n, l)), dotNV = sat(dot(n, v)), dotNH = sat(dot(n, h)), dotVH = sat(dot(v, h));
+	return mul(F_Schlick(m.specularColorBlended, m.specularF90, dotVH), V_GGX_SmithCorrelated(alpha, dotNL, dotNV) * D_GGX(alpha, dotNH));
+}
+function computeMultiscattering(fab, specularColor, specularF90) {
+	const FssEss = add(mul(specularColor, fab[0]), v3(specularF90 * fab[1]));
+	const Ess = fab[0] + fab[1], Ems = 1 - Ess;
+	const Favg = specularColor.map((f) => f + (1 - f) * 0.047619);
+	const Fms = FssEss.map((x, i) => (x * Favg[i]) / (1 - Ems * Favg[i]));
+	return [FssEss, mul(Fms, Ems)];
+}
+function computeSpecularOcclusion(dotNV, ao, roughness) {
+	return sat(Math.pow(dotNV + ao, 2 ** (-16 * roughness - 1)) - 1 + ao);
+}
+
+// lights_physical_fragment + lights_fragment_begin (STANDARD, no IOR).
+function material({ base, metalness, roughness, geometryRoughness = 0 }, n, v) {
+	const m = {
+		diffuseColor: base,
+		diffuseContribution: mul(base, 1 - metalness),
+		metalness,
+		roughness: Math.min(Math.max(roughness, 0.045) + geometryRoughness, 1),
+		specularColor: v3(0.04),
+		specularF90: 1,
+	};
+	m.specularColorBlended = mix(m.specularColor, base, metalness);
+	m.dfg = dfgLUT(m.roughness, sat(dot(n, v)));
+	const EssMs = m.dfg[0] + m.dfg[1];
+	m.multiScatteringCompensation = add(v3(1), mul(m.specularColorBlended, 1 / EssMs - 1));
+	return m;
+}
+
+// RE_Direct_Physical for one light of colour `color` from direction `l`.
+function direct(m, l, v, n, color) {
+	const irradiance = mul(color, sat(dot(n, l)));
+	const specular = mul(mul(irradiance, BRDF_GGX(l, v, n, m)), m.multiScatteringCompensation);
+	const h = norm(add(l, v));
+	const F = F_Schlick(m.specularColor, m.specularF90, sat(dot(v, h)));
+	const diffuse = mul(mul(irradiance, mul(m.diffuseContribution, 1 / PI)), sub(v3(1), F));
+	return { diffuse, specular };
+}
+
+// RE_IndirectDiffuse_Physical + RE_IndirectSpecular_Physical + aomap_fragment.
+function indirect(m, n, v, irradiance, iblIrradiance, radiance, ao = 1) {
+	let [ss, ms] = computeMultiscattering(m.dfg, m.specularColor, m.specularF90);
+	let diffuse = mul(mul(irradiance, mul(m.diffuseContribution, 1 / PI)), sub(sub(v3(1), ss), ms));
+	const [ssD, msD] = computeMultiscattering(m.dfg, m.specularColor, m.specularF90);
+	const [ssM, msM] = computeMultiscattering(m.dfg, m.diffuseColor, m.specularF90);
+	const single = mix(ssD, ssM, m.metalness), multi = mix(msD, msM, m.metalness);
+	const cw = mul(iblIrradiance, 1 / PI);
+	const specular = add(mul(radiance, single), mul(multi, cw));
+	diffuse = add(diffuse, mul(mul(m.diffuseContribution, sub(sub(v3(1), ssD), msD)), cw));
+	const so = computeSpecularOcclusion(sat(dot(n, v)), ao, m.roughness);
+	return { diffuse: mul(diffuse, ao), specular: mul(specular, ao < 1 ? so : 1) };
+}
+
+const fmt = (a) => `[${a.map((x) => x.toPrecision(9)).join(', ')}]`;
+function report(name, params, n, v, l, color, irr, ibl, rad, ao = 1) {
+	const m = material(params, n, v);
+	const d = direct(m, l, v, n, color);
+	const i = indirect(m, n, v, irr, ibl, rad, ao);
+	console.log(`${name}: dfg ${fmt(m.dfg)} roughness ${m.roughness.toPrecision(9)}`);
+	console.log(`  direct diffuse ${fmt(d.diffuse)} specular ${fmt(d.specular)}`);
+	console.log(`  indirect diffuse ${fmt(i.diffuse)} specular ${fmt(i.specular)}`);
+}
+
+// Unit cases: n = +Z; view and light directions as given (normalised here).
+const Z = [0, 0, 1];
+report('rough_metal', { base: [0.95, 0.64, 0.32], metalness: 1, roughness: 0.8 }, Z, norm([0, 0.3, 1]), norm([1, 1, 1]),
+	[2, 2, 2], [0.3, 0.3, 0.3], [1.2, 1.0, 0.9], [0.5, 0.45, 0.4]);
+report('smooth_dielectric', { base: [0.8, 0.1, 0.1], metalness: 0, roughness: 0.1 }, Z, norm([0.3, 0, 1]), norm([-0.3, 0.02, 1]),
+	[1, 1, 1], [0.2, 0.25, 0.3], [0.6, 0.7, 0.9], [0.8, 0.9, 1.1], 0.7);
+report('grazing', { base: [0.9, 0.9, 0.9], metalness: 0.5, roughness: 0.5 }, Z, norm([0, 1, 0.05]), norm([0, -1, 0.4]),
+	[1.5, 1.5, 1.5], [0.1, 0.1, 0.1], [0.5, 0.5, 0.5], [0.7, 0.7, 0.7]);
+
+// Rendered: a unit sphere at the origin, camera at (0, 0, 4) looking at it,
+// fov 45°, 64 x 64; pixel (32, 32) centre is (32.5, 32.5). Directional light
+// intensity 2 from (1, 1, 2), ambient 0.2, hemisphere sky 0.5 ground 0.1 up +Y.
+function sphereNormal(px, py) {
+	const W = 64, H = 64, t = Math.tan((45 * PI) / 360);
+	const dir = norm([((2 * px) / W - 1) * t, (1 - (2 * py) / H) * t, -1]);
+	const o = [0, 0, 4];
+	const b = dot(o, dir), c = dot(o, o) - 1;
+	const s = -b - Math.sqrt(b * b - c);
+	return { n: norm(add(o, mul(dir, s))), v: mul(dir, -1) };
+}
+const { n, v } = sphereNormal(32.5, 32.5);
+const e = 1e-4;
+const dx = mul(sub(sphereNormal(32.5 + e, 32.5).n, sphereNormal(32.5 - e, 32.5).n), 1 / (2 * e));
+const dy = mul(sub(sphereNormal(32.5, 32.5 + e).n, sphereNormal(32.5, 32.5 - e).n), 1 / (2 * e));
+// The camera's view rotation is the identity here.
+const geometryRoughness = Math.max(...dx.map((x, i) => Math.max(Math.abs(x), Math.abs(dy[i]))));
+const params = { base: [0.95, 0.64, 0.32], metalness: 1, roughness: 0.6, geometryRoughness };
+const m = material(params, n, v);
+const d = direct(m, norm([1, 1, 2]), v, n, [2, 2, 2]);
+const hemi = mix([0.1, 0.1, 0.1], [0.5, 0.5, 0.5], 0.5 * dot(n, [0, 1, 0]) + 0.5);
+const i = indirect(m, n, v, add([0.2, 0.2, 0.2], hemi), v3(0), v3(0));
+const rgb = add(add(d.diffuse, d.specular), add(i.diffuse, i.specular));
+// colorspace_fragment: sRGB transfer, then 8-bit unorm.
+const srgb = rgb.map((c) => {
+	c = sat(c);
+	const s = c <= 0.0031308 ? c * 12.92 : 1.055 * Math.pow(c, 1 / 2.4) - 0.055;
+	return Math.round(s * 255);
+});
+console.log(`sphere_centre: geometryRoughness ${geometryRoughness.toPrecision(9)} linear ${fmt(rgb)} srgb8 [${srgb}]`);

@@ -1,0 +1,138 @@
+//! The standard material against three.js r187's GLSL, transcribed
+//! independently (double precision, DFG table read from three.js's own
+//! `DFGLUTData.js`) in `tests/data/r187_standard.mjs`; the expected values
+//! below are that script's output, pasted.
+
+mod common;
+
+use chiaro::shade::standard::Surface;
+use chiaro::{LightKind, MaterialKind, PassSet, Side, Transform};
+use common::*;
+use glam::Vec3;
+
+struct Case {
+    base: Vec3,
+    metalness: f32,
+    roughness: f32,
+    view: Vec3,
+    light: Vec3,
+    light_color: f32,
+    irradiance: Vec3,
+    env_irradiance: Vec3,
+    env_radiance: Vec3,
+    ao: f32,
+}
+
+/// (dfg, direct diffuse, direct specular, indirect diffuse, indirect specular), radiance.
+fn shade(c: &Case) -> ([f32; 2], [Vec3; 4]) {
+    let (n, v, l) = (Vec3::Z, c.view.normalize(), c.light.normalize());
+    let s = Surface::from_factors(c.base, c.metalness, c.roughness, c.ao).at_view(0.0, n.dot(v));
+    let (d, sp) = s.direct(l, v, n);
+    let e = Vec3::splat(c.light_color * n.dot(l));
+    let (id, is) = s.indirect(c.irradiance, c.env_irradiance, c.env_radiance, n.dot(v));
+    (s.dfg.to_array(), [d * e, sp * e, id, is])
+}
+
+/// `rel`: relative tolerance; f32 cancellation in D_GGX's 1 − dot(N, H)² (as on
+/// a GPU) costs about 1e-3 at the peak of a sharp lobe.
+fn check(name: &str, c: Case, dfg: [f32; 2], expected: [[f32; 3]; 4], rel: f32) {
+    let (got_dfg, got) = shade(&c);
+    for k in 0..2 {
+        assert!((got_dfg[k] - dfg[k]).abs() < 1e-6, "{name}: dfg {got_dfg:?} vs {dfg:?}");
+    }
+    let what = ["direct diffuse", "direct specular", "indirect diffuse", "indirect specular"];
+    for k in 0..4 {
+        let e = Vec3::from(expected[k]);
+        let tol = rel * e.max_element().max(1.0);
+        assert!((got[k] - e).abs().max_element() <= tol, "{name}: {} {} vs {e}", what[k], got[k]);
+    }
+}
+
+#[test]
+fn rough_metal_matches_r187() {
+    let c = Case {
+        base: Vec3::new(0.95, 0.64, 0.32),
+        metalness: 1.0,
+        roughness: 0.8,
+        view: Vec3::new(0.0, 0.3, 1.0),
+        light: Vec3::ONE,
+        light_color: 2.0,
+        irradiance: Vec3::splat(0.3),
+        env_irradiance: Vec3::new(1.2, 1.0, 0.9),
+        env_radiance: Vec3::new(0.5, 0.45, 0.4),
+        ao: 1.0,
+    };
+    let expected = [
+        [0.0, 0.0, 0.0],
+        [0.270203406, 0.156560031, 0.0651554413],
+        [0.0, 0.0, 0.0],
+        [0.412258367, 0.207270170, 0.0809050586],
+    ];
+    check("rough metal", c, [0.557883692, 0.000135197871], expected, 2e-5);
+}
+
+#[test]
+fn smooth_dielectric_matches_r187() {
+    let c = Case {
+        base: Vec3::new(0.8, 0.1, 0.1),
+        metalness: 0.0,
+        roughness: 0.1,
+        view: Vec3::new(0.3, 0.0, 1.0),
+        light: Vec3::new(-0.3, 0.02, 1.0),
+        light_color: 1.0,
+        irradiance: Vec3::new(0.2, 0.25, 0.3),
+        env_irradiance: Vec3::new(0.6, 0.7, 0.9),
+        env_radiance: Vec3::new(0.8, 0.9, 1.1),
+        ao: 0.7,
+    };
+    let expected = [
+        [0.234042785, 0.0292553481, 0.0292553481],
+        [8.36779866, 8.36779866, 8.36779866],
+        [0.136898769, 0.0203209111, 0.0256685192],
+        [0.0251821421, 0.0283299111, 0.0346254490],
+    ];
+    check("smooth dielectric", c, [0.999942638, 0.00000172896267], expected, 3e-3);
+}
+
+#[test]
+fn grazing_view_matches_r187() {
+    let c = Case {
+        base: Vec3::splat(0.9),
+        metalness: 0.5,
+        roughness: 0.5,
+        view: Vec3::new(0.0, 1.0, 0.05),
+        light: Vec3::new(0.0, -1.0, 0.4),
+        light_color: 1.5,
+        irradiance: Vec3::splat(0.1),
+        env_irradiance: Vec3::splat(0.5),
+        env_radiance: Vec3::splat(0.7),
+        ao: 1.0,
+    };
+    let expected = [[0.0537478120; 3], [4.00840532; 3], [0.0689191281; 3], [0.372337832; 3]];
+    check("grazing", c, [0.763492646, 0.166358766], expected, 2e-5);
+}
+
+/// The whole pipeline on a rough metal sphere: the centre pixel, with
+/// `geometryRoughness` from the sphere's exact normal derivatives in the script.
+#[test]
+fn rough_metal_sphere_centre_pixel_matches_r187() {
+    let camera = perspective_camera(45.0, Vec3::new(0.0, 0.0, 4.0), Vec3::ZERO);
+    let mut scene = empty_scene(64, 64, camera);
+    let mut m = material(MaterialKind::Standard, Vec3::new(0.95, 0.64, 0.32), Side::Front);
+    m.standard.metalness = 1.0;
+    m.standard.roughness = 0.6;
+    let mat = add_material(&mut scene, m);
+    let sphere = chiaro::primitives::SphereGeometry { width_segments: 128, height_segments: 64, ..Default::default() };
+    add_object(&mut scene, sphere.mesh(), mat, Transform::default());
+    scene.lights.push(light(LightKind::Directional { target: Vec3::ZERO }, 2.0, Vec3::new(1.0, 1.0, 2.0)));
+    scene.lights.push(light(LightKind::Ambient, 0.2, Vec3::ZERO));
+    let mut hemi = light(LightKind::Hemisphere { ground_color: Vec3::splat(0.2) }, 0.5, Vec3::Y);
+    hemi.color = Vec3::ONE;
+    scene.lights.push(hemi);
+    let frame = chiaro::Renderer::builder().threads(2).build().unwrap().render(&scene, &scene.camera, PassSet::default()).unwrap();
+    let c = frame.color[32 * 64 + 32];
+    // Script: geometryRoughness 0.0388422876, linear [0.530119066, 0.331954919, 0.153025975], srgb8 [192,156,109].
+    let expected = Vec3::new(0.530119066, 0.331954919, 0.153025975);
+    assert!((c - expected).abs().max_element() < 2e-3, "{c} vs {expected}");
+    assert_eq!(&frame.srgb8()[3 * (32 * 64 + 32)..][..3], &[192, 156, 109]);
+}
