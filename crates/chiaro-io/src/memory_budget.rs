@@ -162,14 +162,15 @@ pub fn charge_render(scene: &chiaro::Scene, passes: &chiaro::PassSet, limit: u64
 
 /// Bytes one frame of `scene` takes beyond the scene itself, estimated from
 /// the frame's buffers: the visibility buffer (depth and triangle id per
-/// sample), linear colour and 8-bit image, each requested pass, the transformed
+/// sample), linear colour, 8-bit image and background weight, each requested pass, the transformed
 /// vertices (clip and world positions, normals, uvs, tangents: 64 bytes each)
 /// and the shadow maps (a VSM texel with its moments counted as 7).
 pub fn frame_bytes(scene: &chiaro::Scene, passes: &chiaro::PassSet) -> u64 {
     let r = &scene.renderer;
     let pixels = u64::from(r.width) * u64::from(r.height);
     let per_sample = 8 * u64::from(r.samples.max(1));
-    let mut per_pixel = per_sample + 12 + 3;
+    // Linear colour, the 8-bit image and the flat background's weight.
+    let mut per_pixel = per_sample + 12 + 3 + 4;
     for (on, bytes) in [
         (passes.depth, 4),
         (passes.uv, 8),

@@ -153,7 +153,7 @@ fn metal_rough_spheres_highlights_fall_with_roughness_and_metals_tint_specular()
 }
 
 #[test]
-fn white_rough_dielectric_head_on_is_close_to_lambert() {
+fn white_rough_dielectric_head_on_is_lambert_less_fresnel_plus_compensated_specular() {
     let m = chiaro::Material {
         kind: MaterialKind::Standard,
         standard: chiaro::StandardParams { metalness: 0.0, roughness: 1.0, ..Default::default() },
@@ -194,8 +194,16 @@ fn white_rough_dielectric_head_on_is_close_to_lambert() {
         .and_then(|r| r.render(&scene, &scene.camera, chiaro::PassSet::default()))
         .unwrap();
     let c = frame.color[4 * 8 + 4].x;
-    let lambert = 1.0 / std::f32::consts::PI;
-    assert!(c > lambert && c < lambert * 1.02, "{c}");
+    // three.js r187 by hand: F = 0.04 (1 − φ) + φ, φ = exp2(−5.55473 − 6.98316);
+    // diffuse (1 − F)/π; specular F · V · D = F · 0.25 · 1/π times the
+    // multi-scattering compensation 1 + 0.04 (1/Ess − 1), Ess = 0.3451 + 0.00007
+    // (the DFG table's corner texel at roughness 1, dot(N, V) = 1).
+    let pi = std::f32::consts::PI;
+    let phi = (-5.55473f32 - 6.98316).exp2();
+    let f = 0.04 * (1.0 - phi) + phi;
+    let ess = 0.345_215 + 0.000_070_5;
+    let expected = (1.0 - f) / pi + f * 0.25 / pi * (1.0 + 0.04 * (1.0 / ess - 1.0));
+    assert!((c - expected).abs() < 1e-4, "{c} vs {expected}");
 }
 
 #[test]

@@ -113,6 +113,7 @@ pub fn composite_tile(
                 };
                 let color = out.color(x as usize, y as usize);
                 *color = color.lerp(f.color, weight);
+                out.cover_background(x as usize, y as usize, weight);
                 if passes.albedo {
                     let albedo = out.albedo(x as usize, y as usize);
                     *albedo = albedo.lerp(f.albedo, weight);

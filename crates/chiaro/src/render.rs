@@ -245,6 +245,10 @@ pub struct Frame {
     /// and exposure in `srgb8_encoding` (see [`Frame::srgb8`]).
     srgb8: Vec<u8>,
     srgb8_encoding: (crate::tonemap::ToneMapping, f32),
+    /// A flat background's colour and its weight per pixel, which the 8-bit
+    /// encode leaves untouched by tone mapping (as three.js's clear colour);
+    /// `None` with an environment background (tone-mapped, as in three.js).
+    flat_background: Option<(Vec3, Vec<f32>)>,
 }
 
 impl Frame {
@@ -279,8 +283,12 @@ impl Frame {
     pub fn to_srgb8(&self) -> Vec<u8> {
         let mut out = vec![0u8; self.color.len() * 3];
         // Each pixel is encoded on its own, so chunks in parallel give the same bytes.
-        out.par_chunks_mut(3 * 4096).zip(self.color.par_chunks(4096)).for_each(|(bytes, colors)| {
-            crate::tonemap::encode_srgb8(colors, bytes, self.tone_mapping, self.exposure);
+        out.par_chunks_mut(3 * 4096).enumerate().zip(self.color.par_chunks(4096)).for_each(|((k, bytes), colors)| {
+            let background = self.flat_background.as_ref().map(|(color, weights)| crate::tonemap::FlatBackground {
+                color: *color,
+                weights: &weights[k * 4096..k * 4096 + colors.len()],
+            });
+            crate::tonemap::encode_srgb8(colors, bytes, self.tone_mapping, self.exposure, background);
         });
         out
     }
@@ -575,6 +583,7 @@ pub(crate) fn render_in_pool(
         exposure: settings.exposure,
         srgb8: zeroed(n * 3),
         srgb8_encoding: (settings.tone_mapping, settings.exposure),
+        flat_background: ctx.background_rays.is_none().then(|| (settings.background, zeroed(n))),
     };
     fn base<T>(image: &mut Option<Vec<T>>) -> *mut T {
         image.as_mut().map_or(std::ptr::null_mut(), |v| v.as_mut_ptr())
@@ -591,6 +600,8 @@ pub(crate) fn render_in_pool(
         shadow: base(&mut frame.shadow),
         shadow_channels: channels,
         srgb8: frame.srgb8.as_mut_ptr(),
+        background_weight: frame.flat_background.as_mut().map_or(std::ptr::null_mut(), |(_, w)| w.as_mut_ptr()),
+        background: settings.background,
     };
 
     // raster + shade + resolve + encode per tile, each written in place into

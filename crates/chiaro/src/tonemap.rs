@@ -134,13 +134,47 @@ fn neutral(mut color: Vec3) -> Vec3 {
     color.lerp(Vec3::splat(new_peak), g)
 }
 
+/// A flat background colour and, per pixel, the weight it has in the
+/// pixel's colour (the share of MSAA samples it covers, less what blended
+/// layers cover of it).
+#[derive(Clone, Copy)]
+pub(crate) struct FlatBackground<'a> {
+    pub color: Vec3,
+    pub weights: &'a [f32],
+}
+
 /// Encodes linear colours to 8-bit sRGB RGB (3 bytes each), tone mapping and
 /// exposure applied first: the one definition of the frame's 8-bit output.
-pub(crate) fn encode_srgb8(colors: &[Vec3], bytes: &mut [u8], tone_mapping: ToneMapping, exposure: f32) {
+/// three.js clears to a flat background colour untouched by tone mapping and
+/// exposure (`WebGLBackground` sets the clear colour; only fragments run
+/// `tonemapping_fragment`), so with `background` the surfaces' share of a
+/// pixel is tone-mapped and the background's share is not.
+pub(crate) fn encode_srgb8(
+    colors: &[Vec3],
+    bytes: &mut [u8],
+    tone_mapping: ToneMapping,
+    exposure: f32,
+    background: Option<FlatBackground>,
+) {
     use crate::color::linear_to_srgb8 as encode;
     let tone = tone_mapping != ToneMapping::None || exposure != 1.0;
-    for (b, &c) in bytes.chunks_exact_mut(3).zip(colors) {
-        let c = if tone { tone_mapping.apply(c, exposure) } else { c };
+    for (i, (b, &c)) in bytes.chunks_exact_mut(3).zip(colors).enumerate() {
+        let c = match (tone, background) {
+            (false, _) => c,
+            (true, None) => tone_mapping.apply(c, exposure),
+            (true, Some(bg)) => {
+                let w = bg.weights[i];
+                if w <= 0.0 {
+                    tone_mapping.apply(c, exposure)
+                } else if w >= 1.0 {
+                    bg.color
+                } else {
+                    // The surfaces' mean colour, tone-mapped, blended with the background.
+                    let surfaces = (c - bg.color * w) / (1.0 - w);
+                    tone_mapping.apply(surfaces, exposure) * (1.0 - w) + bg.color * w
+                }
+            }
+        };
         b.copy_from_slice(&[encode(c.x), encode(c.y), encode(c.z)]);
     }
 }

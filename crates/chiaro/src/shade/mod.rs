@@ -347,6 +347,11 @@ pub struct TileOutput<'a> {
     shadow_channels: usize,
     /// Three bytes per pixel.
     srgb8: *mut u8,
+    /// The flat background's weight per pixel (null when the background is
+    /// an environment, which is tone-mapped with the surfaces).
+    background_weight: *mut f32,
+    /// The flat background colour (with `background_weight`).
+    background: Vec3,
     _images: std::marker::PhantomData<&'a mut [Vec3]>,
 }
 
@@ -364,6 +369,8 @@ pub(crate) struct ImagePointers {
     pub shadow: *mut f32,
     pub shadow_channels: usize,
     pub srgb8: *mut u8,
+    pub background_weight: *mut f32,
+    pub background: Vec3,
 }
 
 // SAFETY: addresses only; every access goes through `TileOutput::from_raw`,
@@ -404,6 +411,8 @@ impl<'a> TileOutput<'a> {
             shadow: at(images.shadow, corner * images.shadow_channels),
             shadow_channels: images.shadow_channels,
             srgb8: at(images.srgb8, corner * 3),
+            background_weight: at(images.background_weight, corner),
+            background: images.background,
             _images: std::marker::PhantomData,
         }
     }
@@ -465,6 +474,24 @@ impl<'a> TileOutput<'a> {
         unsafe { std::slice::from_raw_parts_mut(self.shadow.add(offset * c), c) }
     }
 
+    /// Sets the flat background's weight in pixel (x, y) (no-op with an
+    /// environment background).
+    #[inline]
+    pub(crate) fn set_background_weight(&mut self, x: usize, y: usize, weight: f32) {
+        if !self.background_weight.is_null() {
+            *self.pixel(self.background_weight, x, y) = weight;
+        }
+    }
+
+    /// Scales the flat background's weight in pixel (x, y): a blended layer
+    /// drawn over it with weight `w` leaves `1 − w` of it.
+    #[inline]
+    pub(crate) fn cover_background(&mut self, x: usize, y: usize, w: f32) {
+        if !self.background_weight.is_null() {
+            *self.pixel(self.background_weight, x, y) *= 1.0 - w;
+        }
+    }
+
     /// Writes what the resolve found for pixel (x, y) into every image it has.
     #[inline]
     #[allow(clippy::too_many_arguments)]
@@ -508,14 +535,19 @@ impl<'a> TileOutput<'a> {
         }
         for y in 0..self.height {
             let row = y * self.stride;
-            // SAFETY: row `y` of the tile's rectangle in both images (see `pixel`).
+            // SAFETY: row `y` of the tile's rectangle in the images (see `pixel`).
             let (colors, bytes) = unsafe {
                 (
                     std::slice::from_raw_parts(self.color.add(row), self.width),
                     std::slice::from_raw_parts_mut(self.srgb8.add(row * 3), self.width * 3),
                 )
             };
-            crate::tonemap::encode_srgb8(colors, bytes, tone_mapping, exposure);
+            let background = (!self.background_weight.is_null()).then(|| crate::tonemap::FlatBackground {
+                color: self.background,
+                // SAFETY: as above, row `y` of the weights.
+                weights: unsafe { std::slice::from_raw_parts(self.background_weight.add(row), self.width) },
+            });
+            crate::tonemap::encode_srgb8(colors, bytes, tone_mapping, exposure, background);
         }
     }
 }
@@ -551,12 +583,14 @@ pub fn shade_tile(ctx: &ShadeContext, vis: &VisBuffer, x0: u32, y0: u32, passes:
             }
             let mut color = Vec3::ZERO;
             let mut albedo = Vec3::ZERO;
+            let mut background = 0.0;
             // The triangle covering most samples (the first such in sample order).
             let mut dominant: Option<(u32, u32, Fragment)> = None;
             for &(id, covered, (sum_x, sum_y)) in &distinct[..count] {
                 let weight = covered as f32 * inv_samples;
                 if id == NO_TRIANGLE {
                     color += ctx.background_at(px, py) * weight;
+                    background += weight;
                     continue;
                 }
                 // Centroid sampling: a partly covered triangle is shaded at the mean
@@ -576,6 +610,7 @@ pub fn shade_tile(ctx: &ShadeContext, vis: &VisBuffer, x0: u32, y0: u32, passes:
                 }
             }
             let p = (x as usize, y as usize);
+            out.set_background_weight(p.0, p.1, background);
             let f = dominant.map(|(_, _, f)| f);
             out.put(
                 p,

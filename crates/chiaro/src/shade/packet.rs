@@ -331,12 +331,14 @@ fn tile_with<const N: usize>(
         let range = first[p] as usize..first[p + 1] as usize;
         let mut color = Vec3::ZERO;
         let mut albedo = Vec3::ZERO;
+        let mut background = 0.0;
         let mut dominant: Option<(u16, usize)> = None;
         for i in range {
             let it = &items[i];
             let weight = it.covered as f32 * inv_samples;
             color += colors[i] * weight;
             if it.tri == NO_TRIANGLE {
+                background += weight;
                 continue;
             }
             if attrs {
@@ -347,6 +349,7 @@ fn tile_with<const N: usize>(
             }
         }
         let f = if attrs { dominant.map(|(_, i)| &shaded[i]) } else { None };
+        out.set_background_weight(x, y, background);
         out.put(
             (x, y),
             color,
