@@ -26,10 +26,10 @@ struct Case {
 /// (dfg, direct diffuse, direct specular, indirect diffuse, indirect specular), radiance.
 fn shade(c: &Case) -> ([f32; 2], [Vec3; 4]) {
     let (n, v, l) = (Vec3::Z, c.view.normalize(), c.light.normalize());
-    let s = Surface::from_factors(c.base, c.metalness, c.roughness, c.ao).at_view(0.0, n.dot(v));
-    let (d, sp) = s.direct(l, v, n);
+    let s = Surface::from_factors(c.base, c.metalness, c.roughness, c.ao).at_view(0.0, n.dot(v), n, v);
+    let (d, sp) = s.direct_brdf(l, v, n);
     let e = Vec3::splat(c.light_color * n.dot(l));
-    let (id, is) = s.indirect(c.irradiance, c.env_irradiance, c.env_radiance, n.dot(v));
+    let (id, is) = s.indirect_base(c.irradiance, c.env_irradiance, c.env_radiance, n.dot(v));
     (s.dfg.to_array(), [d * e, sp * e, id, is])
 }
 
@@ -129,10 +129,98 @@ fn rough_metal_sphere_centre_pixel_matches_r187() {
     let mut hemi = light(LightKind::Hemisphere { ground_color: Vec3::splat(0.2) }, 0.5, Vec3::Y);
     hemi.color = Vec3::ONE;
     scene.lights.push(hemi);
-    let frame = chiaro::Renderer::builder().threads(2).build().unwrap().render(&scene, &scene.camera, PassSet::default()).unwrap();
+    let frame = chiaro::Renderer::builder()
+        .threads(2)
+        .build()
+        .unwrap()
+        .render(&scene, &scene.camera, PassSet::default())
+        .unwrap();
     let c = frame.color[32 * 64 + 32];
     // Script: geometryRoughness 0.0388422876, linear [0.530119066, 0.331954919, 0.153025975], srgb8 [192,156,109].
     let expected = Vec3::new(0.530119066, 0.331954919, 0.153025975);
     assert!((c - expected).abs().max_element() < 2e-3, "{c} vs {expected}");
     assert_eq!(&frame.srgb8()[3 * (32 * 64 + 32)..][..3], &[192, 156, 109]);
+}
+
+/// A physical-material surface shaded as `shade::mod` does: one light of
+/// colour 1.5 from `l`, ambient (0.2, 0.2, 0.25), environment irradiance
+/// (0.8, 0.7, 0.6), radiance (0.5, 0.6, 0.7), coat radiance (0.9, 0.8, 0.7).
+fn physical_pixel(
+    base: Vec3,
+    metalness: f32,
+    roughness: f32,
+    p: chiaro::scene::PhysicalParams,
+    coat_normal: Vec3,
+) -> Vec3 {
+    use chiaro::shade::standard::EnvLight;
+    let (n, v, l) = (Vec3::Z, Vec3::new(0.2, 0.1, 1.0).normalize(), Vec3::new(-0.4, 0.3, 1.0).normalize());
+    let params = chiaro::StandardParams { metalness, roughness, physical: Some(Box::new(p)), ..Default::default() };
+    let z = glam::Vec2::ZERO;
+    let s = Surface::new(&params, base, z, z, z, (z, z, z)).at_view(0.0, n.dot(v), coat_normal, v);
+    let mut r = s.direct(l, v, n, Vec3::splat(1.5));
+    let env = EnvLight {
+        irradiance: Vec3::new(0.8, 0.7, 0.6),
+        radiance: Vec3::new(0.5, 0.6, 0.7),
+        clearcoat_radiance: Vec3::new(0.9, 0.8, 0.7),
+    };
+    r += s.indirect(Vec3::new(0.2, 0.2, 0.25), env, n.dot(v));
+    s.compose(r, Vec3::ZERO)
+}
+
+fn assert_close(name: &str, got: Vec3, expected: [f32; 3]) {
+    let e = Vec3::from(expected);
+    assert!((got - e).abs().max_element() < 2e-5, "{name}: {got} vs {e}");
+}
+
+#[test]
+fn physical_ior_and_specular_match_r187() {
+    let p = chiaro::scene::PhysicalParams {
+        ior: 1.8,
+        specular_intensity: 0.7,
+        specular_color: Vec3::new(1.0, 0.5, 0.25),
+        ..Default::default()
+    };
+    let got = physical_pixel(Vec3::new(0.2, 0.5, 0.8), 0.3, 0.4, p, Vec3::Z);
+    assert_close("ior + specular", got, [0.214290706, 0.456500744, 0.724496158]);
+}
+
+#[test]
+fn physical_clearcoat_with_its_own_normal_matches_r187() {
+    let p = chiaro::scene::PhysicalParams { clearcoat: 0.8, clearcoat_roughness: 0.1, ..Default::default() };
+    let coat_normal = Vec3::new(0.1, -0.05, 1.0).normalize();
+    let got = physical_pixel(Vec3::new(0.6, 0.1, 0.1), 0.0, 0.7, p, coat_normal);
+    assert_close("clearcoat", got, [0.475408099, 0.123938076, 0.121922223]);
+}
+
+#[test]
+fn physical_sheen_matches_r187() {
+    let p = chiaro::scene::PhysicalParams {
+        sheen_color: Vec3::new(0.9, 0.6, 0.3),
+        sheen_roughness: 0.5,
+        ..Default::default()
+    };
+    let got = physical_pixel(Vec3::new(0.1, 0.1, 0.4), 0.0, 0.9, p, Vec3::Z);
+    assert_close("sheen", got, [0.0961418309, 0.0902688183, 0.281617836]);
+}
+
+#[test]
+fn default_physical_is_the_standard_material() {
+    let standard = {
+        let params = chiaro::StandardParams { metalness: 0.4, roughness: 0.5, ..Default::default() };
+        let z = glam::Vec2::ZERO;
+        let (n, v) = (Vec3::Z, Vec3::new(0.2, 0.1, 1.0).normalize());
+        let s = Surface::new(&params, Vec3::new(0.3, 0.6, 0.9), z, z, z, (z, z, z)).at_view(0.0, n.dot(v), n, v);
+        let l = Vec3::new(-0.4, 0.3, 1.0).normalize();
+        let mut r = s.direct(l, v, n, Vec3::splat(1.5));
+        let env = chiaro::shade::standard::EnvLight {
+            irradiance: Vec3::new(0.8, 0.7, 0.6),
+            radiance: Vec3::new(0.5, 0.6, 0.7),
+            clearcoat_radiance: Vec3::new(0.9, 0.8, 0.7),
+        };
+        r += s.indirect(Vec3::new(0.2, 0.2, 0.25), env, n.dot(v));
+        s.compose(r, Vec3::ZERO)
+    };
+    let physical = physical_pixel(Vec3::new(0.3, 0.6, 0.9), 0.4, 0.5, Default::default(), Vec3::Z);
+    // ior 1.5 gives f0 = ((0.5/2.5)²) = 0.04 up to rounding.
+    assert!((standard - physical).abs().max_element() < 1e-6, "{standard} vs {physical}");
 }

@@ -1,4 +1,5 @@
-//! glTF materials (metallic-roughness) and textures into Chiaro's standard material.
+//! glTF materials (metallic-roughness) and textures into Chiaro's standard
+//! material (the physical extensions: `physical.rs`).
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -52,7 +53,7 @@ impl Loader<'_> {
     }
 
     /// A texture slot: image, sampler and (KHR_texture_transform) uv transform.
-    fn map(
+    pub(super) fn map(
         &mut self,
         texture: gltf::Texture,
         tex_coord: u32,
@@ -166,6 +167,8 @@ impl Loader<'_> {
                 ao_map_channel: ao.as_ref().map_or(0, |a| a.2),
                 ao_map: ao.map(|a| a.0),
                 emissive_intensity: m.emissive_strength().unwrap_or(1.0),
+                // KHR_materials_ior / _specular / _clearcoat / _sheen (gltf/physical.rs).
+                physical: self.physical(&m)?,
                 ..StandardParams::default()
             },
             ..Material::default()

@@ -19,6 +19,7 @@ mod accessor;
 mod buffers;
 mod draco;
 mod material;
+mod physical;
 mod precheck;
 
 use std::path::{Path, PathBuf};

@@ -6,6 +6,7 @@
 
 mod detail;
 mod locate;
+mod physical;
 mod schema;
 mod values;
 
@@ -659,7 +660,7 @@ impl Resolver<'_> {
 
     fn material(&mut self, name: &str, m: &MaterialDesc, key: &str) -> Result<Material, SceneError> {
         let defaults = Material::default();
-        let kind = m.kind;
+        let kind = m.kind.kind();
         let data = |this: &mut Self, t: &Option<TextureDesc>, slot: &str| {
             t.as_ref().map(|t| this.texture(t, ColorSpace::Linear, &format!("{key}.{slot}"))).transpose()
         };
@@ -673,6 +674,7 @@ impl Resolver<'_> {
             ao_map_channel: 0,
             emissive_intensity: m.emissive_intensity,
             env_map_intensity: m.env_map_intensity,
+            physical: self.physical(m, key)?,
         };
         let alpha_mode = if m.alpha_test > 0.0 {
             AlphaMode::Mask { cutoff: m.alpha_test }

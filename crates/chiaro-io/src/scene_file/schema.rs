@@ -263,7 +263,7 @@ impl Default for CameraDesc {
 #[serde(deny_unknown_fields)]
 pub struct MaterialDesc {
     #[serde(default, rename = "type")]
-    pub kind: chiaro::MaterialKind,
+    pub kind: MaterialType,
     #[serde(default)]
     pub color: Option<Color>,
     #[serde(default)]
@@ -319,6 +319,61 @@ pub struct MaterialDesc {
     pub bump_scale: Option<f32>,
     #[serde(default)]
     pub bump_filter: Option<chiaro::texture::BumpFilter>,
+    // The physical material (type = "physical"): see scene_file/physical.rs.
+    #[serde(default, deserialize_with = "values::finite_opt")]
+    pub ior: Option<f32>,
+    #[serde(default, deserialize_with = "values::finite_opt")]
+    pub specular_intensity: Option<f32>,
+    #[serde(default)]
+    pub specular_intensity_map: Option<TextureDesc>,
+    #[serde(default)]
+    pub specular_color: Option<Color>,
+    #[serde(default)]
+    pub specular_color_map: Option<TextureDesc>,
+    #[serde(default, deserialize_with = "values::finite_opt")]
+    pub clearcoat: Option<f32>,
+    #[serde(default)]
+    pub clearcoat_map: Option<TextureDesc>,
+    #[serde(default, deserialize_with = "values::finite_opt")]
+    pub clearcoat_roughness: Option<f32>,
+    #[serde(default)]
+    pub clearcoat_roughness_map: Option<TextureDesc>,
+    #[serde(default)]
+    pub clearcoat_normal_map: Option<TextureDesc>,
+    #[serde(default)]
+    pub clearcoat_normal_scale: Option<V2>,
+    #[serde(default)]
+    pub sheen_color: Option<Color>,
+    #[serde(default)]
+    pub sheen_color_map: Option<TextureDesc>,
+    #[serde(default, deserialize_with = "values::finite_opt")]
+    pub sheen_roughness: Option<f32>,
+    #[serde(default)]
+    pub sheen_roughness_map: Option<TextureDesc>,
+}
+
+/// A material's `type`: the shading models, and `physical` (the standard
+/// model with three.js `MeshPhysicalMaterial`'s parameters).
+#[derive(Deserialize, Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum MaterialType {
+    Basic,
+    Lambert,
+    #[default]
+    Phong,
+    Standard,
+    Physical,
+}
+
+impl MaterialType {
+    pub fn kind(self) -> chiaro::MaterialKind {
+        match self {
+            MaterialType::Basic => chiaro::MaterialKind::Basic,
+            MaterialType::Lambert => chiaro::MaterialKind::Lambert,
+            MaterialType::Phong => chiaro::MaterialKind::Phong,
+            MaterialType::Standard | MaterialType::Physical => chiaro::MaterialKind::Standard,
+        }
+    }
 }
 
 fn default_shininess() -> f32 {

@@ -10,8 +10,10 @@ use crate::camera::Camera;
 use crate::mesh::Mesh;
 use crate::texture::TextureMap;
 
+pub mod physical;
 pub mod shadow;
 
+pub use physical::PhysicalParams;
 pub use shadow::{LightShadow, ShadowFrustum, ShadowMapSettings, ShadowType};
 
 /// Renderer-wide settings (three.js `WebGLRenderer` and its `shadowMap`).
@@ -211,6 +213,9 @@ pub struct StandardParams {
     pub emissive_intensity: f32,
     /// Multiplies environment light (three.js `envMapIntensity`).
     pub env_map_intensity: f32,
+    /// `MeshPhysicalMaterial`'s parameters (ior, specular, clear coat, sheen);
+    /// `None` is the standard material.
+    pub physical: Option<Box<crate::scene::PhysicalParams>>,
 }
 
 impl Default for StandardParams {
@@ -225,6 +230,7 @@ impl Default for StandardParams {
             ao_map_channel: 0,
             emissive_intensity: 1.0,
             env_map_intensity: 1.0,
+            physical: None,
         }
     }
 }

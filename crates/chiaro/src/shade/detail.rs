@@ -61,20 +61,10 @@ pub fn shading_normal(material: &Material, object: &Object, p: &SurfacePoint) ->
                 let normal_matrix = Mat3::from_mat4(object.transform.matrix()).inverse().transpose();
                 normal_map::apply_object(normal_matrix, decoded, p.normal)
             }
-            NormalMapType::Tangent => {
-                let mesh = match material.tangents {
-                    TangentSource::Derivative => None,
-                    _ => normal_map::mesh_frame(p.normal, p.tangent()),
-                };
-                let frame = mesh.or_else(|| {
-                    let (dp_dx, dp_dy) = p.position_derivatives();
-                    normal_map::derivative_frame(p.normal, dp_dx, dp_dy, p.duv_dx, p.duv_dy)
-                });
-                match frame {
-                    Some(frame) => normal_map::apply_tangent(frame, decoded, material.normal_scale),
-                    None => p.normal,
-                }
-            }
+            NormalMapType::Tangent => match tangent_frame(material, p) {
+                Some(frame) => normal_map::apply_tangent(frame, decoded, material.normal_scale),
+                None => p.normal,
+            },
         };
     }
     if let Some(map) = &material.bump_map {
@@ -84,4 +74,27 @@ pub fn shading_normal(material: &Material, object: &Object, p: &SurfacePoint) ->
         return bump::perturb(p.normal, dp_dx, dp_dy, s * dh_dx, s * dh_dy);
     }
     p.normal
+}
+
+/// The material's tangent frame at the point: the mesh's tangents unless the
+/// material asks for the derivative frame, which is also the fallback.
+fn tangent_frame(material: &Material, p: &SurfacePoint) -> Option<Mat3> {
+    let mesh = match material.tangents {
+        TangentSource::Derivative => None,
+        _ => normal_map::mesh_frame(p.normal, p.tangent()),
+    };
+    mesh.or_else(|| {
+        let (dp_dx, dp_dy) = p.position_derivatives();
+        normal_map::derivative_frame(p.normal, dp_dx, dp_dy, p.duv_dx, p.duv_dy)
+    })
+}
+
+/// A second tangent-space normal map on the same frame (the physical
+/// material's clear coat normal, three.js `clearcoat_normal_fragment_maps`).
+pub fn tangent_map_normal(material: &Material, p: &SurfacePoint, map: &crate::texture::TextureMap, scale: Vec2) -> Vec3 {
+    let decoded = normal_map::decode(map.sample(p.uv, p.duv_dx, p.duv_dy).truncate());
+    match tangent_frame(material, p) {
+        Some(frame) => normal_map::apply_tangent(frame, decoded, scale),
+        None => p.normal,
+    }
 }

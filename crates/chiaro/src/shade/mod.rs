@@ -8,6 +8,7 @@ pub mod dfg;
 pub mod lights;
 pub mod normal_map;
 pub mod packet;
+pub mod physical;
 pub mod standard;
 
 use glam::{Vec2, Vec3};
@@ -115,8 +116,28 @@ impl ShadeContext<'_> {
             };
             let dn = normal_derivatives(&b, [vb.normal[i0], vb.normal[i1], vb.normal[i2]]);
             let geometry_roughness = geometry_roughness(self.view_rotation, dn);
-            standard::Surface::new(&material.standard, diffuse, uv, duv_dx, duv_dy, ao_uv)
-                .at_view(geometry_roughness, normal.dot(view_dir))
+            let surface = standard::Surface::new(&material.standard, diffuse, uv, duv_dx, duv_dy, ao_uv);
+            // The coat's normal: its own normal map, else the geometry's (not the base map's).
+            let coat_normal = match (&surface.clearcoat, material.standard.physical.as_deref()) {
+                (Some(_), Some(p)) => {
+                    let mut n = smooth_normal;
+                    if let Some(map) = &p.clearcoat_normal_map {
+                        let point = detail::SurfacePoint {
+                            bary: &b,
+                            vertices: [i0, i1, i2],
+                            buffer: vb,
+                            normal: smooth_normal,
+                            uv,
+                            duv_dx,
+                            duv_dy,
+                        };
+                        n = detail::tangent_map_normal(material, &point, map, p.clearcoat_normal_scale);
+                    }
+                    if flips_normal(material.side, tri.front_facing) { -n } else { n }
+                }
+                _ => normal,
+            };
+            surface.at_view(geometry_roughness, normal.dot(view_dir), coat_normal, view_dir)
         });
         let color = match material.kind {
             MaterialKind::Basic => diffuse,
@@ -124,11 +145,13 @@ impl ShadeContext<'_> {
                 let phong = material.kind == MaterialKind::Phong;
                 let mut direct_diffuse = Vec3::ZERO;
                 let mut direct_specular = Vec3::ZERO;
+                let mut layers = standard::Reflected::default();
                 let shininess = material.shininess.max(1e-4);
                 for (k, (_, light)) in self.lights.direct.iter().enumerate() {
                     let Some(incident) = light.incident(position) else { continue };
                     let dot_nl = normal.dot(incident.to_light).clamp(0.0, 1.0);
-                    if dot_nl <= 0.0 {
+                    // A coat with its own normal map may face a light the base does not.
+                    if dot_nl <= 0.0 && !standard.is_some_and(|s| s.faces(incident.to_light, normal)) {
                         continue;
                     }
                     // The shadow scales this light's diffuse and specular only.
@@ -139,13 +162,11 @@ impl ShadeContext<'_> {
                     } else {
                         1.0
                     };
-                    let irradiance = incident.color * (dot_nl * visibility);
                     if let Some(surface) = &standard {
-                        let (d, s) = surface.direct(incident.to_light, view_dir, normal);
-                        direct_diffuse += irradiance * d;
-                        direct_specular += irradiance * s;
+                        layers += surface.direct(incident.to_light, view_dir, normal, incident.color * visibility);
                         continue;
                     }
+                    let irradiance = incident.color * (dot_nl * visibility);
                     direct_diffuse += irradiance * brdf_lambert(diffuse);
                     if phong {
                         direct_specular += irradiance
@@ -155,11 +176,13 @@ impl ShadeContext<'_> {
                 let irradiance = self.lights.indirect_irradiance(normal);
                 // three.js applies emissiveIntensity on every lit material (emissivemap_fragment).
                 emissive *= material.standard.emissive_intensity;
-                let indirect = match &standard {
-                    Some(surface) => self.standard_indirect(surface, material, normal, view_dir, irradiance),
-                    None => irradiance * brdf_lambert(diffuse),
-                };
-                direct_diffuse + direct_specular + indirect + emissive
+                match &standard {
+                    Some(surface) => {
+                        layers += self.standard_indirect(surface, material, normal, view_dir, irradiance);
+                        surface.compose(layers, emissive)
+                    }
+                    None => direct_diffuse + direct_specular + irradiance * brdf_lambert(diffuse) + emissive,
+                }
             }
         };
         Fragment {
@@ -193,20 +216,24 @@ impl ShadeContext<'_> {
         normal: Vec3,
         view_dir: Vec3,
         irradiance: Vec3,
-    ) -> Vec3 {
-        let (env_irradiance, env_radiance) = match self.environment {
+    ) -> standard::Reflected {
+        let env = match self.environment {
             Some(env) => {
                 let k = material.standard.env_map_intensity;
-                // three.js bends the lookup towards the normal as roughness grows.
-                let r4 = surface.roughness.powi(4);
-                let reflected = (-view_dir).reflect(normal).lerp(normal, r4).normalize_or(normal);
-                (env.irradiance(normal) * k, env.radiance(reflected, surface.roughness) * k)
+                // three.js bends the lookup towards the normal as roughness grows (getIBLRadiance).
+                let radiance = |n: Vec3, roughness: f32| {
+                    let reflected = (-view_dir).reflect(n).lerp(n, roughness.powi(4)).normalize_or(n);
+                    env.radiance(reflected, roughness) * k
+                };
+                standard::EnvLight {
+                    irradiance: env.irradiance(normal) * k,
+                    radiance: radiance(normal, surface.roughness),
+                    clearcoat_radiance: surface.clearcoat.map_or(Vec3::ZERO, |c| radiance(c.normal, c.roughness)),
+                }
             }
-            None => (Vec3::ZERO, Vec3::ZERO),
+            None => standard::EnvLight::default(),
         };
-        let dot_nv = normal.dot(view_dir).clamp(0.0, 1.0);
-        let (d, s) = surface.indirect(irradiance, env_irradiance, env_radiance, dot_nv);
-        d + s
+        surface.indirect(irradiance, env, normal.dot(view_dir).clamp(0.0, 1.0))
     }
 }
 

@@ -23,11 +23,12 @@ pub struct Surface {
     pub diffuse: Vec3,
     /// Metalness in [0, 1].
     pub metalness: f32,
-    /// three.js `specularColor`: the dielectric f0 (0.04 for the standard material).
+    /// three.js `specularColor`: the dielectric f0 (0.04 for the standard
+    /// material; from ior and the specular extension for the physical one).
     pub specular: Vec3,
     /// three.js `specularColorBlended`: mix(specular, base colour, metalness).
     pub specular_blended: Vec3,
-    /// three.js `specularF90` (1 for the standard material).
+    /// three.js `specularF90`: mix(specularIntensity, 1, metalness), 1 for standard.
     pub f90: f32,
     /// Perceptual roughness: max(roughness, 0.045) + geometryRoughness, at most 1.
     pub roughness: f32,
@@ -37,6 +38,60 @@ pub struct Surface {
     pub ms_compensation: Vec3,
     /// Ambient occlusion factor for indirect light (1 = none).
     pub ao: f32,
+    /// The physical material's clear coat (strength > 0).
+    pub clearcoat: Option<Clearcoat>,
+    /// The physical material's sheen (a colour other than black).
+    pub sheen: Option<Sheen>,
+}
+
+/// A clear coat layer at one point.
+#[derive(Clone, Copy, Debug)]
+pub struct Clearcoat {
+    /// Strength in [0, 1].
+    pub factor: f32,
+    /// Perceptual roughness, floored and widened as the base's.
+    pub roughness: f32,
+    /// The coat's normal (three.js `geometryClearcoatNormal`); set by [`Surface::at_view`].
+    pub normal: Vec3,
+    /// dot(coat normal, V), clamped.
+    pub dot_nv: f32,
+    /// The DFG table at (coat roughness, dot_nv).
+    pub dfg: Vec2,
+}
+
+/// A sheen layer at one point.
+#[derive(Clone, Copy, Debug)]
+pub struct Sheen {
+    pub color: Vec3,
+    /// In [1e-4, 1] (times the roughness map).
+    pub roughness: f32,
+}
+
+/// Reflected radiance by layer, summed over lights before [`Surface::compose`]
+/// layers them (three.js `reflectedLight`, `sheenSpecular*`, `clearcoatSpecular*`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Reflected {
+    /// Diffuse + specular of the base.
+    pub base: Vec3,
+    pub sheen: Vec3,
+    pub clearcoat: Vec3,
+}
+
+impl std::ops::AddAssign for Reflected {
+    fn add_assign(&mut self, o: Reflected) {
+        self.base += o.base;
+        self.sheen += o.sheen;
+        self.clearcoat += o.clearcoat;
+    }
+}
+
+/// The environment's light at a point: irradiance at the normal, prefiltered
+/// radiance along the reflection, and along the coat's reflection.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct EnvLight {
+    pub irradiance: Vec3,
+    pub radiance: Vec3,
+    pub clearcoat_radiance: Vec3,
 }
 
 /// three.js's minimum perceptual roughness (Filament's MIN_PERCEPTUAL_ROUGHNESS).
@@ -66,7 +121,47 @@ impl Surface {
             Some(map) => (map.sample(ao_uv.0, ao_uv.1, ao_uv.2).x - 1.0) * params.ao_map_intensity + 1.0,
             None => 1.0,
         };
-        Surface::from_factors(base, metalness, roughness, ao)
+        let mut s = Surface::from_factors(base, metalness, roughness, ao);
+        if let Some(p) = &params.physical {
+            let sample = |map: &Option<crate::texture::TextureMap>| map.as_ref().map(|m| m.sample(uv, duv_dx, duv_dy));
+            // lights_physical_fragment, IOR + USE_SPECULAR.
+            let mut intensity = p.specular_intensity;
+            let mut color = p.specular_color;
+            if let Some(t) = sample(&p.specular_color_map) {
+                color *= t.truncate();
+            }
+            if let Some(t) = sample(&p.specular_intensity_map) {
+                intensity *= t.w;
+            }
+            let ior = p.ior.clamp(crate::scene::PhysicalParams::IOR_RANGE.0, crate::scene::PhysicalParams::IOR_RANGE.1);
+            s.specular = super::physical::dielectric_f0(ior, color, intensity);
+            s.f90 = intensity + (1.0 - intensity) * s.metalness;
+            s.specular_blended = s.specular.lerp(base, s.metalness);
+            let mut factor = p.clearcoat;
+            if let Some(t) = sample(&p.clearcoat_map) {
+                factor *= t.x;
+            }
+            let factor = factor.clamp(0.0, 1.0);
+            if factor > 0.0 {
+                let mut roughness = p.clearcoat_roughness;
+                if let Some(t) = sample(&p.clearcoat_roughness_map) {
+                    roughness *= t.y;
+                }
+                s.clearcoat = Some(Clearcoat { factor, roughness, normal: Vec3::Z, dot_nv: 1.0, dfg: Vec2::ZERO });
+            }
+            let mut color = p.sheen_color;
+            if let Some(t) = sample(&p.sheen_color_map) {
+                color *= t.truncate();
+            }
+            if color != Vec3::ZERO {
+                let mut roughness = p.sheen_roughness.clamp(0.0001, 1.0);
+                if let Some(t) = sample(&p.sheen_roughness_map) {
+                    roughness *= t.w;
+                }
+                s.sheen = Some(Sheen { color, roughness });
+            }
+        }
+        s
     }
 
     /// The surface from factors (maps already applied), before [`Surface::at_view`].
@@ -84,6 +179,8 @@ impl Surface {
             dfg: Vec2::ZERO,
             ms_compensation: Vec3::ONE,
             ao,
+            clearcoat: None,
+            sheen: None,
         }
     }
 
@@ -91,20 +188,56 @@ impl Surface {
     /// `lights_fragment_begin`): the roughness floor and `geometryRoughness`
     /// (the largest |component| of the non-perturbed view-space normal's screen
     /// derivatives), the DFG lookup at dot(N, V) and the direct-light
-    /// multi-scattering compensation.
-    pub fn at_view(mut self, geometry_roughness: f32, dot_nv: f32) -> Surface {
-        self.roughness = (self.roughness.max(MIN_ROUGHNESS) + geometry_roughness).min(1.0);
+    /// multi-scattering compensation; the coat's the same at its own normal
+    /// `clearcoat_normal`.
+    pub fn at_view(mut self, geometry_roughness: f32, dot_nv: f32, clearcoat_normal: Vec3, view: Vec3) -> Surface {
+        let finish = |r: f32| (r.max(MIN_ROUGHNESS) + geometry_roughness).min(1.0);
+        self.roughness = finish(self.roughness);
         self.dfg = super::dfg::dfg(self.roughness, dot_nv.clamp(0.0, 1.0));
         // Turquin 2019, eq. 16: 1 + f0 (1/Ess − 1), Ess the white-furnace energy.
         let ess = self.dfg.x + self.dfg.y;
         self.ms_compensation = Vec3::ONE + self.specular_blended * (1.0 / ess - 1.0);
+        if let Some(c) = &mut self.clearcoat {
+            c.roughness = finish(c.roughness);
+            c.normal = clearcoat_normal;
+            c.dot_nv = clearcoat_normal.dot(view).clamp(0.0, 1.0);
+            c.dfg = super::dfg::dfg(c.roughness, c.dot_nv);
+        }
         self
     }
 
-    /// Direct light (`RE_Direct_Physical`): (diffuse, specular) reflected
-    /// radiance for unit irradiance `dot(N, L) × light colour`, to be multiplied by it.
+    /// Whether a light from `l` reaches any layer (the base at `n` or the coat).
     #[inline]
-    pub fn direct(&self, l: Vec3, v: Vec3, n: Vec3) -> (Vec3, Vec3) {
+    pub fn faces(&self, l: Vec3, n: Vec3) -> bool {
+        n.dot(l) > 0.0 || self.clearcoat.is_some_and(|c| c.normal.dot(l) > 0.0)
+    }
+
+    /// Direct light (`RE_Direct_Physical`) from direction `l` with colour
+    /// `light` (shadow applied): the reflected radiance of each layer.
+    #[inline]
+    pub fn direct(&self, l: Vec3, v: Vec3, n: Vec3, light: Vec3) -> Reflected {
+        let mut out = Reflected::default();
+        let mut irradiance = light * n.dot(l).clamp(0.0, 1.0);
+        if let Some(c) = &self.clearcoat {
+            let cc_irradiance = light * c.normal.dot(l).clamp(0.0, 1.0);
+            out.clearcoat = cc_irradiance * super::physical::brdf_clearcoat(l, v, c.normal, c.roughness);
+        }
+        if let Some(sh) = &self.sheen {
+            use super::physical::{brdf_sheen, ibl_sheen_brdf};
+            out.sheen = irradiance * brdf_sheen(l, v, n, sh.color, sh.roughness);
+            let albedo_v = ibl_sheen_brdf(n.dot(v), sh.roughness);
+            let albedo_l = ibl_sheen_brdf(n.dot(l), sh.roughness);
+            irradiance *= 1.0 - sh.color.max_element() * albedo_v.max(albedo_l);
+        }
+        let (d, s) = self.direct_brdf(l, v, n);
+        out.base = irradiance * d + irradiance * s;
+        out
+    }
+
+    /// The base's direct BRDF: (diffuse, specular) reflected radiance for unit
+    /// irradiance `dot(N, L) × light colour`.
+    #[inline]
+    pub fn direct_brdf(&self, l: Vec3, v: Vec3, n: Vec3) -> (Vec3, Vec3) {
         let specular = brdf_ggx(l, v, n, self.specular_blended, self.f90, self.roughness) * self.ms_compensation;
         // Light reflected by the specular interface does not reach the diffuse layer
         // (glTF fresnel_mix): F with the dielectric f0.
@@ -113,13 +246,29 @@ impl Surface {
         (self.diffuse * (1.0 / PI) * (Vec3::ONE - f), specular)
     }
 
-    /// Indirect light (`RE_IndirectDiffuse_Physical` and
-    /// `RE_IndirectSpecular_Physical`): `irradiance` is ambient + hemisphere
-    /// irradiance, `env_irradiance` the environment's irradiance at the normal
-    /// and `env_radiance` its prefiltered radiance along the reflection.
-    /// Returns (diffuse, specular) with ambient occlusion applied
-    /// (`aomap_fragment`).
-    pub fn indirect(&self, irradiance: Vec3, env_irradiance: Vec3, env_radiance: Vec3, dot_nv: f32) -> (Vec3, Vec3) {
+    /// Indirect light (`RE_IndirectDiffuse_Physical`, `RE_IndirectSpecular_Physical`,
+    /// `aomap_fragment`): `irradiance` is ambient + hemisphere irradiance,
+    /// `env` the environment's light. Returns each layer's radiance with
+    /// ambient occlusion applied.
+    pub fn indirect(&self, irradiance: Vec3, env: EnvLight, dot_nv: f32) -> Reflected {
+        let (diffuse, specular) = self.indirect_base(irradiance, env.irradiance, env.radiance, dot_nv);
+        let mut out = Reflected { base: diffuse + specular, ..Default::default() };
+        if let Some(sh) = &self.sheen {
+            // The sheen's share is taken from the base (1 − max(colour) × albedo)
+            // and added for ambient and environment irradiance alike.
+            let albedo = super::physical::ibl_sheen_brdf(dot_nv, sh.roughness);
+            out.base *= 1.0 - sh.color.max_element() * albedo;
+            out.sheen = (irradiance + env.irradiance) * sh.color * (albedo * (1.0 / PI)) * self.ao;
+        }
+        if let Some(c) = &self.clearcoat {
+            let weight = super::physical::environment_brdf(c.dfg, Vec3::splat(super::physical::CLEARCOAT_F0), 1.0);
+            out.clearcoat = env.clearcoat_radiance * weight * self.ao;
+        }
+        out
+    }
+
+    /// The base's indirect (diffuse, specular), AO applied.
+    pub fn indirect_base(&self, irradiance: Vec3, env_irradiance: Vec3, env_radiance: Vec3, dot_nv: f32) -> (Vec3, Vec3) {
         let (single_d, multi_d) = multiscattering(self.dfg, self.specular, self.f90);
         let (single_m, multi_m) = multiscattering(self.dfg, self.base, self.f90);
         let single = single_d.lerp(single_m, self.metalness);
@@ -131,6 +280,19 @@ impl Surface {
         let specular = env_radiance * single + multi * cosine_weighted;
         let spec_ao = if self.ao < 1.0 { specular_occlusion(dot_nv, self.ao, self.roughness) } else { 1.0 };
         (diffuse * self.ao, specular * spec_ao)
+    }
+
+    /// The outgoing radiance (`meshphysical.glsl.js`): base + emissive + sheen,
+    /// under the coat: × (1 − coat × Fcc) + coat × coat specular.
+    pub fn compose(&self, r: Reflected, emissive: Vec3) -> Vec3 {
+        let under = r.base + emissive + r.sheen;
+        match &self.clearcoat {
+            Some(c) => {
+                let fcc = f_schlick(Vec3::splat(super::physical::CLEARCOAT_F0), 1.0, c.dot_nv);
+                under * (Vec3::ONE - fcc * c.factor) + r.clearcoat * c.factor
+            }
+            None => under,
+        }
     }
 }
 
@@ -194,13 +356,13 @@ mod tests {
     use super::*;
 
     fn surface(base: Vec3, metalness: f32, roughness: f32, dot_nv: f32) -> Surface {
-        Surface::from_factors(base, metalness, roughness, 1.0).at_view(0.0, dot_nv)
+        Surface::from_factors(base, metalness, roughness, 1.0).at_view(0.0, dot_nv, Vec3::Z, Vec3::Z)
     }
 
     #[test]
     fn white_rough_dielectric_head_on_is_lambert_less_fresnel_plus_a_little_specular() {
         let s = surface(Vec3::ONE, 0.0, 1.0, 1.0);
-        let (d, sp) = s.direct(Vec3::Z, Vec3::Z, Vec3::Z);
+        let (d, sp) = s.direct_brdf(Vec3::Z, Vec3::Z, Vec3::Z);
         // (1 − F), F = Schlick at dot(V, H) = 1: fresnel = exp2(−12.54) ≈ 1.7e-4.
         let fresnel = (-5.55473f32 - 6.98316).exp2();
         let f = 0.04 * (1.0 - fresnel) + fresnel;
@@ -217,11 +379,11 @@ mod tests {
         let base = Vec3::new(1.0, 0.5, 0.2);
         let s = surface(base, 1.0, 0.0, 1.0);
         assert_eq!(s.roughness, MIN_ROUGHNESS);
-        let (d, sp) = s.direct(Vec3::Z, Vec3::Z, Vec3::Z);
+        let (d, sp) = s.direct_brdf(Vec3::Z, Vec3::Z, Vec3::Z);
         assert_eq!(d, Vec3::ZERO);
         let ratio = sp / sp.x;
         assert!((ratio - base).abs().max_element() < 1e-3, "{ratio}");
-        let (di, _) = s.indirect(Vec3::ONE, Vec3::ONE, Vec3::ONE, 1.0);
+        let (di, _) = s.indirect_base(Vec3::ONE, Vec3::ONE, Vec3::ONE, 1.0);
         assert_eq!(di, Vec3::ZERO);
     }
 
@@ -230,7 +392,7 @@ mod tests {
         let mut last = f32::INFINITY;
         for r in [0.1, 0.3, 0.5, 0.7, 1.0] {
             let s = surface(Vec3::ONE, 0.0, r, 1.0);
-            let peak = s.direct(Vec3::Z, Vec3::Z, Vec3::Z).1.x;
+            let peak = s.direct_brdf(Vec3::Z, Vec3::Z, Vec3::Z).1.x;
             assert!(peak < last);
             last = peak;
         }
@@ -238,9 +400,9 @@ mod tests {
 
     #[test]
     fn geometry_roughness_adds_to_the_floor_and_caps_at_one() {
-        let s = Surface::from_factors(Vec3::ONE, 0.0, 0.0, 1.0).at_view(0.1, 1.0);
+        let s = Surface::from_factors(Vec3::ONE, 0.0, 0.0, 1.0).at_view(0.1, 1.0, Vec3::Z, Vec3::Z);
         assert_eq!(s.roughness, MIN_ROUGHNESS + 0.1);
-        let s = Surface::from_factors(Vec3::ONE, 0.0, 0.95, 1.0).at_view(0.1, 1.0);
+        let s = Surface::from_factors(Vec3::ONE, 0.0, 0.95, 1.0).at_view(0.1, 1.0, Vec3::Z, Vec3::Z);
         assert_eq!(s.roughness, 1.0);
     }
 
@@ -250,7 +412,7 @@ mod tests {
         // irradiance π) reflects about 1 with energy compensation.
         for r in [0.1f32, 0.5, 1.0] {
             let s = surface(Vec3::ONE, 1.0, r, 1.0);
-            let (d, sp) = s.indirect(Vec3::ZERO, Vec3::splat(PI), Vec3::ONE, 1.0);
+            let (d, sp) = s.indirect_base(Vec3::ZERO, Vec3::splat(PI), Vec3::ONE, 1.0);
             assert!((d + sp).x > 0.98 && (d + sp).x < 1.02, "r {r}: {}", (d + sp).x);
         }
     }

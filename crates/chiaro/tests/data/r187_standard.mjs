@@ -165,3 +165,90 @@ const srgb = rgb.map((c) => {
 	return Math.round(s * 255);
 });
 console.log(`sphere_centre: geometryRoughness ${geometryRoughness.toPrecision(9)} linear ${fmt(rgb)} srgb8 [${srgb}]`);
+
+// ---- MeshPhysicalMaterial (IOR + USE_SPECULAR, USE_CLEARCOAT, USE_SHEEN) ----
+function D_Charlie(roughness, dotNH) {
+	const alpha = roughness * roughness, invAlpha = 1 / alpha;
+	const sin2h = Math.max(1 - dotNH * dotNH, 0.0078125);
+	return ((2 + invAlpha) * Math.pow(sin2h, invAlpha * 0.5)) / (2 * PI);
+}
+const V_Neubelt = (dotNV, dotNL) => sat(1 / (4 * (dotNL + dotNV - dotNL * dotNV)));
+function BRDF_Sheen(l, v, n, sheenColor, sheenRoughness) {
+	const h = norm(add(l, v));
+	return mul(sheenColor, D_Charlie(sheenRoughness, sat(dot(n, h))) * V_Neubelt(sat(dot(n, v)), sat(dot(n, l))));
+}
+function IBLSheenBRDF(n, v, roughness) {
+	const dotNV = sat(dot(n, v)), r2 = roughness * roughness, rInv = 1 / (roughness + 0.1);
+	const a = -1.9362 + 1.0678 * roughness + 0.4573 * r2 - 0.8469 * rInv;
+	const b = -0.6014 + 0.5538 * roughness - 0.467 * r2 - 0.1255 * rInv;
+	return sat(Math.exp(a * dotNV + b));
+}
+const max3 = (c) => Math.max(...c);
+
+function physical(p, n, v, ncc) {
+	const m = material(p, n, v);
+	const ior = Math.min(Math.max(p.ior, 1), 2.333);
+	m.specularF90 = p.specularIntensity * (1 - p.metalness) + 1 * p.metalness;
+	const r = ((ior - 1) / (ior + 1)) ** 2;
+	m.specularColor = mul(p.specularColor.map((c) => Math.min(r * c, 1)), p.specularIntensity);
+	m.specularColorBlended = mix(m.specularColor, p.base, p.metalness);
+	const EssMs = m.dfg[0] + m.dfg[1];
+	m.multiScatteringCompensation = add(v3(1), mul(m.specularColorBlended, 1 / EssMs - 1));
+	m.clearcoat = sat(p.clearcoat);
+	m.clearcoatRoughness = Math.min(Math.max(p.clearcoatRoughness, 0.045) + (p.geometryRoughness ?? 0), 1);
+	m.sheenColor = p.sheenColor;
+	m.sheenRoughness = Math.min(Math.max(p.sheenRoughness, 0.0001), 1);
+	m.ncc = ncc;
+	return m;
+}
+
+function physicalPixel(m, n, v, l, color, irr, ibl, rad, ccRad) {
+	// RE_Direct_Physical
+	let irradiance = mul(color, sat(dot(n, l)));
+	const ccIrradiance = mul(color, sat(dot(m.ncc, l)));
+	const ccMat = { specularColorBlended: v3(0.04), specularF90: 1, roughness: m.clearcoatRoughness };
+	const ccDirect = mul(ccIrradiance, BRDF_GGX(l, v, m.ncc, ccMat));
+	const sheenDirect = mul(irradiance, BRDF_Sheen(l, v, n, m.sheenColor, m.sheenRoughness));
+	const comp = 1 - max3(m.sheenColor) * Math.max(IBLSheenBRDF(n, v, m.sheenRoughness), IBLSheenBRDF(n, l, m.sheenRoughness));
+	irradiance = mul(irradiance, comp);
+	const specular = mul(mul(irradiance, BRDF_GGX(l, v, n, m)), m.multiScatteringCompensation);
+	const h = norm(add(l, v));
+	const F = F_Schlick(m.specularColor, m.specularF90, sat(dot(v, h)));
+	const diffuse = mul(mul(irradiance, mul(m.diffuseContribution, 1 / PI)), sub(v3(1), F));
+	// RE_IndirectDiffuse_Physical
+	const sheenAlbedo = IBLSheenBRDF(n, v, m.sheenRoughness);
+	const sheenComp = 1 - max3(m.sheenColor) * sheenAlbedo;
+	let [ss, ms] = computeMultiscattering(m.dfg, m.specularColor, m.specularF90);
+	let indDiffuse = mul(mul(mul(irr, mul(m.diffuseContribution, 1 / PI)), sub(sub(v3(1), ss), ms)), sheenComp);
+	let sheenIndirect = mul(mul(irr, m.sheenColor), sheenAlbedo / PI);
+	// RE_IndirectSpecular_Physical
+	const ccDfg = dfgLUT(m.clearcoatRoughness, sat(dot(m.ncc, v)));
+	const ccIndirect = mul(ccRad, add(mul(v3(0.04), ccDfg[0]), v3(ccDfg[1])));
+	sheenIndirect = add(sheenIndirect, mul(mul(ibl, m.sheenColor), sheenAlbedo / PI));
+	const [ssD, msD] = computeMultiscattering(m.dfg, m.specularColor, m.specularF90);
+	const [ssM, msM] = computeMultiscattering(m.dfg, m.diffuseColor, m.specularF90);
+	const single = mix(ssD, ssM, m.metalness), multi = mix(msD, msM, m.metalness);
+	const cw = mul(ibl, 1 / PI);
+	const indSpecular = mul(add(mul(rad, single), mul(multi, cw)), sheenComp);
+	indDiffuse = add(indDiffuse, mul(mul(mul(m.diffuseContribution, sub(sub(v3(1), ssD), msD)), cw), sheenComp));
+	// meshphysical.glsl.js
+	let out = add(add(diffuse, specular), add(indDiffuse, indSpecular));
+	out = add(out, add(sheenDirect, sheenIndirect));
+	const Fcc = F_Schlick(v3(0.04), 1, sat(dot(m.ncc, v)));
+	out = add(mul(out, sub(v3(1), mul(Fcc, m.clearcoat))), mul(add(ccDirect, ccIndirect), m.clearcoat));
+	return out;
+}
+
+{
+	const n = Z, v = norm([0.2, 0.1, 1]), l = norm([-0.4, 0.3, 1]), ncc = norm([0.1, -0.05, 1]);
+	const cases = {
+		ior_specular: { base: [0.2, 0.5, 0.8], metalness: 0.3, roughness: 0.4, ior: 1.8, specularIntensity: 0.7, specularColor: [1, 0.5, 0.25], clearcoat: 0, clearcoatRoughness: 0, sheenColor: [0, 0, 0], sheenRoughness: 1 },
+		clearcoat: { base: [0.6, 0.1, 0.1], metalness: 0, roughness: 0.7, ior: 1.5, specularIntensity: 1, specularColor: [1, 1, 1], clearcoat: 0.8, clearcoatRoughness: 0.1, sheenColor: [0, 0, 0], sheenRoughness: 1 },
+		sheen: { base: [0.1, 0.1, 0.4], metalness: 0, roughness: 0.9, ior: 1.5, specularIntensity: 1, specularColor: [1, 1, 1], clearcoat: 0, clearcoatRoughness: 0, sheenColor: [0.9, 0.6, 0.3], sheenRoughness: 0.5 },
+	};
+	for (const [name, p] of Object.entries(cases)) {
+		const m = physical(p, n, v, p.clearcoat > 0 ? ncc : n);
+		const rgb = physicalPixel(m, n, v, l, [1.5, 1.5, 1.5], [0.2, 0.2, 0.25], [0.8, 0.7, 0.6], [0.5, 0.6, 0.7], [0.9, 0.8, 0.7]);
+		console.log(`physical ${name}: ${fmt(rgb)}`);
+	}
+}

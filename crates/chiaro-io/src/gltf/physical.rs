@@ -1,0 +1,129 @@
+//! glTF's physical-material extensions into three.js `MeshPhysicalMaterial`'s
+//! parameters, as r187's GLTFLoader maps them: KHR_materials_ior,
+//! KHR_materials_specular, KHR_materials_clearcoat (with its normal map) and
+//! KHR_materials_sheen. They are read from the material's raw extension JSON.
+
+use chiaro::scene::PhysicalParams;
+use chiaro::texture::{ColorSpace, TextureMap};
+use glam::{Vec2, Vec3};
+use serde_json::Value;
+
+use super::material::gltf_uv_transform;
+use super::{AssetError, Loader};
+
+/// The extensions this module reads.
+pub const EXTENSIONS: [&str; 4] =
+    ["KHR_materials_ior", "KHR_materials_specular", "KHR_materials_clearcoat", "KHR_materials_sheen"];
+
+impl Loader<'_> {
+    /// The physical parameters of material `m`, `None` when it uses none of
+    /// [`EXTENSIONS`] (a standard material).
+    pub(super) fn physical(&mut self, m: &gltf::Material) -> Result<Option<Box<PhysicalParams>>, AssetError> {
+        let ext = |name: &str| m.extension_value(name);
+        if EXTENSIONS.iter().all(|e| ext(e).is_none()) {
+            return Ok(None);
+        }
+        let at = |name: &str| format!("materials[{}].extensions.{name}", m.index().map_or(-1, |i| i as i64));
+        let mut p = PhysicalParams::default();
+        if let Some(e) = ext("KHR_materials_ior") {
+            let (lo, hi) = PhysicalParams::IOR_RANGE;
+            // three.js clamps ior to [1, 2.333] (glTF's ior = 0 ends at 1 there too).
+            p.ior = self.number(e, "ior", 1.5, &at("KHR_materials_ior"))?.clamp(lo, hi);
+        }
+        if let Some(e) = ext("KHR_materials_specular") {
+            let where_ = at("KHR_materials_specular");
+            p.specular_intensity = self.number(e, "specularFactor", 1.0, &where_)?.clamp(0.0, 1.0);
+            p.specular_color = self.color(e, "specularColorFactor", Vec3::ONE, &where_)?;
+            p.specular_intensity_map = self.raw_map(e, "specularTexture", ColorSpace::Linear, &where_)?;
+            p.specular_color_map = self.raw_map(e, "specularColorTexture", ColorSpace::Srgb, &where_)?;
+        }
+        if let Some(e) = ext("KHR_materials_clearcoat") {
+            let where_ = at("KHR_materials_clearcoat");
+            p.clearcoat = self.number(e, "clearcoatFactor", 0.0, &where_)?.clamp(0.0, 1.0);
+            p.clearcoat_roughness = self.number(e, "clearcoatRoughnessFactor", 0.0, &where_)?.clamp(0.0, 1.0);
+            p.clearcoat_map = self.raw_map(e, "clearcoatTexture", ColorSpace::Linear, &where_)?;
+            p.clearcoat_roughness_map = self.raw_map(e, "clearcoatRoughnessTexture", ColorSpace::Linear, &where_)?;
+            p.clearcoat_normal_map = self.raw_map(e, "clearcoatNormalTexture", ColorSpace::Linear, &where_)?;
+            if let Some(info) = e.get("clearcoatNormalTexture") {
+                let s = self.number(info, "scale", 1.0, &format!("{where_}.clearcoatNormalTexture"))?;
+                p.clearcoat_normal_scale = Vec2::splat(s);
+            }
+        }
+        if let Some(e) = ext("KHR_materials_sheen") {
+            let where_ = at("KHR_materials_sheen");
+            // GLTFLoader: sheenColor black and sheenRoughness 0 unless given.
+            p.sheen_color = self.color(e, "sheenColorFactor", Vec3::ZERO, &where_)?;
+            p.sheen_roughness = self.number(e, "sheenRoughnessFactor", 0.0, &where_)?.clamp(0.0, 1.0);
+            p.sheen_color_map = self.raw_map(e, "sheenColorTexture", ColorSpace::Srgb, &where_)?;
+            p.sheen_roughness_map = self.raw_map(e, "sheenRoughnessTexture", ColorSpace::Linear, &where_)?;
+        }
+        Ok(Some(Box::new(p)))
+    }
+
+    /// A finite number `key` of extension object `e`, or `default` when absent.
+    fn number(&self, e: &Value, key: &str, default: f32, at: &str) -> Result<f32, AssetError> {
+        match e.get(key) {
+            None => Ok(default),
+            Some(v) => match v.as_f64().map(|v| v as f32) {
+                Some(v) if v.is_finite() => Ok(v),
+                _ => Err(self.error(format!("{at}.{key}: expected a finite number, got {v}"))),
+            },
+        }
+    }
+
+    /// A linear RGB colour `key` (three numbers), or `default` when absent.
+    fn color(&self, e: &Value, key: &str, default: Vec3, at: &str) -> Result<Vec3, AssetError> {
+        let Some(v) = e.get(key) else { return Ok(default) };
+        let rgb: Option<Vec<f32>> =
+            v.as_array().map(|a| a.iter().filter_map(|c| c.as_f64().map(|c| c as f32)).collect());
+        match rgb {
+            Some(c)
+                if c.len() == 3 && v.as_array().is_some_and(|a| a.len() == 3) && c.iter().all(|x| x.is_finite()) =>
+            {
+                Ok(Vec3::new(c[0], c[1], c[2]))
+            }
+            _ => Err(self.error(format!("{at}.{key}: expected three numbers, got {v}"))),
+        }
+    }
+
+    /// A texture-info object `key` of extension `e` (index, texCoord and
+    /// KHR_texture_transform), or `None` when absent.
+    fn raw_map(&mut self, e: &Value, key: &str, space: ColorSpace, at: &str) -> Result<Option<TextureMap>, AssetError> {
+        let Some(info) = e.get(key) else { return Ok(None) };
+        let at = format!("{at}.{key}");
+        let index = info.get("index").and_then(Value::as_u64);
+        let Some(texture) = index.and_then(|i| self.document.textures().nth(i as usize)) else {
+            let got = info.get("index").map_or("nothing".to_string(), |v| v.to_string());
+            return Err(self.error(format!(
+                "{at}.index: expected a texture index below {}, got {got}",
+                self.document.textures().len()
+            )));
+        };
+        let transform = info.get("extensions").and_then(|x| x.get("KHR_texture_transform"));
+        let set = transform
+            .and_then(|t| t.get("texCoord"))
+            .or_else(|| info.get("texCoord"))
+            .and_then(Value::as_u64)
+            .unwrap_or(0)
+            .min(u32::MAX as u64) as u32;
+        let Some(mut map) = self.map(texture, set, None, space)? else { return Ok(None) };
+        if let Some(t) = transform {
+            let pair = |k: &str, d: [f32; 2]| -> Result<[f32; 2], AssetError> {
+                match t.get(k) {
+                    None => Ok(d),
+                    Some(v) => match v.as_array().map(|a| a.iter().filter_map(Value::as_f64).collect::<Vec<_>>()) {
+                        Some(a) if a.len() == 2 => Ok([a[0] as f32, a[1] as f32]),
+                        _ => {
+                            Err(self.error(format!("{at}.extensions.KHR_texture_transform.{k}: expected two numbers")))
+                        }
+                    },
+                }
+            };
+            let offset = pair("offset", [0.0, 0.0])?;
+            let scale = pair("scale", [1.0, 1.0])?;
+            let rotation = t.get("rotation").and_then(Value::as_f64).unwrap_or(0.0) as f32;
+            map.transform = gltf_uv_transform(offset, rotation, scale);
+        }
+        Ok(Some(map))
+    }
+}

@@ -1,0 +1,84 @@
+//! Scene-file keys of the physical material (`type = "physical"`, three.js
+//! `MeshPhysicalMaterial`): ior, specular, clear coat and sheen.
+
+use chiaro::scene::PhysicalParams;
+use chiaro::texture::ColorSpace;
+
+use super::schema::{MaterialDesc, MaterialType, TextureDesc};
+use super::{Resolver, SceneError};
+
+impl Resolver<'_> {
+    /// The physical parameters of a `type = "physical"` material (`None` for
+    /// other types, which must not set them).
+    pub(super) fn physical(&mut self, m: &MaterialDesc, key: &str) -> Result<Option<Box<PhysicalParams>>, SceneError> {
+        let set: Vec<&str> = [
+            ("ior", m.ior.is_some()),
+            ("specular_intensity", m.specular_intensity.is_some()),
+            ("specular_intensity_map", m.specular_intensity_map.is_some()),
+            ("specular_color", m.specular_color.is_some()),
+            ("specular_color_map", m.specular_color_map.is_some()),
+            ("clearcoat", m.clearcoat.is_some()),
+            ("clearcoat_map", m.clearcoat_map.is_some()),
+            ("clearcoat_roughness", m.clearcoat_roughness.is_some()),
+            ("clearcoat_roughness_map", m.clearcoat_roughness_map.is_some()),
+            ("clearcoat_normal_map", m.clearcoat_normal_map.is_some()),
+            ("clearcoat_normal_scale", m.clearcoat_normal_scale.is_some()),
+            ("sheen_color", m.sheen_color.is_some()),
+            ("sheen_color_map", m.sheen_color_map.is_some()),
+            ("sheen_roughness", m.sheen_roughness.is_some()),
+            ("sheen_roughness_map", m.sheen_roughness_map.is_some()),
+        ]
+        .into_iter()
+        .filter_map(|(k, on)| on.then_some(k))
+        .collect();
+        let path = key.split('.').collect::<Vec<_>>();
+        if m.kind != MaterialType::Physical {
+            return match set.first() {
+                Some(k) => {
+                    let mut at = path.clone();
+                    at.push(k);
+                    Err(self.error_at_key(&[&at], format!("{key}.{k}: only a material of type = \"physical\" has {k}")))
+                }
+                None => Ok(None),
+            };
+        }
+        let range = |name: &str, v: Option<f32>, lo: f32, hi: f32, default: f32| -> Result<f32, SceneError> {
+            match v {
+                Some(v) if !(lo..=hi).contains(&v) => {
+                    let mut at = path.clone();
+                    at.push(name);
+                    Err(self.error_at_key(&[&at], format!("{key}.{name} = {v}: must be in {lo}..={hi}")))
+                }
+                Some(v) => Ok(v),
+                None => Ok(default),
+            }
+        };
+        let d = PhysicalParams::default();
+        let (lo, hi) = PhysicalParams::IOR_RANGE;
+        let ior = range("ior", m.ior, lo, hi, d.ior)?;
+        let specular_intensity = range("specular_intensity", m.specular_intensity, 0.0, 1.0, d.specular_intensity)?;
+        let clearcoat = range("clearcoat", m.clearcoat, 0.0, 1.0, d.clearcoat)?;
+        let clearcoat_roughness = range("clearcoat_roughness", m.clearcoat_roughness, 0.0, 1.0, d.clearcoat_roughness)?;
+        let sheen_roughness = range("sheen_roughness", m.sheen_roughness, 0.0, 1.0, d.sheen_roughness)?;
+        let mut map = |t: &Option<TextureDesc>, space: ColorSpace, slot: &str| {
+            t.as_ref().map(|t| self.texture(t, space, &format!("{key}.{slot}"))).transpose()
+        };
+        Ok(Some(Box::new(PhysicalParams {
+            ior,
+            specular_intensity,
+            specular_intensity_map: map(&m.specular_intensity_map, ColorSpace::Linear, "specular_intensity_map")?,
+            specular_color: m.specular_color.map_or(d.specular_color, |c| c.0),
+            specular_color_map: map(&m.specular_color_map, ColorSpace::Srgb, "specular_color_map")?,
+            clearcoat,
+            clearcoat_map: map(&m.clearcoat_map, ColorSpace::Linear, "clearcoat_map")?,
+            clearcoat_roughness,
+            clearcoat_roughness_map: map(&m.clearcoat_roughness_map, ColorSpace::Linear, "clearcoat_roughness_map")?,
+            clearcoat_normal_map: map(&m.clearcoat_normal_map, ColorSpace::Linear, "clearcoat_normal_map")?,
+            clearcoat_normal_scale: m.clearcoat_normal_scale.map_or(d.clearcoat_normal_scale, |s| s.0),
+            sheen_color: m.sheen_color.map_or(d.sheen_color, |c| c.0),
+            sheen_color_map: map(&m.sheen_color_map, ColorSpace::Srgb, "sheen_color_map")?,
+            sheen_roughness,
+            sheen_roughness_map: map(&m.sheen_roughness_map, ColorSpace::Linear, "sheen_roughness_map")?,
+        })))
+    }
+}

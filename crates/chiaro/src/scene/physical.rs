@@ -1,0 +1,73 @@
+//! three.js `MeshPhysicalMaterial`'s parameters beyond the standard material
+//! (names and defaults as there), set by scene files' `type = "physical"` and
+//! glTF's KHR_materials_ior / _specular / _clearcoat / _sheen.
+
+use glam::{Vec2, Vec3};
+
+use crate::texture::TextureMap;
+
+/// Physical-material layers and Fresnel controls; [`PhysicalParams::default`]
+/// shades exactly as the standard material (ior 1.5 gives f0 = 0.04).
+#[derive(Clone, Debug)]
+pub struct PhysicalParams {
+    /// Index of refraction, [1, 2.333] (three.js `ior`, default 1.5); the
+    /// dielectric f0 is ((ior − 1)/(ior + 1))².
+    pub ior: f32,
+    /// Scales the dielectric f0 and f90 (three.js `specularIntensity`, default 1).
+    pub specular_intensity: f32,
+    /// Its alpha channel multiplies `specular_intensity` (glTF `specularTexture`).
+    pub specular_intensity_map: Option<TextureMap>,
+    /// Tints the dielectric f0, linear (three.js `specularColor`, default white).
+    pub specular_color: Vec3,
+    /// Its RGB multiplies `specular_color` (sRGB colour; glTF `specularColorTexture`).
+    pub specular_color_map: Option<TextureMap>,
+    /// Clear coat layer strength in [0, 1] (three.js `clearcoat`, default 0 = none).
+    pub clearcoat: f32,
+    /// Red channel multiplies `clearcoat`.
+    pub clearcoat_map: Option<TextureMap>,
+    /// The coat's perceptual roughness (three.js `clearcoatRoughness`, default 0).
+    pub clearcoat_roughness: f32,
+    /// Green channel multiplies `clearcoat_roughness`.
+    pub clearcoat_roughness_map: Option<TextureMap>,
+    /// The coat's own tangent-space normal map (linear data), read with the
+    /// material's tangent frame; without one the coat follows the geometry's
+    /// normal, not the base normal map.
+    pub clearcoat_normal_map: Option<TextureMap>,
+    /// Scales the coat normal map's x and y (three.js `clearcoatNormalScale`).
+    pub clearcoat_normal_scale: Vec2,
+    /// Sheen colour, linear (three.js `sheenColor`; black, the default, is no sheen).
+    pub sheen_color: Vec3,
+    /// RGB multiplies `sheen_color` (sRGB colour).
+    pub sheen_color_map: Option<TextureMap>,
+    /// Sheen roughness (three.js `sheenRoughness`, default 1), clamped to [1e-4, 1].
+    pub sheen_roughness: f32,
+    /// Alpha channel multiplies `sheen_roughness`.
+    pub sheen_roughness_map: Option<TextureMap>,
+}
+
+impl Default for PhysicalParams {
+    fn default() -> Self {
+        PhysicalParams {
+            ior: 1.5,
+            specular_intensity: 1.0,
+            specular_intensity_map: None,
+            specular_color: Vec3::ONE,
+            specular_color_map: None,
+            clearcoat: 0.0,
+            clearcoat_map: None,
+            clearcoat_roughness: 0.0,
+            clearcoat_roughness_map: None,
+            clearcoat_normal_map: None,
+            clearcoat_normal_scale: Vec2::ONE,
+            sheen_color: Vec3::ZERO,
+            sheen_color_map: None,
+            sheen_roughness: 1.0,
+            sheen_roughness_map: None,
+        }
+    }
+}
+
+impl PhysicalParams {
+    /// three.js's range for `ior` (`MeshPhysicalMaterial.ior` clamps to it).
+    pub const IOR_RANGE: (f32, f32) = (1.0, 2.333);
+}
