@@ -224,3 +224,21 @@ fn default_physical_is_the_standard_material() {
     // ior 1.5 gives f0 = ((0.5/2.5)²) = 0.04 up to rounding.
     assert!((standard - physical).abs().max_element() < 1e-6, "{standard} vs {physical}");
 }
+
+#[test]
+fn physical_iridescence_matches_r187() {
+    let p = chiaro::scene::PhysicalParams { iridescence: 1.0, ..Default::default() };
+    let v = Vec3::new(0.2, 0.1, 1.0).normalize();
+    let params = chiaro::StandardParams {
+        metalness: 0.5,
+        roughness: 0.3,
+        physical: Some(Box::new(p.clone())),
+        ..Default::default()
+    };
+    let z = glam::Vec2::ZERO;
+    let s = Surface::new(&params, Vec3::splat(0.7), z, z, z, (z, z, z)).at_view(0.0, v.z, Vec3::Z, v);
+    let fresnel = s.iridescence.expect("a film").fresnel;
+    assert!((fresnel - Vec3::new(0.282202275, 0.365435023, 0.320690559)).abs().max_element() < 2e-5, "{fresnel}");
+    let got = physical_pixel(Vec3::splat(0.7), 0.5, 0.3, p, Vec3::Z);
+    assert_close("iridescence", got, [0.500066110, 0.594148430, 0.578797764]);
+}

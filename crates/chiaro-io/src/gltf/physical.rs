@@ -1,7 +1,7 @@
 //! glTF's physical-material extensions into three.js `MeshPhysicalMaterial`'s
 //! parameters, as r187's GLTFLoader maps them: KHR_materials_ior,
-//! KHR_materials_specular, KHR_materials_clearcoat (with its normal map) and
-//! KHR_materials_sheen. They are read from the material's raw extension JSON.
+//! KHR_materials_specular, KHR_materials_clearcoat (with its normal map),
+//! KHR_materials_sheen and KHR_materials_iridescence. They are read from the material's raw extension JSON.
 
 use chiaro::scene::PhysicalParams;
 use chiaro::texture::{ColorSpace, TextureMap};
@@ -12,8 +12,13 @@ use super::material::gltf_uv_transform;
 use super::{AssetError, Loader};
 
 /// The extensions this module reads.
-pub const EXTENSIONS: [&str; 4] =
-    ["KHR_materials_ior", "KHR_materials_specular", "KHR_materials_clearcoat", "KHR_materials_sheen"];
+pub const EXTENSIONS: [&str; 5] = [
+    "KHR_materials_ior",
+    "KHR_materials_specular",
+    "KHR_materials_clearcoat",
+    "KHR_materials_sheen",
+    "KHR_materials_iridescence",
+];
 
 impl Loader<'_> {
     /// The physical parameters of material `m`, `None` when it uses none of
@@ -56,6 +61,15 @@ impl Loader<'_> {
             p.sheen_roughness = self.number(e, "sheenRoughnessFactor", 0.0, &where_)?.clamp(0.0, 1.0);
             p.sheen_color_map = self.raw_map(e, "sheenColorTexture", ColorSpace::Srgb, &where_)?;
             p.sheen_roughness_map = self.raw_map(e, "sheenRoughnessTexture", ColorSpace::Linear, &where_)?;
+        }
+        if let Some(e) = ext("KHR_materials_iridescence") {
+            let where_ = at("KHR_materials_iridescence");
+            p.iridescence = self.number(e, "iridescenceFactor", 0.0, &where_)?.clamp(0.0, 1.0);
+            p.iridescence_ior = self.number(e, "iridescenceIor", 1.3, &where_)?;
+            p.iridescence_thickness_minimum = self.number(e, "iridescenceThicknessMinimum", 100.0, &where_)?;
+            p.iridescence_thickness_maximum = self.number(e, "iridescenceThicknessMaximum", 400.0, &where_)?;
+            p.iridescence_map = self.raw_map(e, "iridescenceTexture", ColorSpace::Linear, &where_)?;
+            p.iridescence_thickness_map = self.raw_map(e, "iridescenceThicknessTexture", ColorSpace::Linear, &where_)?;
         }
         Ok(Some(Box::new(p)))
     }

@@ -1,5 +1,5 @@
 //! Scene-file keys of the physical material (`type = "physical"`, three.js
-//! `MeshPhysicalMaterial`): ior, specular, clear coat and sheen.
+//! `MeshPhysicalMaterial`): ior, specular, clear coat, sheen and iridescence.
 
 use chiaro::scene::PhysicalParams;
 use chiaro::texture::ColorSpace;
@@ -27,6 +27,12 @@ impl Resolver<'_> {
             ("sheen_color_map", m.sheen_color_map.is_some()),
             ("sheen_roughness", m.sheen_roughness.is_some()),
             ("sheen_roughness_map", m.sheen_roughness_map.is_some()),
+            ("iridescence", m.iridescence.is_some()),
+            ("iridescence_map", m.iridescence_map.is_some()),
+            ("iridescence_ior", m.iridescence_ior.is_some()),
+            ("iridescence_thickness_minimum", m.iridescence_thickness_minimum.is_some()),
+            ("iridescence_thickness_maximum", m.iridescence_thickness_maximum.is_some()),
+            ("iridescence_thickness_map", m.iridescence_thickness_map.is_some()),
         ]
         .into_iter()
         .filter_map(|(k, on)| on.then_some(k))
@@ -60,6 +66,13 @@ impl Resolver<'_> {
         let clearcoat = range("clearcoat", m.clearcoat, 0.0, 1.0, d.clearcoat)?;
         let clearcoat_roughness = range("clearcoat_roughness", m.clearcoat_roughness, 0.0, 1.0, d.clearcoat_roughness)?;
         let sheen_roughness = range("sheen_roughness", m.sheen_roughness, 0.0, 1.0, d.sheen_roughness)?;
+        let iridescence = range("iridescence", m.iridescence, 0.0, 1.0, d.iridescence)?;
+        let iridescence_ior = range("iridescence_ior", m.iridescence_ior, 1.0, 3.0, d.iridescence_ior)?;
+        let thickness = |name: &str, v: Option<f32>, default: f32| range(name, v, 0.0, 100_000.0, default);
+        let iridescence_thickness_minimum =
+            thickness("iridescence_thickness_minimum", m.iridescence_thickness_minimum, d.iridescence_thickness_minimum)?;
+        let iridescence_thickness_maximum =
+            thickness("iridescence_thickness_maximum", m.iridescence_thickness_maximum, d.iridescence_thickness_maximum)?;
         let mut map = |t: &Option<TextureDesc>, space: ColorSpace, slot: &str| {
             t.as_ref().map(|t| self.texture(t, space, &format!("{key}.{slot}"))).transpose()
         };
@@ -79,6 +92,12 @@ impl Resolver<'_> {
             sheen_color_map: map(&m.sheen_color_map, ColorSpace::Srgb, "sheen_color_map")?,
             sheen_roughness,
             sheen_roughness_map: map(&m.sheen_roughness_map, ColorSpace::Linear, "sheen_roughness_map")?,
+            iridescence,
+            iridescence_map: map(&m.iridescence_map, ColorSpace::Linear, "iridescence_map")?,
+            iridescence_ior,
+            iridescence_thickness_minimum,
+            iridescence_thickness_maximum,
+            iridescence_thickness_map: map(&m.iridescence_thickness_map, ColorSpace::Linear, "iridescence_thickness_map")?,
         })))
     }
 }

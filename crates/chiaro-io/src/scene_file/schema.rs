@@ -350,6 +350,18 @@ pub struct MaterialDesc {
     pub sheen_roughness: Option<f32>,
     #[serde(default)]
     pub sheen_roughness_map: Option<TextureDesc>,
+    #[serde(default, deserialize_with = "values::finite_opt")]
+    pub iridescence: Option<f32>,
+    #[serde(default)]
+    pub iridescence_map: Option<TextureDesc>,
+    #[serde(default, deserialize_with = "values::finite_opt")]
+    pub iridescence_ior: Option<f32>,
+    #[serde(default, deserialize_with = "values::finite_opt")]
+    pub iridescence_thickness_minimum: Option<f32>,
+    #[serde(default, deserialize_with = "values::finite_opt")]
+    pub iridescence_thickness_maximum: Option<f32>,
+    #[serde(default)]
+    pub iridescence_thickness_map: Option<TextureDesc>,
 }
 
 /// A material's `type`: the shading models, and `physical` (the standard

@@ -1,6 +1,6 @@
 //! three.js `MeshPhysicalMaterial`'s parameters beyond the standard material
 //! (names and defaults as there), set by scene files' `type = "physical"` and
-//! glTF's KHR_materials_ior / _specular / _clearcoat / _sheen.
+//! glTF's KHR_materials_ior / _specular / _clearcoat / _sheen / _iridescence.
 
 use glam::{Vec2, Vec3};
 
@@ -43,6 +43,19 @@ pub struct PhysicalParams {
     pub sheen_roughness: f32,
     /// Alpha channel multiplies `sheen_roughness`.
     pub sheen_roughness_map: Option<TextureMap>,
+    /// Thin-film iridescence strength in [0, 1] (three.js `iridescence`, default 0 = none).
+    pub iridescence: f32,
+    /// Red channel multiplies `iridescence`.
+    pub iridescence_map: Option<TextureMap>,
+    /// The film's index of refraction (three.js `iridescenceIOR`, default 1.3).
+    pub iridescence_ior: f32,
+    /// Film thickness in nm where the thickness map reads 0 (default 100).
+    pub iridescence_thickness_minimum: f32,
+    /// Film thickness in nm where the thickness map reads 1, and without a
+    /// thickness map (default 400).
+    pub iridescence_thickness_maximum: f32,
+    /// Green channel picks the thickness between minimum and maximum.
+    pub iridescence_thickness_map: Option<TextureMap>,
 }
 
 impl Default for PhysicalParams {
@@ -63,6 +76,12 @@ impl Default for PhysicalParams {
             sheen_color_map: None,
             sheen_roughness: 1.0,
             sheen_roughness_map: None,
+            iridescence: 0.0,
+            iridescence_map: None,
+            iridescence_ior: 1.3,
+            iridescence_thickness_minimum: 100.0,
+            iridescence_thickness_maximum: 400.0,
+            iridescence_thickness_map: None,
         }
     }
 }

@@ -71,6 +71,95 @@ pub fn ibl_sheen_brdf(dot_nv: f32, roughness: f32) -> f32 {
     (a * dot_nv + b).exp().clamp(0.0, 1.0)
 }
 
+/// `Schlick_to_F0`: the f0 whose Schlick curve passes through `f` at `dot_vh`.
+#[inline]
+pub fn schlick_to_f0(f: Vec3, f90: f32, dot_vh: f32) -> Vec3 {
+    let x = (1.0 - dot_vh).clamp(0.0, 1.0);
+    let x2 = x * x;
+    let x5 = (x * x2 * x2).clamp(0.0, 0.9999);
+    (f - Vec3::splat(f90 * x5)) / (1.0 - x5)
+}
+
+/// XYZ to linear sRGB (three.js `XYZ_TO_REC709`, column-major there).
+const XYZ_TO_REC709: [[f32; 3]; 3] =
+    [[3.2404542, -0.9692660, 0.0556434], [-1.5371385, 1.8760108, -0.2040259], [-0.4985314, 0.0415560, 1.0572252]];
+
+/// `evalSensitivity` (Belcour & Barla 2017): the XYZ sensitivity curves in
+/// Fourier space at optical path difference `opd` (nm), as linear sRGB.
+fn eval_sensitivity(opd: f32, shift: Vec3) -> Vec3 {
+    let phase = 2.0 * PI * opd * 1.0e-9;
+    let val = Vec3::new(5.4856e-13, 4.4201e-13, 5.2481e-13);
+    let pos = Vec3::new(1.6810e+06, 1.7953e+06, 2.2084e+06);
+    let var = Vec3::new(4.3278e+09, 9.3046e+09, 6.6121e+09);
+    let cos = |v: Vec3| Vec3::new(v.x.cos(), v.y.cos(), v.z.cos());
+    let exp = |v: Vec3| Vec3::new(v.x.exp(), v.y.exp(), v.z.exp());
+    let sqrt = |v: Vec3| Vec3::new(v.x.sqrt(), v.y.sqrt(), v.z.sqrt());
+    let mut xyz = val * sqrt(var * (2.0 * PI)) * cos(pos * phase + shift) * exp(-(var * (phase * phase)));
+    xyz.x += 9.7470e-14 * (2.0 * PI * 4.5282e+09f32).sqrt() * (2.2399e+06 * phase + shift.x).cos()
+        * (-4.5282e+09 * phase * phase).exp();
+    xyz /= 1.0685e-7;
+    let m = XYZ_TO_REC709;
+    Vec3::new(
+        m[0][0] * xyz.x + m[1][0] * xyz.y + m[2][0] * xyz.z,
+        m[0][1] * xyz.x + m[1][1] * xyz.y + m[2][1] * xyz.z,
+        m[0][2] * xyz.x + m[1][2] * xyz.y + m[2][2] * xyz.z,
+    )
+}
+
+/// `evalIridescence` (Belcour & Barla 2017, "A Practical Extension to
+/// Microfacet Theory for the Modeling of Varying Iridescence"): the Fresnel
+/// reflectance of a thin film of index `eta2` and `thickness` nm over a base
+/// of f0 `base_f0`, seen at cos θ₁ from outside index `outside`.
+pub fn eval_iridescence(outside: f32, eta2: f32, cos_theta1: f32, thickness: f32, base_f0: Vec3) -> Vec3 {
+    // The film's index goes to the outside's as the film vanishes.
+    let t = (thickness / 0.03).clamp(0.0, 1.0);
+    let smooth = t * t * (3.0 - 2.0 * t);
+    let ior = outside + (eta2 - outside) * smooth;
+    let sin_theta2_sq = (outside / ior) * (outside / ior) * (1.0 - cos_theta1 * cos_theta1);
+    let cos_theta2_sq = 1.0 - sin_theta2_sq;
+    if cos_theta2_sq < 0.0 {
+        // Total internal reflection.
+        return Vec3::ONE;
+    }
+    let cos_theta2 = cos_theta2_sq.sqrt();
+    // First interface.
+    let r0 = (ior - outside) / (ior + outside);
+    let r0 = r0 * r0;
+    let r12 = super::standard::f_schlick(Vec3::splat(r0), 1.0, cos_theta1).x;
+    let t121 = 1.0 - r12;
+    let phi12 = if ior < outside { PI } else { 0.0 };
+    let phi21 = PI - phi12;
+    // Second interface.
+    let f0 = base_f0.clamp(Vec3::ZERO, Vec3::splat(0.9999));
+    let sqrt_f0 = Vec3::new(f0.x.sqrt(), f0.y.sqrt(), f0.z.sqrt());
+    let base_ior = (Vec3::ONE + sqrt_f0) / (Vec3::ONE - sqrt_f0);
+    let d = (base_ior - Vec3::splat(ior)) / (base_ior + Vec3::splat(ior));
+    let r1 = d * d;
+    let r23 = super::standard::f_schlick(r1, 1.0, cos_theta2);
+    let phi23 = Vec3::new(
+        if base_ior.x < ior { PI } else { 0.0 },
+        if base_ior.y < ior { PI } else { 0.0 },
+        if base_ior.z < ior { PI } else { 0.0 },
+    );
+    // Phase shift.
+    let opd = 2.0 * ior * thickness * cos_theta2;
+    let phi = Vec3::splat(phi21) + phi23;
+    // Compound terms.
+    let r123 = (r23 * r12).clamp(Vec3::splat(1e-5), Vec3::splat(0.9999));
+    let sqrt_r123 = Vec3::new(r123.x.sqrt(), r123.y.sqrt(), r123.z.sqrt());
+    let rs = r23 * (t121 * t121) / (Vec3::ONE - r123);
+    // m = 0: the DC term; m = 1, 2: pairs of diracs.
+    let mut i = Vec3::splat(r12) + rs;
+    let mut cm = rs - Vec3::splat(t121);
+    for m in 1..=2 {
+        cm *= sqrt_r123;
+        let sm = eval_sensitivity(m as f32 * opd, phi * m as f32) * 2.0;
+        i += cm * sm;
+    }
+    // Out-of-gamut colours are clamped to 0.
+    i.max(Vec3::ZERO)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

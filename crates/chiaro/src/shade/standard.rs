@@ -42,6 +42,25 @@ pub struct Surface {
     pub clearcoat: Option<Clearcoat>,
     /// The physical material's sheen (a colour other than black).
     pub sheen: Option<Sheen>,
+    /// The physical material's thin-film iridescence (strength and thickness > 0).
+    pub iridescence: Option<Iridescence>,
+}
+
+/// A thin film at one point (`lights_fragment_begin`, `USE_IRIDESCENCE`).
+#[derive(Clone, Copy, Debug)]
+pub struct Iridescence {
+    /// Strength in [0, 1].
+    pub factor: f32,
+    /// The film's index of refraction.
+    pub ior: f32,
+    /// Thickness in nm.
+    pub thickness: f32,
+    /// three.js `iridescenceFresnel`: mix(dielectric, metallic film Fresnel, metalness);
+    /// set by [`Surface::at_view`].
+    pub fresnel: Vec3,
+    /// `iridescenceF0Dielectric`, `iridescenceF0Metallic`: the f0s of those.
+    pub f0_dielectric: Vec3,
+    pub f0_metallic: Vec3,
 }
 
 /// A clear coat layer at one point.
@@ -160,6 +179,29 @@ impl Surface {
                 }
                 s.sheen = Some(Sheen { color, roughness });
             }
+            let mut factor = p.iridescence;
+            if let Some(t) = sample(&p.iridescence_map) {
+                factor *= t.x;
+            }
+            let thickness = match sample(&p.iridescence_thickness_map) {
+                Some(t) => {
+                    let (lo, hi) = (p.iridescence_thickness_minimum, p.iridescence_thickness_maximum);
+                    (hi - lo) * t.y + lo
+                }
+                None => p.iridescence_thickness_maximum,
+            };
+            // A film of thickness 0 is none (three.js sets the strength to 0).
+            let factor = factor.clamp(0.0, 1.0);
+            if factor > 0.0 && thickness != 0.0 {
+                s.iridescence = Some(Iridescence {
+                    factor,
+                    ior: p.iridescence_ior,
+                    thickness,
+                    fresnel: Vec3::ZERO,
+                    f0_dielectric: Vec3::ZERO,
+                    f0_metallic: Vec3::ZERO,
+                });
+            }
         }
         s
     }
@@ -181,6 +223,7 @@ impl Surface {
             ao,
             clearcoat: None,
             sheen: None,
+            iridescence: None,
         }
     }
 
@@ -197,6 +240,15 @@ impl Surface {
         // Turquin 2019, eq. 16: 1 + f0 (1/Ess − 1), Ess the white-furnace energy.
         let ess = self.dfg.x + self.dfg.y;
         self.ms_compensation = Vec3::ONE + self.specular_blended * (1.0 / ess - 1.0);
+        if let Some(ir) = &mut self.iridescence {
+            use super::physical::{eval_iridescence, schlick_to_f0};
+            let dot_nv = dot_nv.clamp(0.0, 1.0);
+            let dielectric = eval_iridescence(1.0, ir.ior, dot_nv, ir.thickness, self.specular);
+            let metallic = eval_iridescence(1.0, ir.ior, dot_nv, ir.thickness, self.base);
+            ir.fresnel = dielectric.lerp(metallic, self.metalness);
+            ir.f0_dielectric = schlick_to_f0(dielectric, 1.0, dot_nv);
+            ir.f0_metallic = schlick_to_f0(metallic, 1.0, dot_nv);
+        }
         if let Some(c) = &mut self.clearcoat {
             c.roughness = finish(c.roughness);
             c.normal = clearcoat_normal;
@@ -238,7 +290,14 @@ impl Surface {
     /// irradiance `dot(N, L) × light colour`.
     #[inline]
     pub fn direct_brdf(&self, l: Vec3, v: Vec3, n: Vec3) -> (Vec3, Vec3) {
-        let specular = brdf_ggx(l, v, n, self.specular_blended, self.f90, self.roughness) * self.ms_compensation;
+        let specular = match &self.iridescence {
+            // BRDF_GGX with F = mix(F, iridescenceFresnel, iridescence).
+            Some(ir) => {
+                let (vd, dot_vh) = ggx_vd(l, v, n, self.roughness);
+                f_schlick(self.specular_blended, self.f90, dot_vh).lerp(ir.fresnel, ir.factor) * vd
+            }
+            None => brdf_ggx(l, v, n, self.specular_blended, self.f90, self.roughness),
+        } * self.ms_compensation;
         // Light reflected by the specular interface does not reach the diffuse layer
         // (glTF fresnel_mix): F with the dielectric f0.
         let h = (l + v).normalize_or_zero();
@@ -269,8 +328,13 @@ impl Surface {
 
     /// The base's indirect (diffuse, specular), AO applied.
     pub fn indirect_base(&self, irradiance: Vec3, env_irradiance: Vec3, env_radiance: Vec3, dot_nv: f32) -> (Vec3, Vec3) {
-        let (single_d, multi_d) = multiscattering(self.dfg, self.specular, self.f90);
-        let (single_m, multi_m) = multiscattering(self.dfg, self.base, self.f90);
+        // computeMultiscatteringIridescence: Fr = mix(f0, iridescence f0, iridescence).
+        let (f0_d, f0_m) = match &self.iridescence {
+            Some(ir) => (self.specular.lerp(ir.f0_dielectric, ir.factor), self.base.lerp(ir.f0_metallic, ir.factor)),
+            None => (self.specular, self.base),
+        };
+        let (single_d, multi_d) = multiscattering(self.dfg, f0_d, self.f90);
+        let (single_m, multi_m) = multiscattering(self.dfg, f0_m, self.f90);
         let single = single_d.lerp(single_m, self.metalness);
         let multi = multi_d.lerp(multi_m, self.metalness);
         // Energy reflected by the (dielectric) specular lobe does not reach the diffuse layer.
@@ -324,13 +388,20 @@ pub fn d_ggx(alpha: f32, dot_nh: f32) -> f32 {
 /// three.js `BRDF_GGX`: F × V × D, alpha = roughness².
 #[inline]
 pub fn brdf_ggx(l: Vec3, v: Vec3, n: Vec3, f0: Vec3, f90: f32, roughness: f32) -> Vec3 {
+    let (vd, dot_vh) = ggx_vd(l, v, n, roughness);
+    f_schlick(f0, f90, dot_vh) * vd
+}
+
+/// `BRDF_GGX`'s V × D, with the dot(V, H) its Fresnel term takes.
+#[inline]
+pub fn ggx_vd(l: Vec3, v: Vec3, n: Vec3, roughness: f32) -> (f32, f32) {
     let alpha = roughness * roughness;
     let h = (l + v).normalize_or_zero();
     let dot_nl = n.dot(l).clamp(0.0, 1.0);
     let dot_nv = n.dot(v).clamp(0.0, 1.0);
     let dot_nh = n.dot(h).clamp(0.0, 1.0);
     let dot_vh = v.dot(h).clamp(0.0, 1.0);
-    f_schlick(f0, f90, dot_vh) * (v_ggx_smith_correlated(alpha, dot_nl, dot_nv) * d_ggx(alpha, dot_nh))
+    (v_ggx_smith_correlated(alpha, dot_nl, dot_nv) * d_ggx(alpha, dot_nh), dot_vh)
 }
 
 /// three.js `computeMultiscattering` (Fdez-Agüera 2019): (single, multi)

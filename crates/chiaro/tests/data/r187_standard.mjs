@@ -252,3 +252,84 @@ function physicalPixel(m, n, v, l, color, irr, ibl, rad, ccRad) {
 		console.log(`physical ${name}: ${fmt(rgb)}`);
 	}
 }
+
+// ---- USE_IRIDESCENCE (iridescence_fragment, lights_fragment_begin) ----
+const XYZ_TO_REC709 = [[3.2404542, -0.969266, 0.0556434], [-1.5371385, 1.8760108, -0.2040259], [-0.4985314, 0.041556, 1.0572252]]; // columns
+function evalSensitivity(OPD, shift) {
+	const phase = 2 * PI * OPD * 1.0e-9;
+	const val = [5.4856e-13, 4.4201e-13, 5.2481e-13], pos = [1.681e6, 1.7953e6, 2.2084e6], vr = [4.3278e9, 9.3046e9, 6.6121e9];
+	const xyz = [0, 1, 2].map((i) => val[i] * Math.sqrt(2 * PI * vr[i]) * Math.cos(pos[i] * phase + shift[i]) * Math.exp(-phase * phase * vr[i]));
+	xyz[0] += 9.747e-14 * Math.sqrt(2 * PI * 4.5282e9) * Math.cos(2.2399e6 * phase + shift[0]) * Math.exp(-4.5282e9 * phase * phase);
+	const x = xyz.map((c) => c / 1.0685e-7);
+	return [0, 1, 2].map((r) => XYZ_TO_REC709[0][r] * x[0] + XYZ_TO_REC709[1][r] * x[1] + XYZ_TO_REC709[2][r] * x[2]);
+}
+const smoothstep = (a, b, x) => { const t = sat((x - a) / (b - a)); return t * t * (3 - 2 * t); };
+function evalIridescence(outsideIOR, eta2, cosTheta1, thickness, baseF0) {
+	const iridescenceIOR = outsideIOR * (1 - smoothstep(0, 0.03, thickness)) + eta2 * smoothstep(0, 0.03, thickness);
+	const sinTheta2Sq = (outsideIOR / iridescenceIOR) ** 2 * (1 - cosTheta1 * cosTheta1);
+	const cosTheta2Sq = 1 - sinTheta2Sq;
+	if (cosTheta2Sq < 0) return v3(1);
+	const cosTheta2 = Math.sqrt(cosTheta2Sq);
+	const R0 = ((iridescenceIOR - outsideIOR) / (iridescenceIOR + outsideIOR)) ** 2;
+	const R12 = F_Schlick([R0], 1, cosTheta1)[0];
+	const T121 = 1 - R12;
+	const phi12 = iridescenceIOR < outsideIOR ? PI : 0, phi21 = PI - phi12;
+	const baseIOR = baseF0.map((f) => { const s = Math.sqrt(Math.min(Math.max(f, 0), 0.9999)); return (1 + s) / (1 - s); });
+	const R1 = baseIOR.map((b) => ((b - iridescenceIOR) / (b + iridescenceIOR)) ** 2);
+	const R23 = F_Schlick(R1, 1, cosTheta2);
+	const phi23 = baseIOR.map((b) => (b < iridescenceIOR ? PI : 0));
+	const OPD = 2 * iridescenceIOR * thickness * cosTheta2;
+	const phi = phi23.map((p) => phi21 + p);
+	const R123 = R23.map((r) => Math.min(Math.max(R12 * r, 1e-5), 0.9999));
+	const r123 = R123.map(Math.sqrt);
+	const Rs = R23.map((r, i) => (T121 * T121 * r) / (1 - R123[i]));
+	let I = Rs.map((r) => R12 + r);
+	let Cm = Rs.map((r) => r - T121);
+	for (let m = 1; m <= 2; m++) {
+		Cm = Cm.map((c, i) => c * r123[i]);
+		const Sm = evalSensitivity(m * OPD, phi.map((p) => m * p)).map((s) => 2 * s);
+		I = I.map((x, i) => x + Cm[i] * Sm[i]);
+	}
+	return I.map((x) => Math.max(x, 0));
+}
+function Schlick_to_F0(f, f90, dotVH) {
+	const x = sat(1 - dotVH), x5 = Math.min(Math.max(x * x * x * x * x, 0), 0.9999);
+	return f.map((c) => (c - f90 * x5) / (1 - x5));
+}
+function computeMultiscatteringIridescence(fab, specularColor, specularF90, iridescence, iridescenceF0) {
+	return computeMultiscattering(fab, mix(specularColor, iridescenceF0, iridescence), specularF90);
+}
+{
+	const n = Z, v = norm([0.2, 0.1, 1]), l = norm([-0.4, 0.3, 1]);
+	const p = { base: [0.7, 0.7, 0.7], metalness: 0.5, roughness: 0.3, iridescence: 1, iridescenceIOR: 1.3, thickness: 400 };
+	const m = material(p, n, v);
+	const dotNVi = sat(dot(n, v));
+	const fD = evalIridescence(1, p.iridescenceIOR, dotNVi, p.thickness, m.specularColor);
+	const fM = evalIridescence(1, p.iridescenceIOR, dotNVi, p.thickness, m.diffuseColor);
+	const iridescenceFresnel = mix(fD, fM, p.metalness);
+	const f0D = Schlick_to_F0(fD, 1, dotNVi), f0M = Schlick_to_F0(fM, 1, dotNVi);
+	// Direct: BRDF_GGX with F = mix(F, iridescenceFresnel, iridescence).
+	const color = [1.5, 1.5, 1.5];
+	const irradiance = mul(color, sat(dot(n, l)));
+	const h = norm(add(l, v));
+	const roughness = Math.max(m.roughness, 0.045), alpha = roughness * roughness;
+	const F = mix(F_Schlick(m.specularColorBlended, 1, sat(dot(v, h))), iridescenceFresnel, p.iridescence);
+	const VD = V_GGX_SmithCorrelated(alpha, sat(dot(n, l)), sat(dot(n, v))) * D_GGX(alpha, sat(dot(n, h)));
+	const dSpec = mul(mul(irradiance, mul(F, VD)), m.multiScatteringCompensation);
+	const Fd = F_Schlick(m.specularColor, 1, sat(dot(v, h)));
+	const dDiff = mul(mul(irradiance, mul(m.diffuseContribution, 1 / PI)), sub(v3(1), Fd));
+	// Indirect.
+	const irr = [0.2, 0.2, 0.25], ibl = [0.8, 0.7, 0.6], rad = [0.5, 0.6, 0.7];
+	let [ss, ms] = computeMultiscatteringIridescence(m.dfg, m.specularColor, 1, p.iridescence, f0D);
+	let ind = mul(mul(irr, mul(m.diffuseContribution, 1 / PI)), sub(sub(v3(1), ss), ms));
+	const [ssD, msD] = computeMultiscatteringIridescence(m.dfg, m.specularColor, 1, p.iridescence, f0D);
+	const [ssM, msM] = computeMultiscatteringIridescence(m.dfg, m.diffuseColor, 1, p.iridescence, f0M);
+	const single = mix(ssD, ssM, p.metalness), multi = mix(msD, msM, p.metalness);
+	const cw = mul(ibl, 1 / PI);
+	ind = add(ind, mul(mul(m.diffuseContribution, sub(sub(v3(1), ssD), msD)), cw));
+	const indSpec = add(mul(rad, single), mul(multi, cw));
+	const rgb = add(add(dDiff, dSpec), add(ind, indSpec));
+	console.log(`physical iridescence: fresnel ${fmt(iridescenceFresnel)} pixel ${fmt(rgb)}`);
+}
+// Head-on film over a 0.04 dielectric (crates/chiaro-io/tests/gltf_physical.rs).
+console.log(`iridescence head-on 400 nm: ${fmt(evalIridescence(1, 1.3, 1, 400, v3(0.04)))} 250 nm: ${fmt(evalIridescence(1, 1.3, 1, 250, v3(0.04)))}`);

@@ -1,0 +1,85 @@
+//! Scene files' `type = "physical"` materials (three.js MeshPhysicalMaterial keys).
+
+use std::path::Path;
+
+use chiaro::scene::MaterialKind;
+use chiaro_io::{SceneFormat, parse_scene};
+use glam::{Vec2, Vec3};
+
+fn parse(text: &str) -> Result<chiaro::Scene, chiaro_io::SceneError> {
+    parse_scene(text, SceneFormat::Toml, Path::new("."), "scene.toml")
+}
+
+#[test]
+fn physical_keys_are_read_with_three_js_defaults() {
+    let text = r##"
+[materials.coat]
+type = "physical"
+color = "#ff0000"
+ior = 1.8
+specular_intensity = 0.5
+specular_color = [1.0, 0.5, 0.25]
+clearcoat = 0.75
+clearcoat_roughness = 0.2
+clearcoat_normal_scale = [0.5, -0.5]
+sheen_color = [0.3, 0.2, 0.1]
+sheen_roughness = 0.4
+
+[materials.plain]
+type = "physical"
+
+[[objects]]
+geometry = { type = "sphere" }
+material = "coat"
+"##;
+    let scene = parse(text).unwrap();
+    let m = scene.materials.iter().find(|m| m.name == "coat").unwrap();
+    assert_eq!(m.kind, MaterialKind::Standard);
+    let p = m.standard.physical.as_ref().unwrap();
+    assert_eq!((p.ior, p.specular_intensity, p.specular_color), (1.8, 0.5, Vec3::new(1.0, 0.5, 0.25)));
+    assert_eq!((p.clearcoat, p.clearcoat_roughness, p.clearcoat_normal_scale), (0.75, 0.2, Vec2::new(0.5, -0.5)));
+    assert_eq!((p.sheen_color, p.sheen_roughness), (Vec3::new(0.3, 0.2, 0.1), 0.4));
+    let d = scene.materials.iter().find(|m| m.name == "plain").unwrap().standard.physical.as_ref().unwrap();
+    assert_eq!((d.ior, d.specular_intensity, d.specular_color), (1.5, 1.0, Vec3::ONE));
+    assert_eq!((d.clearcoat, d.clearcoat_roughness, d.sheen_color, d.sheen_roughness), (0.0, 0.0, Vec3::ZERO, 1.0));
+    // A standard material has none.
+    let s = parse("[materials.s]\ntype = \"standard\"\n").unwrap();
+    assert!(s.materials[0].standard.physical.is_none());
+}
+
+#[test]
+fn physical_keys_elsewhere_and_out_of_range_are_refused_at_their_line() {
+    let text = "[materials.s]\ntype = \"standard\"\nclearcoat = 0.5\n";
+    let e = parse(text).unwrap_err();
+    assert_eq!(e.line, Some(3), "{e}");
+    assert!(e.message.contains("only a material of type = \"physical\" has clearcoat"), "{e}");
+    let text = "[materials.p]\ntype = \"physical\"\nior = 3.5\n";
+    let e = parse(text).unwrap_err();
+    assert_eq!(e.line, Some(3), "{e}");
+    assert!(e.message.contains("ior = 3.5") && e.message.contains("1..=2.333"), "{e}");
+    let text = "[materials.p]\ntype = \"physical\"\nsheen_roughness = -1\n";
+    assert!(parse(text).unwrap_err().message.contains("sheen_roughness"));
+}
+
+#[test]
+fn a_clear_coat_brightens_a_rough_sphere_under_a_light() {
+    let sphere = |extra: &str| {
+        format!(
+            "[renderer]\nwidth = 48\nheight = 48\n[camera]\nposition = [0, 0, 4]\nfov = 40\n\
+             [[lights]]\ntype = \"directional\"\nposition = [0, 0, 1]\nintensity = 2\n\
+             [materials.m]\ntype = \"physical\"\ncolor = [0.5, 0.1, 0.1]\nroughness = 0.8\n{extra}\n\
+             [[objects]]\ngeometry = {{ type = \"sphere\", width_segments = 64, height_segments = 32 }}\nmaterial = \"m\"\n"
+        )
+    };
+    let r = chiaro::Renderer::builder().threads(2).build().unwrap();
+    let centre = |text: &str| {
+        let s = parse(text).unwrap();
+        r.render(&s, &s.camera, chiaro::PassSet::default()).unwrap().color[24 * 48 + 24]
+    };
+    let (base, coated) = (centre(&sphere("")), centre(&sphere("clearcoat = 1\nclearcoat_roughness = 0")));
+    // Head-on with the light behind the camera: the coat's sharp, colourless
+    // highlight adds to every channel (the base under it loses Fcc ≈ 4 %).
+    let added = coated - base * (1.0 - 0.04);
+    assert!(added.min_element() > 0.1, "{coated} vs {base}");
+    assert!((added - Vec3::splat(added.x)).abs().max_element() < 1e-3, "a grey highlight: {added}");
+}
