@@ -236,3 +236,32 @@ fn a_bad_texture_index_in_an_extension_is_named() {
     assert!(shown.contains("KHR_materials_clearcoat.clearcoatTexture.index") && shown.contains("got 7"), "{shown}");
     std::fs::remove_dir_all(path.parent().unwrap()).unwrap();
 }
+
+#[test]
+fn iridescence_tints_the_reflection_by_film_thickness() {
+    // A black smooth dielectric with a 1.3 film, head-on under radiance 1: the
+    // reflection is the film's Fresnel at cos θ = 1 (Schlick_to_F0 is the
+    // identity there, dfg ≈ (1, 0)): r187's evalIridescence gives
+    // (0.00748, 0.03902, 0.01624) at 400 nm and (0.04886, 0.02729, 0.00489) at
+    // 250 nm (tests/data/r187_standard.mjs in the chiaro crate).
+    for (thickness, want) in
+        [(400.0, Vec3::new(0.00748, 0.03902, 0.01624)), (250.0, Vec3::new(0.04886, 0.02729, 0.00489))]
+    {
+        let material = format!(
+            "{{\"pbrMetallicRoughness\": {{\"baseColorFactor\": [0, 0, 0, 1], \"metallicFactor\": 0, \
+             \"roughnessFactor\": 0}}, \"extensions\": {{\"KHR_materials_iridescence\": \
+             {{\"iridescenceFactor\": 1, \"iridescenceThicknessMaximum\": {thickness}}}}}}}"
+        );
+        let path = triangle_gltf(
+            &material,
+            "\"extensionsRequired\": [\"KHR_materials_iridescence\"], \"extensionsUsed\": [\"KHR_materials_iridescence\"], ",
+        );
+        let asset = load_gltf(&path, &LoadOptions::default()).unwrap();
+        let p = asset.materials[0].standard.physical.as_ref().unwrap();
+        assert_eq!((p.iridescence, p.iridescence_ior, p.iridescence_thickness_maximum), (1.0, 1.3, thickness));
+        let s = scene(&asset, Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, 1.0, 0.0), 32.0);
+        let got = at(&s, &render(&s), Vec3::new(-0.5, -0.5, 0.0));
+        assert!((got - want).abs().max_element() < 1.5e-3, "{thickness} nm: {got} vs {want}");
+        std::fs::remove_dir_all(path.parent().unwrap()).unwrap();
+    }
+}

@@ -69,7 +69,8 @@ impl Loader<'_> {
             p.iridescence_thickness_minimum = self.number(e, "iridescenceThicknessMinimum", 100.0, &where_)?;
             p.iridescence_thickness_maximum = self.number(e, "iridescenceThicknessMaximum", 400.0, &where_)?;
             p.iridescence_map = self.raw_map(e, "iridescenceTexture", ColorSpace::Linear, &where_)?;
-            p.iridescence_thickness_map = self.raw_map(e, "iridescenceThicknessTexture", ColorSpace::Linear, &where_)?;
+            p.iridescence_thickness_map =
+                self.raw_map(e, "iridescenceThicknessTexture", ColorSpace::Linear, &where_)?;
         }
         Ok(Some(Box::new(p)))
     }

@@ -69,10 +69,16 @@ impl Resolver<'_> {
         let iridescence = range("iridescence", m.iridescence, 0.0, 1.0, d.iridescence)?;
         let iridescence_ior = range("iridescence_ior", m.iridescence_ior, 1.0, 3.0, d.iridescence_ior)?;
         let thickness = |name: &str, v: Option<f32>, default: f32| range(name, v, 0.0, 100_000.0, default);
-        let iridescence_thickness_minimum =
-            thickness("iridescence_thickness_minimum", m.iridescence_thickness_minimum, d.iridescence_thickness_minimum)?;
-        let iridescence_thickness_maximum =
-            thickness("iridescence_thickness_maximum", m.iridescence_thickness_maximum, d.iridescence_thickness_maximum)?;
+        let iridescence_thickness_minimum = thickness(
+            "iridescence_thickness_minimum",
+            m.iridescence_thickness_minimum,
+            d.iridescence_thickness_minimum,
+        )?;
+        let iridescence_thickness_maximum = thickness(
+            "iridescence_thickness_maximum",
+            m.iridescence_thickness_maximum,
+            d.iridescence_thickness_maximum,
+        )?;
         let mut map = |t: &Option<TextureDesc>, space: ColorSpace, slot: &str| {
             t.as_ref().map(|t| self.texture(t, space, &format!("{key}.{slot}"))).transpose()
         };
@@ -97,7 +103,11 @@ impl Resolver<'_> {
             iridescence_ior,
             iridescence_thickness_minimum,
             iridescence_thickness_maximum,
-            iridescence_thickness_map: map(&m.iridescence_thickness_map, ColorSpace::Linear, "iridescence_thickness_map")?,
+            iridescence_thickness_map: map(
+                &m.iridescence_thickness_map,
+                ColorSpace::Linear,
+                "iridescence_thickness_map",
+            )?,
         })))
     }
 }
