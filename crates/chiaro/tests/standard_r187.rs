@@ -2,6 +2,7 @@
 //! independently (double precision, DFG table read from three.js's own
 //! `DFGLUTData.js`) in `tests/data/r187_standard.mjs`; the expected values
 //! below are that script's output, pasted.
+#![allow(clippy::excessive_precision)] // The script's values, pasted as it prints them.
 
 mod common;
 

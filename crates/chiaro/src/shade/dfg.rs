@@ -103,7 +103,8 @@ mod tests {
         assert_eq!(half_to_f32(0x3800), 0.5);
         assert_eq!(half_to_f32(0xc000), -2.0);
         assert_eq!(half_to_f32(0x0001), 2f32.powi(-24));
-        assert_eq!(half_to_f32(0x30b5), 0.1470947265625);
+        // (1 + 181/1024) / 8.
+        assert_eq!(half_to_f32(0x30b5), 1205.0 / 8192.0);
     }
 
     #[test]

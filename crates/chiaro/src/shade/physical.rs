@@ -81,6 +81,7 @@ pub fn schlick_to_f0(f: Vec3, f90: f32, dot_vh: f32) -> Vec3 {
 }
 
 /// XYZ to linear sRGB (three.js `XYZ_TO_REC709`, column-major there).
+#[allow(clippy::excessive_precision)] // three.js's constants, kept as written there.
 const XYZ_TO_REC709: [[f32; 3]; 3] =
     [[3.2404542, -0.9692660, 0.0556434], [-1.5371385, 1.8760108, -0.2040259], [-0.4985314, 0.0415560, 1.0572252]];
 
