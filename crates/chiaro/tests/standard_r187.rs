@@ -243,3 +243,28 @@ fn physical_iridescence_matches_r187() {
     let got = physical_pixel(Vec3::splat(0.7), 0.5, 0.3, p, Vec3::Z);
     assert_close("iridescence", got, [0.500066110, 0.594148430, 0.578797764]);
 }
+
+#[test]
+fn physical_anisotropy_matches_r187() {
+    let p = chiaro::scene::PhysicalParams { anisotropy: 0.8, anisotropy_rotation: 0.5, ..Default::default() };
+    let base = Vec3::new(0.8, 0.6, 0.4);
+    let params =
+        chiaro::StandardParams { metalness: 0.6, roughness: 0.4, physical: Some(Box::new(p)), ..Default::default() };
+    let (n, v, l) = (Vec3::Z, Vec3::new(0.2, 0.1, 1.0).normalize(), Vec3::new(-0.4, 0.3, 1.0).normalize());
+    let z = glam::Vec2::ZERO;
+    // Tangent frame T = +x, B = +y.
+    let s = Surface::new(&params, base, z, z, z, (z, z, z))
+        .at_view(0.0, n.dot(v), n, v)
+        .with_tangent_frame(Vec3::X, Vec3::Y);
+    let mut r = s.direct(l, v, n, Vec3::splat(1.5));
+    let env = chiaro::shade::standard::EnvLight {
+        irradiance: Vec3::new(0.8, 0.7, 0.6),
+        radiance: Vec3::new(0.5, 0.6, 0.7),
+        clearcoat_radiance: Vec3::ZERO,
+    };
+    r += s.indirect(Vec3::new(0.2, 0.2, 0.25), env, n.dot(v));
+    assert_close("anisotropy", s.compose(r, Vec3::ZERO), [0.549396058, 0.442536846, 0.320645202]);
+    let a = s.anisotropy.unwrap();
+    let bent = chiaro::shade::physical::anisotropic_bent_normal(v, n, s.roughness, a.b, a.strength);
+    assert_close("bent normal", bent, [0.177680535, 0.0970673188, 0.979289315]);
+}

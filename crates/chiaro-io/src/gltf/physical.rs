@@ -1,7 +1,7 @@
 //! glTF's physical-material extensions into three.js `MeshPhysicalMaterial`'s
 //! parameters, as r187's GLTFLoader maps them: KHR_materials_ior,
 //! KHR_materials_specular, KHR_materials_clearcoat (with its normal map),
-//! KHR_materials_sheen and KHR_materials_iridescence. They are read from the material's raw extension JSON.
+//! KHR_materials_sheen, KHR_materials_iridescence and KHR_materials_anisotropy. They are read from the material's raw extension JSON.
 
 use chiaro::scene::PhysicalParams;
 use chiaro::texture::{ColorSpace, TextureMap};
@@ -12,12 +12,13 @@ use super::material::gltf_uv_transform;
 use super::{AssetError, Loader};
 
 /// The extensions this module reads.
-pub const EXTENSIONS: [&str; 5] = [
+pub const EXTENSIONS: [&str; 6] = [
     "KHR_materials_ior",
     "KHR_materials_specular",
     "KHR_materials_clearcoat",
     "KHR_materials_sheen",
     "KHR_materials_iridescence",
+    "KHR_materials_anisotropy",
 ];
 
 impl Loader<'_> {
@@ -71,6 +72,12 @@ impl Loader<'_> {
             p.iridescence_map = self.raw_map(e, "iridescenceTexture", ColorSpace::Linear, &where_)?;
             p.iridescence_thickness_map =
                 self.raw_map(e, "iridescenceThicknessTexture", ColorSpace::Linear, &where_)?;
+        }
+        if let Some(e) = ext("KHR_materials_anisotropy") {
+            let where_ = at("KHR_materials_anisotropy");
+            p.anisotropy = self.number(e, "anisotropyStrength", 0.0, &where_)?.clamp(0.0, 1.0);
+            p.anisotropy_rotation = self.number(e, "anisotropyRotation", 0.0, &where_)?;
+            p.anisotropy_map = self.raw_map(e, "anisotropyTexture", ColorSpace::Linear, &where_)?;
         }
         Ok(Some(Box::new(p)))
     }

@@ -37,6 +37,7 @@ pub fn parse(bytes: &[u8]) -> Result<gltf::Gltf, String> {
 pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_draco_mesh_compression",
     "KHR_lights_punctual",
+    "KHR_materials_anisotropy",
     "KHR_materials_clearcoat",
     "KHR_materials_emissive_strength",
     "KHR_materials_ior",

@@ -1,5 +1,6 @@
 //! Scene-file keys of the physical material (`type = "physical"`, three.js
-//! `MeshPhysicalMaterial`): ior, specular, clear coat, sheen and iridescence.
+//! `MeshPhysicalMaterial`): ior, specular, clear coat, sheen, iridescence and
+//! anisotropy.
 
 use chiaro::scene::PhysicalParams;
 use chiaro::texture::ColorSpace;
@@ -33,6 +34,9 @@ impl Resolver<'_> {
             ("iridescence_thickness_minimum", m.iridescence_thickness_minimum.is_some()),
             ("iridescence_thickness_maximum", m.iridescence_thickness_maximum.is_some()),
             ("iridescence_thickness_map", m.iridescence_thickness_map.is_some()),
+            ("anisotropy", m.anisotropy.is_some()),
+            ("anisotropy_rotation", m.anisotropy_rotation.is_some()),
+            ("anisotropy_map", m.anisotropy_map.is_some()),
         ]
         .into_iter()
         .filter_map(|(k, on)| on.then_some(k))
@@ -67,6 +71,8 @@ impl Resolver<'_> {
         let clearcoat_roughness = range("clearcoat_roughness", m.clearcoat_roughness, 0.0, 1.0, d.clearcoat_roughness)?;
         let sheen_roughness = range("sheen_roughness", m.sheen_roughness, 0.0, 1.0, d.sheen_roughness)?;
         let iridescence = range("iridescence", m.iridescence, 0.0, 1.0, d.iridescence)?;
+        let anisotropy = range("anisotropy", m.anisotropy, 0.0, 1.0, d.anisotropy)?;
+        let rotation = range("anisotropy_rotation", m.anisotropy_rotation, -360.0, 360.0, 0.0)?;
         let iridescence_ior = range("iridescence_ior", m.iridescence_ior, 1.0, 3.0, d.iridescence_ior)?;
         let thickness = |name: &str, v: Option<f32>, default: f32| range(name, v, 0.0, 100_000.0, default);
         let iridescence_thickness_minimum = thickness(
@@ -108,6 +114,9 @@ impl Resolver<'_> {
                 ColorSpace::Linear,
                 "iridescence_thickness_map",
             )?,
+            anisotropy,
+            anisotropy_rotation: rotation.to_radians(),
+            anisotropy_map: map(&m.anisotropy_map, ColorSpace::Linear, "anisotropy_map")?,
         })))
     }
 }

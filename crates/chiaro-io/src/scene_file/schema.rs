@@ -362,6 +362,13 @@ pub struct MaterialDesc {
     pub iridescence_thickness_maximum: Option<f32>,
     #[serde(default)]
     pub iridescence_thickness_map: Option<TextureDesc>,
+    #[serde(default, deserialize_with = "values::finite_opt")]
+    pub anisotropy: Option<f32>,
+    /// Degrees, as the scene format's other angles.
+    #[serde(default, deserialize_with = "values::finite_opt")]
+    pub anisotropy_rotation: Option<f32>,
+    #[serde(default)]
+    pub anisotropy_map: Option<TextureDesc>,
 }
 
 /// A material's `type`: the shading models, and `physical` (the standard

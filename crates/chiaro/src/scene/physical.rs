@@ -56,6 +56,13 @@ pub struct PhysicalParams {
     pub iridescence_thickness_maximum: f32,
     /// Green channel picks the thickness between minimum and maximum.
     pub iridescence_thickness_map: Option<TextureMap>,
+    /// Anisotropic roughness strength in [0, 1] (three.js `anisotropy`, default 0 = isotropic).
+    pub anisotropy: f32,
+    /// Radians from the tangent towards the bitangent (three.js `anisotropyRotation`).
+    pub anisotropy_rotation: f32,
+    /// Linear data: red/green a direction in tangent space (× 2 − 1), blue
+    /// the strength (glTF `anisotropyTexture`).
+    pub anisotropy_map: Option<TextureMap>,
 }
 
 impl Default for PhysicalParams {
@@ -82,6 +89,9 @@ impl Default for PhysicalParams {
             iridescence_thickness_minimum: 100.0,
             iridescence_thickness_maximum: 400.0,
             iridescence_thickness_map: None,
+            anisotropy: 0.0,
+            anisotropy_rotation: 0.0,
+            anisotropy_map: None,
         }
     }
 }

@@ -89,6 +89,12 @@ fn tangent_frame(material: &Material, p: &SurfacePoint) -> Option<Mat3> {
     })
 }
 
+/// The tangent frame's T and B at the point (the physical material's
+/// anisotropy direction lives in it), `None` without a frame.
+pub fn tangent_axes(material: &Material, p: &SurfacePoint) -> Option<(Vec3, Vec3)> {
+    tangent_frame(material, p).map(|f| (f.x_axis, f.y_axis))
+}
+
 /// A second tangent-space normal map on the same frame (the physical
 /// material's clear coat normal, three.js `clearcoat_normal_fragment_maps`).
 pub fn tangent_map_normal(material: &Material, p: &SurfacePoint, map: &crate::texture::TextureMap, scale: Vec2) -> Vec3 {

@@ -137,7 +137,29 @@ impl ShadeContext<'_> {
                 }
                 _ => normal,
             };
-            surface.at_view(geometry_roughness, normal.dot(view_dir), coat_normal, view_dir)
+            let surface = surface.at_view(geometry_roughness, normal.dot(view_dir), coat_normal, view_dir);
+            match surface.anisotropy {
+                // The tangent frame of the non-perturbed normal (three.js `tbn`),
+                // flipped with the face as three.js's DOUBLE_SIDED does.
+                Some(_) => {
+                    let point = detail::SurfacePoint {
+                        bary: &b,
+                        vertices: [i0, i1, i2],
+                        buffer: vb,
+                        normal: smooth_normal,
+                        uv,
+                        duv_dx,
+                        duv_dy,
+                    };
+                    let s = if flips_normal(material.side, tri.front_facing) { -1.0 } else { 1.0 };
+                    match detail::tangent_axes(material, &point) {
+                        Some((t, bt)) => surface.with_tangent_frame(t * s, bt * s),
+                        // No tangent frame (no uvs, no tangents): isotropic.
+                        None => standard::Surface { anisotropy: None, ..surface },
+                    }
+                }
+                None => surface,
+            }
         });
         let color = match material.kind {
             MaterialKind::Basic => diffuse,
@@ -225,9 +247,13 @@ impl ShadeContext<'_> {
                     let reflected = (-view_dir).reflect(n).lerp(n, roughness.powi(4)).normalize_or(n);
                     env.radiance(reflected, roughness) * k
                 };
+                let lookup_normal = match &surface.anisotropy {
+                    Some(a) => physical::anisotropic_bent_normal(view_dir, normal, surface.roughness, a.b, a.strength),
+                    None => normal,
+                };
                 standard::EnvLight {
                     irradiance: env.irradiance(normal) * k,
-                    radiance: radiance(normal, surface.roughness),
+                    radiance: radiance(lookup_normal, surface.roughness),
                     clearcoat_radiance: surface.clearcoat.map_or(Vec3::ZERO, |c| radiance(c.normal, c.roughness)),
                 }
             }

@@ -21,6 +21,44 @@ pub fn dielectric_f0(ior: f32, specular_color: Vec3, specular_intensity: f32) ->
     (specular_color * (r * r)).min(Vec3::ONE) * specular_intensity
 }
 
+/// `BRDF_GGX`'s V × D under `USE_ANISOTROPY` (Filament's anisotropic GGX):
+/// α_B = roughness², α_T = max(alpha_t, α_B) along `t`, `b` its perpendicular.
+/// Returns (V × D, dot(V, H)).
+#[allow(clippy::too_many_arguments)]
+pub fn ggx_vd_anisotropic(l: Vec3, v: Vec3, n: Vec3, roughness: f32, alpha_t: f32, t: Vec3, b: Vec3) -> (f32, f32) {
+    let roughness = roughness.max(MIN_ROUGHNESS);
+    let alpha = roughness * roughness;
+    let alpha_t = alpha_t.max(alpha);
+    let h = (l + v).normalize_or_zero();
+    let dot_nl = n.dot(l).clamp(0.0, 1.0);
+    let dot_nv = n.dot(v).clamp(0.0, 1.0);
+    let dot_nh = n.dot(h).clamp(0.0, 1.0);
+    let dot_vh = v.dot(h).clamp(0.0, 1.0);
+    let (dot_tl, dot_tv, dot_th) = (t.dot(l), t.dot(v), t.dot(h));
+    let (dot_bl, dot_bv, dot_bh) = (b.dot(l), b.dot(v), b.dot(h));
+    // V_GGX_SmithCorrelated_Anisotropic.
+    let gv = dot_nl * Vec3::new(alpha_t * dot_tv, alpha * dot_bv, dot_nv).length();
+    let gl = dot_nv * Vec3::new(alpha_t * dot_tl, alpha * dot_bl, dot_nl).length();
+    let vis = 0.5 / (gv + gl).max(1e-6);
+    // D_GGX_Anisotropic.
+    let a2 = alpha_t * alpha;
+    let w = Vec3::new(alpha * dot_th, alpha_t * dot_bh, a2 * dot_nh);
+    // (w·w > 0 unless H is orthogonal to T, B and N at once; kept finite.)
+    let w2 = a2 / w.dot(w).max(1e-30);
+    (vis * ((1.0 / PI) * a2 * w2 * w2), dot_vh)
+}
+
+/// The environment lookup's bent normal under anisotropy
+/// (`getIBLAnisotropyRadiance`, Filament): the normal bent across the
+/// anisotropy bitangent, back towards `n` as anisotropy or roughness fall.
+#[inline]
+pub fn anisotropic_bent_normal(v: Vec3, n: Vec3, roughness: f32, bitangent: Vec3, anisotropy: f32) -> Vec3 {
+    let bent = bitangent.cross(v).cross(bitangent).normalize_or(n);
+    let k = 1.0 - anisotropy * (1.0 - roughness);
+    let k2 = k * k;
+    bent.lerp(n, k2 * k2).normalize_or(n)
+}
+
 /// `BRDF_GGX_Clearcoat`: the coat's GGX lobe, f0 0.04, f90 1, roughness at least 0.045.
 #[inline]
 pub fn brdf_clearcoat(l: Vec3, v: Vec3, n: Vec3, roughness: f32) -> Vec3 {

@@ -44,6 +44,23 @@ pub struct Surface {
     pub sheen: Option<Sheen>,
     /// The physical material's thin-film iridescence (strength and thickness > 0).
     pub iridescence: Option<Iridescence>,
+    /// The physical material's anisotropy (strength > 0).
+    pub anisotropy: Option<Anisotropy>,
+}
+
+/// Anisotropic roughness at one point (`lights_physical_fragment`, `USE_ANISOTROPY`).
+#[derive(Clone, Copy, Debug)]
+pub struct Anisotropy {
+    /// Strength in (0, 1].
+    pub strength: f32,
+    /// Unit direction in tangent space (three.js `anisotropyV` normalised).
+    pub direction: Vec2,
+    /// Roughness along the direction: mix(roughness², 1, strength²); set by [`Surface::at_view`].
+    pub alpha_t: f32,
+    /// The direction and its perpendicular in world space (three.js
+    /// `anisotropyT`, `anisotropyB`); set by [`Surface::with_tangent_frame`].
+    pub t: Vec3,
+    pub b: Vec3,
 }
 
 /// A thin film at one point (`lights_fragment_begin`, `USE_IRIDESCENCE`).
@@ -190,6 +207,27 @@ impl Surface {
                 }
                 None => p.iridescence_thickness_maximum,
             };
+            // anisotropyVector = strength (cos rotation, sin rotation); a map turns
+            // it by its own direction and scales it by its blue channel.
+            let (sin, cos) = p.anisotropy_rotation.sin_cos();
+            let vector = Vec2::new(cos, sin) * p.anisotropy;
+            let v = match sample(&p.anisotropy_map) {
+                Some(t) => {
+                    let d = (Vec2::new(t.x, t.y) * 2.0 - Vec2::ONE).normalize_or_zero() * t.z;
+                    Vec2::new(vector.x * d.x - vector.y * d.y, vector.y * d.x + vector.x * d.y)
+                }
+                None => vector,
+            };
+            let strength = v.length();
+            if p.anisotropy > 0.0 && strength > 0.0 {
+                s.anisotropy = Some(Anisotropy {
+                    strength: strength.min(1.0),
+                    direction: v / strength,
+                    alpha_t: 0.0,
+                    t: Vec3::X,
+                    b: Vec3::Y,
+                });
+            }
             // A film of thickness 0 is none (three.js sets the strength to 0).
             let factor = factor.clamp(0.0, 1.0);
             if factor > 0.0 && thickness != 0.0 {
@@ -224,6 +262,7 @@ impl Surface {
             clearcoat: None,
             sheen: None,
             iridescence: None,
+            anisotropy: None,
         }
     }
 
@@ -240,6 +279,10 @@ impl Surface {
         // Turquin 2019, eq. 16: 1 + f0 (1/Ess − 1), Ess the white-furnace energy.
         let ess = self.dfg.x + self.dfg.y;
         self.ms_compensation = Vec3::ONE + self.specular_blended * (1.0 / ess - 1.0);
+        if let Some(a) = &mut self.anisotropy {
+            let alpha = self.roughness * self.roughness;
+            a.alpha_t = alpha + (1.0 - alpha) * (a.strength * a.strength);
+        }
         if let Some(ir) = &mut self.iridescence {
             use super::physical::{eval_iridescence, schlick_to_f0};
             let dot_nv = dot_nv.clamp(0.0, 1.0);
@@ -254,6 +297,17 @@ impl Surface {
             c.normal = clearcoat_normal;
             c.dot_nv = clearcoat_normal.dot(view).clamp(0.0, 1.0);
             c.dfg = super::dfg::dfg(c.roughness, c.dot_nv);
+        }
+        self
+    }
+
+    /// Places the anisotropy direction with the tangent frame (T, B, N):
+    /// anisotropyT = T x + B y, anisotropyB = B x − T y.
+    pub fn with_tangent_frame(mut self, t: Vec3, b: Vec3) -> Surface {
+        if let Some(a) = &mut self.anisotropy {
+            let d = a.direction;
+            a.t = t * d.x + b * d.y;
+            a.b = b * d.x - t * d.y;
         }
         self
     }
@@ -290,6 +344,16 @@ impl Surface {
     /// irradiance `dot(N, L) × light colour`.
     #[inline]
     pub fn direct_brdf(&self, l: Vec3, v: Vec3, n: Vec3) -> (Vec3, Vec3) {
+        if let Some(a) = &self.anisotropy {
+            let (vd, dot_vh) = super::physical::ggx_vd_anisotropic(l, v, n, self.roughness, a.alpha_t, a.t, a.b);
+            let mut f = f_schlick(self.specular_blended, self.f90, dot_vh);
+            if let Some(ir) = &self.iridescence {
+                f = f.lerp(ir.fresnel, ir.factor);
+            }
+            let specular = f * vd * self.ms_compensation;
+            let fd = f_schlick(self.specular, self.f90, dot_vh);
+            return (self.diffuse * (1.0 / PI) * (Vec3::ONE - fd), specular);
+        }
         let specular = match &self.iridescence {
             // BRDF_GGX with F = mix(F, iridescenceFresnel, iridescence).
             Some(ir) => {

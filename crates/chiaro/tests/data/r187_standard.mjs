@@ -333,3 +333,38 @@ function computeMultiscatteringIridescence(fab, specularColor, specularF90, irid
 }
 // Head-on film over a 0.04 dielectric (crates/chiaro-io/tests/gltf_physical.rs).
 console.log(`iridescence head-on 400 nm: ${fmt(evalIridescence(1, 1.3, 1, 400, v3(0.04)))} 250 nm: ${fmt(evalIridescence(1, 1.3, 1, 250, v3(0.04)))}`);
+
+// ---- USE_ANISOTROPY (lights_physical_fragment, BRDF_GGX, getIBLAnisotropyRadiance) ----
+{
+	const n = Z, v = norm([0.2, 0.1, 1]), l = norm([-0.4, 0.3, 1]);
+	const p = { base: [0.8, 0.6, 0.4], metalness: 0.6, roughness: 0.4 };
+	const anisotropy = 0.8, rotation = 0.5;
+	const m = material(p, n, v);
+	// tbn = identity (T = +X, B = +Y, N = +Z).
+	let aV = [anisotropy * Math.cos(rotation), anisotropy * Math.sin(rotation)];
+	let a = Math.hypot(aV[0], aV[1]);
+	aV = [aV[0] / a, aV[1] / a]; a = sat(a);
+	const alphaT = m.roughness ** 2 * (1 - a * a) + 1 * a * a;
+	const T = [aV[0], aV[1], 0], B = [-aV[1], aV[0], 0]; // tbn[1] x − tbn[0] y
+	const roughness = Math.max(m.roughness, 0.045), alpha = roughness * roughness, aT = Math.max(alphaT, alpha);
+	const h = norm(add(l, v));
+	const dotNL = sat(dot(n, l)), dotNV = sat(dot(n, v)), dotNH = sat(dot(n, h)), dotVH = sat(dot(v, h));
+	const len = (x) => Math.hypot(...x);
+	const gv = dotNL * len([aT * dot(T, v), alpha * dot(B, v), dotNV]);
+	const gl = dotNV * len([aT * dot(T, l), alpha * dot(B, l), dotNL]);
+	const V = 0.5 / Math.max(gv + gl, 1e-6);
+	const a2 = aT * alpha;
+	const w = [alpha * dot(T, h), aT * dot(B, h), a2 * dotNH];
+	const w2 = a2 / dot(w, w);
+	const D = (a2 * w2 * w2) / PI;
+	const color = [1.5, 1.5, 1.5];
+	const irradiance = mul(color, dotNL);
+	const dSpec = mul(mul(irradiance, mul(F_Schlick(m.specularColorBlended, 1, dotVH), V * D)), m.multiScatteringCompensation);
+	const dDiff = mul(mul(irradiance, mul(m.diffuseContribution, 1 / PI)), sub(v3(1), F_Schlick(m.specularColor, 1, dotVH)));
+	const ind = indirect(m, n, v, [0.2, 0.2, 0.25], [0.8, 0.7, 0.6], [0.5, 0.6, 0.7]);
+	const rgb = add(add(dDiff, dSpec), add(ind.diffuse, ind.specular));
+	const cross = (x, y) => [x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0]];
+	let bent = norm(cross(cross(B, v), B));
+	bent = norm(mix(bent, n, (1 - a * (1 - m.roughness)) ** 4));
+	console.log(`physical anisotropy: pixel ${fmt(rgb)} bent normal ${fmt(bent)}`);
+}
