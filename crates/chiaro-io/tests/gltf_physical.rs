@@ -265,3 +265,15 @@ fn iridescence_tints_the_reflection_by_film_thickness() {
         std::fs::remove_dir_all(path.parent().unwrap()).unwrap();
     }
 }
+
+#[test]
+fn anisotropy_is_read_as_gltf_loader_maps_it() {
+    let material = "{\"extensions\": {\"KHR_materials_anisotropy\": {\"anisotropyStrength\": 0.6, \
+                    \"anisotropyRotation\": 1.25}}}";
+    let path = triangle_gltf(material, "\"extensionsUsed\": [\"KHR_materials_anisotropy\"], ");
+    let asset = load_gltf(&path, &LoadOptions::default()).unwrap();
+    assert!(asset.warnings.is_empty(), "{:?}", asset.warnings);
+    let p = asset.materials[0].standard.physical.as_ref().unwrap();
+    assert_eq!((p.anisotropy, p.anisotropy_rotation), (0.6, 1.25));
+    std::fs::remove_dir_all(path.parent().unwrap()).unwrap();
+}

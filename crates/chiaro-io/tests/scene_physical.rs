@@ -83,3 +83,36 @@ fn a_clear_coat_brightens_a_rough_sphere_under_a_light() {
     assert!(added.min_element() > 0.1, "{coated} vs {base}");
     assert!((added - Vec3::splat(added.x)).abs().max_element() < 1e-3, "a grey highlight: {added}");
 }
+
+#[test]
+fn anisotropy_stretches_the_highlight_along_the_tangent() {
+    // A sphere's tangents run around its y axis (horizontal at the front), so
+    // an anisotropic highlight (roughness along T raised to mix(α², 1, a²))
+    // widens horizontally, and with rotation = 90 vertically.
+    let sphere = |extra: &str| {
+        format!(
+            "[renderer]\nwidth = 96\nheight = 96\n[camera]\nposition = [0, 0, 4]\nfov = 40\n\
+             [[lights]]\ntype = \"directional\"\nposition = [0, 0, 1]\nintensity = 2\n\
+             [materials.m]\ntype = \"physical\"\ncolor = [0.05, 0.05, 0.05]\nroughness = 0.25\n{extra}\n\
+             [[objects]]\ngeometry = {{ type = \"sphere\", width_segments = 96, height_segments = 48 }}\nmaterial = \"m\"\n"
+        )
+    };
+    let r = chiaro::Renderer::builder().threads(2).build().unwrap();
+    // Extents (pixels above half the peak) along the row and the column through the peak.
+    let extents = |text: &str| {
+        let s = parse(text).unwrap();
+        let f = r.render(&s, &s.camera, chiaro::PassSet::default()).unwrap();
+        let lum: Vec<f32> = f.color.iter().map(|c| c.x).collect();
+        let (peak, &max) = lum.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).unwrap();
+        let (px, py) = (peak % 96, peak / 96);
+        let row = (0..96).filter(|&x| lum[py * 96 + x] > max * 0.5).count();
+        let col = (0..96).filter(|&y| lum[y * 96 + px] > max * 0.5).count();
+        (row as f32, col as f32)
+    };
+    let (r0, c0) = extents(&sphere(""));
+    assert!((r0 - c0).abs() <= 1.0, "isotropic: {r0} x {c0}");
+    let (r1, c1) = extents(&sphere("anisotropy = 0.8"));
+    assert!(r1 > 1.5 * c1, "along the tangent: {r1} x {c1}");
+    let (r2, c2) = extents(&sphere("anisotropy = 0.8\nanisotropy_rotation = 90"));
+    assert!(c2 > 1.5 * r2, "rotated 90°: {r2} x {c2}");
+}
