@@ -156,26 +156,35 @@ pub(crate) fn encode_srgb8(
     exposure: f32,
     background: Option<FlatBackground>,
 ) {
-    use crate::color::linear_to_srgb8 as encode;
+    let encoder = crate::color::Srgb8Encoder::get();
     let tone = tone_mapping != ToneMapping::None || exposure != 1.0;
-    for (i, (b, &c)) in bytes.chunks_exact_mut(3).zip(colors).enumerate() {
-        let c = match (tone, background) {
-            (false, _) => c,
-            (true, None) => tone_mapping.apply(c, exposure),
-            (true, Some(bg)) => {
-                let w = bg.weights[i];
-                if w <= 0.0 {
-                    tone_mapping.apply(c, exposure)
-                } else if w >= 1.0 {
-                    bg.color
-                } else {
-                    // The surfaces' mean colour, tone-mapped, blended with the background.
-                    let surfaces = (c - bg.color * w) / (1.0 - w);
-                    tone_mapping.apply(surfaces, exposure) * (1.0 - w) + bg.color * w
-                }
+    let map = |c: Vec3, i: usize| match (tone, background) {
+        (false, _) => c,
+        (true, None) => tone_mapping.apply(c, exposure),
+        (true, Some(bg)) => {
+            let w = bg.weights[i];
+            if w <= 0.0 {
+                tone_mapping.apply(c, exposure)
+            } else if w >= 1.0 {
+                bg.color
+            } else {
+                // The surfaces' mean colour, tone-mapped, blended with the background.
+                let surfaces = (c - bg.color * w) / (1.0 - w);
+                tone_mapping.apply(surfaces, exposure) * (1.0 - w) + bg.color * w
             }
-        };
-        b.copy_from_slice(&[encode(c.x), encode(c.y), encode(c.z)]);
+        }
+    };
+    // Every channel is encoded alike, so runs of pixels go as flat runs of
+    // channels through the vector encoder (tone mapped first, in a row buffer).
+    const RUN: usize = 64;
+    let mut mapped = [0f32; 3 * RUN];
+    for (k, (bytes, colors)) in bytes.chunks_mut(3 * RUN).zip(colors.chunks(RUN)).enumerate() {
+        let flat = &mut mapped[..3 * colors.len()];
+        for (j, (m, &c)) in flat.chunks_exact_mut(3).zip(colors).enumerate() {
+            let c = map(c, k * RUN + j);
+            m.copy_from_slice(&[c.x, c.y, c.z]);
+        }
+        encoder.encode_slice(flat, &mut bytes[..flat.len()]);
     }
 }
 

@@ -11,6 +11,10 @@ use chiaro::{LightKind, MaterialKind, PassSet, Side, Transform};
 use common::*;
 use glam::Vec3;
 
+/// No maps are read: any uv will do.
+const NO_UVS: chiaro::shade::UvSets =
+    chiaro::shade::UvSets { uv0: (glam::Vec2::ZERO, glam::Vec2::ZERO, glam::Vec2::ZERO), uv1: None };
+
 struct Case {
     base: Vec3,
     metalness: f32,
@@ -156,8 +160,7 @@ fn physical_pixel(
     use chiaro::shade::standard::EnvLight;
     let (n, v, l) = (Vec3::Z, Vec3::new(0.2, 0.1, 1.0).normalize(), Vec3::new(-0.4, 0.3, 1.0).normalize());
     let params = chiaro::StandardParams { metalness, roughness, physical: Some(Box::new(p)), ..Default::default() };
-    let z = glam::Vec2::ZERO;
-    let s = Surface::new(&params, base, z, z, z, (z, z, z)).at_view(0.0, n.dot(v), coat_normal, v);
+    let s = Surface::new(&params, base, &NO_UVS).at_view(0.0, n.dot(v), coat_normal, v);
     let mut r = s.direct(l, v, n, Vec3::splat(1.5));
     let env = EnvLight {
         irradiance: Vec3::new(0.8, 0.7, 0.6),
@@ -208,9 +211,8 @@ fn physical_sheen_matches_r187() {
 fn default_physical_is_the_standard_material() {
     let standard = {
         let params = chiaro::StandardParams { metalness: 0.4, roughness: 0.5, ..Default::default() };
-        let z = glam::Vec2::ZERO;
         let (n, v) = (Vec3::Z, Vec3::new(0.2, 0.1, 1.0).normalize());
-        let s = Surface::new(&params, Vec3::new(0.3, 0.6, 0.9), z, z, z, (z, z, z)).at_view(0.0, n.dot(v), n, v);
+        let s = Surface::new(&params, Vec3::new(0.3, 0.6, 0.9), &NO_UVS).at_view(0.0, n.dot(v), n, v);
         let l = Vec3::new(-0.4, 0.3, 1.0).normalize();
         let mut r = s.direct(l, v, n, Vec3::splat(1.5));
         let env = chiaro::shade::standard::EnvLight {
@@ -236,8 +238,7 @@ fn physical_iridescence_matches_r187() {
         physical: Some(Box::new(p.clone())),
         ..Default::default()
     };
-    let z = glam::Vec2::ZERO;
-    let s = Surface::new(&params, Vec3::splat(0.7), z, z, z, (z, z, z)).at_view(0.0, v.z, Vec3::Z, v);
+    let s = Surface::new(&params, Vec3::splat(0.7), &NO_UVS).at_view(0.0, v.z, Vec3::Z, v);
     let fresnel = s.iridescence.expect("a film").fresnel;
     assert!((fresnel - Vec3::new(0.282202275, 0.365435023, 0.320690559)).abs().max_element() < 2e-5, "{fresnel}");
     let got = physical_pixel(Vec3::splat(0.7), 0.5, 0.3, p, Vec3::Z);
@@ -251,11 +252,8 @@ fn physical_anisotropy_matches_r187() {
     let params =
         chiaro::StandardParams { metalness: 0.6, roughness: 0.4, physical: Some(Box::new(p)), ..Default::default() };
     let (n, v, l) = (Vec3::Z, Vec3::new(0.2, 0.1, 1.0).normalize(), Vec3::new(-0.4, 0.3, 1.0).normalize());
-    let z = glam::Vec2::ZERO;
     // Tangent frame T = +x, B = +y.
-    let s = Surface::new(&params, base, z, z, z, (z, z, z))
-        .at_view(0.0, n.dot(v), n, v)
-        .with_tangent_frame(Vec3::X, Vec3::Y);
+    let s = Surface::new(&params, base, &NO_UVS).at_view(0.0, n.dot(v), n, v).with_tangent_frame(Vec3::X, Vec3::Y);
     let mut r = s.direct(l, v, n, Vec3::splat(1.5));
     let env = chiaro::shade::standard::EnvLight {
         irradiance: Vec3::new(0.8, 0.7, 0.6),

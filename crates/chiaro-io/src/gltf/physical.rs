@@ -8,7 +8,7 @@ use chiaro::texture::{ColorSpace, TextureMap};
 use glam::{Vec2, Vec3};
 use serde_json::Value;
 
-use super::material::gltf_uv_transform;
+use super::material::Transform;
 use super::{AssetError, Loader};
 
 /// The extensions this module reads.
@@ -121,31 +121,9 @@ impl Loader<'_> {
                 self.document.textures().len()
             )));
         };
-        let transform = info.get("extensions").and_then(|x| x.get("KHR_texture_transform"));
-        let set = transform
-            .and_then(|t| t.get("texCoord"))
-            .or_else(|| info.get("texCoord"))
-            .and_then(Value::as_u64)
-            .unwrap_or(0)
-            .min(u32::MAX as u64) as u32;
-        let Some(mut map) = self.map(texture, set, None, space)? else { return Ok(None) };
-        if let Some(t) = transform {
-            let pair = |k: &str, d: [f32; 2]| -> Result<[f32; 2], AssetError> {
-                match t.get(k) {
-                    None => Ok(d),
-                    Some(v) => match v.as_array().map(|a| a.iter().filter_map(Value::as_f64).collect::<Vec<_>>()) {
-                        Some(a) if a.len() == 2 => Ok([a[0] as f32, a[1] as f32]),
-                        _ => {
-                            Err(self.error(format!("{at}.extensions.KHR_texture_transform.{k}: expected two numbers")))
-                        }
-                    },
-                }
-            };
-            let offset = pair("offset", [0.0, 0.0])?;
-            let scale = pair("scale", [1.0, 1.0])?;
-            let rotation = t.get("rotation").and_then(Value::as_f64).unwrap_or(0.0) as f32;
-            map.transform = gltf_uv_transform(offset, rotation, scale);
-        }
-        Ok(Some(map))
+        let tex_coord = info.get("texCoord").and_then(Value::as_u64).unwrap_or(0).min(u32::MAX as u64) as u32;
+        // KHR_texture_transform, whose own texCoord wins over the slot's.
+        let transform = Transform::from_json(info.get("extensions").and_then(|x| x.get("KHR_texture_transform")));
+        self.map_on_set(texture, tex_coord, transform, space)
     }
 }

@@ -43,6 +43,47 @@ pub struct ShadeContext<'a> {
     pub shadows: &'a crate::shadow::ShadowSet,
 }
 
+/// A pixel's uv sets, each with its screen derivatives: (uv, ∂uv/∂x, ∂uv/∂y).
+/// Every map reads the set its `channel` names.
+#[derive(Clone, Copy, Debug)]
+pub struct UvSets {
+    pub uv0: (Vec2, Vec2, Vec2),
+    /// The second set, when the material reads it and the meshes have it.
+    pub uv1: Option<(Vec2, Vec2, Vec2)>,
+}
+
+impl UvSets {
+    /// The set `map` reads (the first where there is no second).
+    #[inline]
+    pub fn of(&self, map: &crate::texture::TextureMap) -> (Vec2, Vec2, Vec2) {
+        match (map.channel, self.uv1) {
+            (1, Some(set)) => set,
+            _ => self.uv0,
+        }
+    }
+}
+
+/// Whether any map of the material reads the second uv set.
+pub fn reads_uv1(m: &Material) -> bool {
+    let s = &m.standard;
+    let core = [&m.map, &m.emissive_map, &m.normal_map, &m.bump_map, &s.metalness_map, &s.roughness_map, &s.ao_map];
+    let physical = s.physical.as_deref().map_or(Vec::new(), |p| {
+        vec![
+            &p.specular_intensity_map,
+            &p.specular_color_map,
+            &p.clearcoat_map,
+            &p.clearcoat_roughness_map,
+            &p.clearcoat_normal_map,
+            &p.sheen_color_map,
+            &p.sheen_roughness_map,
+            &p.iridescence_map,
+            &p.iridescence_thickness_map,
+            &p.anisotropy_map,
+        ]
+    });
+    core.into_iter().chain(physical).any(|t| t.as_ref().is_some_and(|t| t.channel == 1))
+}
+
 /// The shaded result of one triangle at one pixel.
 #[derive(Clone, Copy, Debug)]
 pub struct Fragment {
@@ -72,7 +113,13 @@ impl ShadeContext<'_> {
         let smooth_normal = normal;
         let object = &self.objects[tri.object as usize];
         let material = &self.materials[object.material];
-        if detail::has_detail(material) {
+        let uvs = UvSets {
+            uv0: (uv, duv_dx, duv_dy),
+            uv1: (!vb.uv1.is_empty() && reads_uv1(material)).then(|| b.interpolate([vb.uv1[i0], vb.uv1[i1], vb.uv1[i2]])),
+        };
+        if let Some(map) = material.normal_map.as_ref().or(material.bump_map.as_ref()) {
+            // The set of the map that perturbs (a normal map wins over a bump map).
+            let (uv, duv_dx, duv_dy) = uvs.of(map);
             let vertices = [i0, i1, i2];
             let point = detail::SurfacePoint { bary: &b, vertices, buffer: vb, normal, uv, duv_dx, duv_dy };
             normal = detail::shading_normal(material, object, &point);
@@ -94,6 +141,7 @@ impl ShadeContext<'_> {
         let mut diffuse = material.color;
         let mut alpha = material.opacity;
         if let Some(map) = &material.map {
+            let (uv, duv_dx, duv_dy) = uvs.of(map);
             let texel = map.sample(uv, duv_dx, duv_dy);
             diffuse *= texel.truncate();
             alpha *= texel.w;
@@ -105,23 +153,19 @@ impl ShadeContext<'_> {
         }
         let mut emissive = material.emissive;
         if let Some(map) = &material.emissive_map {
+            let (uv, duv_dx, duv_dy) = uvs.of(map);
             emissive *= map.sample(uv, duv_dx, duv_dy).truncate();
         }
         let standard = (material.kind == MaterialKind::Standard).then(|| {
-            // The AO map may read the second uv set (falls back to the first).
-            let ao_uv = if material.standard.ao_map_channel == 1 && !vb.uv1.is_empty() {
-                b.interpolate([vb.uv1[i0], vb.uv1[i1], vb.uv1[i2]])
-            } else {
-                (uv, duv_dx, duv_dy)
-            };
             let dn = normal_derivatives(&b, [vb.normal[i0], vb.normal[i1], vb.normal[i2]]);
             let geometry_roughness = geometry_roughness(self.view_rotation, dn);
-            let surface = standard::Surface::new(&material.standard, diffuse, uv, duv_dx, duv_dy, ao_uv);
+            let surface = standard::Surface::new(&material.standard, diffuse, &uvs);
             // The coat's normal: its own normal map, else the geometry's (not the base map's).
             let coat_normal = match (&surface.clearcoat, material.standard.physical.as_deref()) {
                 (Some(_), Some(p)) => {
                     let mut n = smooth_normal;
                     if let Some(map) = &p.clearcoat_normal_map {
+                        let (uv, duv_dx, duv_dy) = uvs.of(map);
                         let point = detail::SurfacePoint {
                             bary: &b,
                             vertices: [i0, i1, i2],
@@ -142,6 +186,8 @@ impl ShadeContext<'_> {
                 // The tangent frame of the non-perturbed normal (three.js `tbn`),
                 // flipped with the face as three.js's DOUBLE_SIDED does.
                 Some(_) => {
+                    // On the normal map's uv set, else the first (three.js getTangentFrame's uv).
+                    let (uv, duv_dx, duv_dy) = material.normal_map.as_ref().map_or(uvs.uv0, |m| uvs.of(m));
                     let point = detail::SurfacePoint {
                         bary: &b,
                         vertices: [i0, i1, i2],
@@ -546,7 +592,7 @@ impl<'a> TileOutput<'a> {
     }
 
     /// Writes what the resolve found for pixel (x, y) into every image it has.
-    #[inline]
+    #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn put(
         &mut self,
