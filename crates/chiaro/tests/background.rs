@@ -40,12 +40,19 @@ fn encode(c: Vec3) -> [u8; 3] {
 
 #[test]
 fn flat_background_is_not_tone_mapped_and_surfaces_are() {
-    let scene = scene();
+    for samples in [4, 1] {
+        let mut scene = scene();
+        scene.renderer.samples = samples;
+        check_background(&scene);
+    }
+}
+
+fn check_background(scene: &Scene) {
     let untouched = encode(BACKGROUND);
     let mapped = encode(ToneMapping::Aces.apply(BACKGROUND, 1.5));
     assert_ne!(untouched, mapped, "the test needs a colour tone mapping changes");
     for reference in [true, false] {
-        let frame = render(&scene, reference);
+        let frame = render(scene, reference);
         let ids = frame.object_id.as_ref().unwrap();
         let srgb = frame.srgb8();
         let (corner, centre) = (0, 24 * 64 + 32);
@@ -70,7 +77,7 @@ fn flat_background_is_not_tone_mapped_and_surfaces_are() {
                 }
             }
         }
-        assert!(edges > 0);
+        assert!(edges > 0 || scene.renderer.samples == 1);
         // Re-encoding the frame gives the same bytes.
         assert_eq!(frame.to_srgb8(), frame.srgb8().to_vec());
     }

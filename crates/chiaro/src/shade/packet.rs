@@ -475,6 +475,8 @@ fn tile_single<const N: usize>(
                     ctx.background_at((x0 as usize + x) as f64 + 0.5, (y0 as usize + y) as f64 + 0.5)
                 };
                 out.put((x, y), resolved(color), Vec3::ZERO, f32::INFINITY, Vec2::NAN, Vec3::NAN, u32::MAX);
+                // All background (surface pixels keep the frame's zeroed weight).
+                out.set_background_weight(x, y, 1.0);
                 if passes.shadow {
                     out.shadow(x, y).fill(1.0);
                 }
