@@ -1,4 +1,5 @@
-//! glTF materials (metallic-roughness) and textures into Chiaro's standard material.
+//! glTF materials (metallic-roughness) and textures into Chiaro's standard
+//! material (the physical extensions: `physical.rs`).
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -90,7 +91,7 @@ impl Loader<'_> {
 
     /// [`Self::map`] with the transform already read. Chiaro meshes carry
     /// TEXCOORD_0 and TEXCOORD_1; a map on a later set reads TEXCOORD_0.
-    fn map_on_set(
+    pub(super) fn map_on_set(
         &mut self,
         texture: gltf::Texture,
         tex_coord: u32,
@@ -192,6 +193,8 @@ impl Loader<'_> {
                 ao_map_intensity: ao.as_ref().map_or(1.0, |a| a.1),
                 ao_map: ao.map(|a| a.0),
                 emissive_intensity: m.emissive_strength().unwrap_or(1.0),
+                // KHR_materials_ior / _specular / _clearcoat / _sheen (gltf/physical.rs).
+                physical: self.physical(&m)?,
                 ..StandardParams::default()
             },
             ..Material::default()
@@ -208,7 +211,7 @@ pub(super) fn normal_map_set(n: &gltf::material::NormalTexture) -> u32 {
 
 /// KHR_texture_transform's values (the `gltf` crate reads them on texture
 /// infos; normal and occlusion textures are read from their JSON here).
-struct Transform {
+pub(super) struct Transform {
     offset: [f32; 2],
     rotation: f32,
     scale: [f32; 2],
@@ -216,7 +219,7 @@ struct Transform {
 }
 
 impl Transform {
-    fn from_json(ext: Option<&serde_json::Value>) -> Option<Transform> {
+    pub(super) fn from_json(ext: Option<&serde_json::Value>) -> Option<Transform> {
         let ext = ext?;
         let pair = |key: &str, default: [f32; 2]| {
             ext.get(key)

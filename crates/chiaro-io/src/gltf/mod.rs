@@ -24,6 +24,7 @@ mod instancing;
 mod material;
 mod meshopt;
 mod morph;
+mod physical;
 mod pose;
 mod precheck;
 mod skin;

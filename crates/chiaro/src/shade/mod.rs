@@ -4,9 +4,11 @@
 
 pub mod bump;
 pub mod detail;
+pub mod dfg;
 pub mod lights;
 pub mod normal_map;
 pub mod packet;
+pub mod physical;
 pub mod standard;
 
 use glam::{Vec2, Vec3};
@@ -30,6 +32,9 @@ pub struct ShadeContext<'a> {
     /// Unit viewing direction; used as the view vector for orthographic cameras.
     pub camera_forward: glam::Vec3,
     pub orthographic: bool,
+    /// World-to-view rotation: three.js takes `geometryRoughness` from the
+    /// view-space normal's derivatives.
+    pub view_rotation: glam::Mat3,
     pub background: Vec3,
     /// Image-based light for the standard material (diffuse SH + prefiltered specular).
     pub environment: Option<&'a crate::environment::Environment>,
@@ -61,9 +66,22 @@ impl UvSets {
 /// Whether any map of the material reads the second uv set.
 pub fn reads_uv1(m: &Material) -> bool {
     let s = &m.standard;
-    [&m.map, &m.emissive_map, &m.normal_map, &m.bump_map, &s.metalness_map, &s.roughness_map, &s.ao_map]
-        .into_iter()
-        .any(|t| t.as_ref().is_some_and(|t| t.channel == 1))
+    let core = [&m.map, &m.emissive_map, &m.normal_map, &m.bump_map, &s.metalness_map, &s.roughness_map, &s.ao_map];
+    let physical = s.physical.as_deref().map_or(Vec::new(), |p| {
+        vec![
+            &p.specular_intensity_map,
+            &p.specular_color_map,
+            &p.clearcoat_map,
+            &p.clearcoat_roughness_map,
+            &p.clearcoat_normal_map,
+            &p.sheen_color_map,
+            &p.sheen_roughness_map,
+            &p.iridescence_map,
+            &p.iridescence_thickness_map,
+            &p.anisotropy_map,
+        ]
+    });
+    core.into_iter().chain(physical).any(|t| t.as_ref().is_some_and(|t| t.channel == 1))
 }
 
 /// The shaded result of one triangle at one pixel.
@@ -138,19 +156,70 @@ impl ShadeContext<'_> {
             let (uv, duv_dx, duv_dy) = uvs.of(map);
             emissive *= map.sample(uv, duv_dx, duv_dy).truncate();
         }
-        let standard =
-            (material.kind == MaterialKind::Standard).then(|| standard::Surface::new(&material.standard, diffuse, &uvs));
+        let standard = (material.kind == MaterialKind::Standard).then(|| {
+            let dn = normal_derivatives(&b, [vb.normal[i0], vb.normal[i1], vb.normal[i2]]);
+            let geometry_roughness = geometry_roughness(self.view_rotation, dn);
+            let surface = standard::Surface::new(&material.standard, diffuse, &uvs);
+            // The coat's normal: its own normal map, else the geometry's (not the base map's).
+            let coat_normal = match (&surface.clearcoat, material.standard.physical.as_deref()) {
+                (Some(_), Some(p)) => {
+                    let mut n = smooth_normal;
+                    if let Some(map) = &p.clearcoat_normal_map {
+                        let (uv, duv_dx, duv_dy) = uvs.of(map);
+                        let point = detail::SurfacePoint {
+                            bary: &b,
+                            vertices: [i0, i1, i2],
+                            buffer: vb,
+                            normal: smooth_normal,
+                            uv,
+                            duv_dx,
+                            duv_dy,
+                        };
+                        n = detail::tangent_map_normal(material, &point, map, p.clearcoat_normal_scale);
+                    }
+                    if flips_normal(material.side, tri.front_facing) { -n } else { n }
+                }
+                _ => normal,
+            };
+            let surface = surface.at_view(geometry_roughness, normal.dot(view_dir), coat_normal, view_dir);
+            match surface.anisotropy {
+                // The tangent frame of the non-perturbed normal (three.js `tbn`),
+                // flipped with the face as three.js's DOUBLE_SIDED does.
+                Some(_) => {
+                    // On the normal map's uv set, else the first (three.js getTangentFrame's uv).
+                    let (uv, duv_dx, duv_dy) = material.normal_map.as_ref().map_or(uvs.uv0, |m| uvs.of(m));
+                    let point = detail::SurfacePoint {
+                        bary: &b,
+                        vertices: [i0, i1, i2],
+                        buffer: vb,
+                        normal: smooth_normal,
+                        uv,
+                        duv_dx,
+                        duv_dy,
+                    };
+                    let s = if flips_normal(material.side, tri.front_facing) { -1.0 } else { 1.0 };
+                    match detail::tangent_axes(material, &point) {
+                        Some((t, bt)) => surface.with_tangent_frame(t * s, bt * s),
+                        // No tangent frame (no uvs, no tangents): isotropic.
+                        None => standard::Surface { anisotropy: None, ..surface },
+                    }
+                }
+                None => surface,
+            }
+        });
         let color = match material.kind {
             MaterialKind::Basic => diffuse,
             MaterialKind::Lambert | MaterialKind::Phong | MaterialKind::Standard => {
                 let phong = material.kind == MaterialKind::Phong;
                 let mut direct_diffuse = Vec3::ZERO;
                 let mut direct_specular = Vec3::ZERO;
+                let mut layers = standard::Reflected::default();
                 let shininess = material.shininess.max(1e-4);
                 for (k, (_, light)) in self.lights.direct.iter().enumerate() {
                     let Some(incident) = light.incident(position) else { continue };
                     let dot_nl = normal.dot(incident.to_light).clamp(0.0, 1.0);
-                    if dot_nl <= 0.0 {
+                    // A coat with its own normal map may face a light the base does not.
+                    if dot_nl <= 0.0 && !standard.is_some_and(|s| s.faces(incident.to_light, normal)) {
                         continue;
                     }
                     // The shadow scales this light's diffuse and specular only.
@@ -161,13 +230,11 @@ impl ShadeContext<'_> {
                     } else {
                         1.0
                     };
-                    let irradiance = incident.color * (dot_nl * visibility);
                     if let Some(surface) = &standard {
-                        let (d, s) = surface.direct(incident.to_light, view_dir, normal);
-                        direct_diffuse += irradiance * d;
-                        direct_specular += irradiance * s;
+                        layers += surface.direct(incident.to_light, view_dir, normal, incident.color * visibility);
                         continue;
                     }
+                    let irradiance = incident.color * (dot_nl * visibility);
                     direct_diffuse += irradiance * brdf_lambert(diffuse);
                     if phong {
                         direct_specular += irradiance
@@ -177,11 +244,13 @@ impl ShadeContext<'_> {
                 let irradiance = self.lights.indirect_irradiance(normal);
                 // three.js applies emissiveIntensity on every lit material (emissivemap_fragment).
                 emissive *= material.standard.emissive_intensity;
-                let indirect = match &standard {
-                    Some(surface) => self.standard_indirect(surface, material, normal, view_dir, irradiance),
-                    None => irradiance * brdf_lambert(diffuse),
-                };
-                direct_diffuse + direct_specular + indirect + emissive
+                match &standard {
+                    Some(surface) => {
+                        layers += self.standard_indirect(surface, material, normal, view_dir, irradiance);
+                        surface.compose(layers, emissive)
+                    }
+                    None => direct_diffuse + direct_specular + irradiance * brdf_lambert(diffuse) + emissive,
+                }
             }
         };
         Fragment {
@@ -215,19 +284,28 @@ impl ShadeContext<'_> {
         normal: Vec3,
         view_dir: Vec3,
         irradiance: Vec3,
-    ) -> Vec3 {
-        let (env_irradiance, env_radiance) = match self.environment {
+    ) -> standard::Reflected {
+        let env = match self.environment {
             Some(env) => {
                 let k = material.standard.env_map_intensity;
-                // three.js bends the lookup towards the normal as roughness grows.
-                let r4 = surface.roughness.powi(4);
-                let reflected = (-view_dir).reflect(normal).lerp(normal, r4).normalize_or(normal);
-                (env.irradiance(normal) * k, env.radiance(reflected, surface.roughness) * k)
+                // three.js bends the lookup towards the normal as roughness grows (getIBLRadiance).
+                let radiance = |n: Vec3, roughness: f32| {
+                    let reflected = (-view_dir).reflect(n).lerp(n, roughness.powi(4)).normalize_or(n);
+                    env.radiance(reflected, roughness) * k
+                };
+                let lookup_normal = match &surface.anisotropy {
+                    Some(a) => physical::anisotropic_bent_normal(view_dir, normal, surface.roughness, a.b, a.strength),
+                    None => normal,
+                };
+                standard::EnvLight {
+                    irradiance: env.irradiance(normal) * k,
+                    radiance: radiance(lookup_normal, surface.roughness),
+                    clearcoat_radiance: surface.clearcoat.map_or(Vec3::ZERO, |c| radiance(c.normal, c.roughness)),
+                }
             }
-            None => (Vec3::ZERO, Vec3::ZERO),
+            None => standard::EnvLight::default(),
         };
-        let (d, s) = surface.indirect(normal, view_dir, irradiance, env_irradiance, env_radiance);
-        d + s
+        surface.indirect(irradiance, env, normal.dot(view_dir).clamp(0.0, 1.0))
     }
 }
 
@@ -297,6 +375,28 @@ pub(crate) fn flips_normal(side: Side, front_facing: bool) -> bool {
     }
 }
 
+/// Screen derivatives (d/dx, d/dy) of the normalised interpolated vertex
+/// normal: n = m/|m| gives dn = (dm − n (n·dm)) / |m|, with dm exact.
+#[inline]
+pub(crate) fn normal_derivatives(b: &interpolate::Bary, normals: [Vec3; 3]) -> (Vec3, Vec3) {
+    let (m, dm_dx, dm_dy) = b.interpolate(normals);
+    let len = m.length();
+    if len <= 0.0 {
+        return (Vec3::ZERO, Vec3::ZERO);
+    }
+    let n = m / len;
+    ((dm_dx - n * n.dot(dm_dx)) / len, (dm_dy - n * n.dot(dm_dy)) / len)
+}
+
+/// three.js `geometryRoughness` (`lights_physical_fragment`): the largest
+/// |component| of the view-space normal's screen derivatives, so that
+/// curvature under a pixel widens the lobe (Kaplanyan & Hill style).
+#[inline]
+pub(crate) fn geometry_roughness(view_rotation: glam::Mat3, (dn_dx, dn_dy): (Vec3, Vec3)) -> f32 {
+    let dxy = (view_rotation * dn_dx).abs().max((view_rotation * dn_dy).abs());
+    dxy.max_element()
+}
+
 /// Unit normal of a triangle's plane in world space (either orientation).
 #[inline]
 pub(crate) fn geometric_normal(vb: &VertexBuffer, [i0, i1, i2]: [usize; 3]) -> Vec3 {
@@ -346,6 +446,11 @@ pub struct TileOutput<'a> {
     shadow_channels: usize,
     /// Three bytes per pixel.
     srgb8: *mut u8,
+    /// The flat background's weight per pixel (null when the background is
+    /// an environment, which is tone-mapped with the surfaces).
+    background_weight: *mut f32,
+    /// The flat background colour (with `background_weight`).
+    background: Vec3,
     _images: std::marker::PhantomData<&'a mut [Vec3]>,
 }
 
@@ -363,6 +468,8 @@ pub(crate) struct ImagePointers {
     pub shadow: *mut f32,
     pub shadow_channels: usize,
     pub srgb8: *mut u8,
+    pub background_weight: *mut f32,
+    pub background: Vec3,
 }
 
 // SAFETY: addresses only; every access goes through `TileOutput::from_raw`,
@@ -403,6 +510,8 @@ impl<'a> TileOutput<'a> {
             shadow: at(images.shadow, corner * images.shadow_channels),
             shadow_channels: images.shadow_channels,
             srgb8: at(images.srgb8, corner * 3),
+            background_weight: at(images.background_weight, corner),
+            background: images.background,
             _images: std::marker::PhantomData,
         }
     }
@@ -464,6 +573,24 @@ impl<'a> TileOutput<'a> {
         unsafe { std::slice::from_raw_parts_mut(self.shadow.add(offset * c), c) }
     }
 
+    /// Sets the flat background's weight in pixel (x, y) (no-op with an
+    /// environment background).
+    #[inline]
+    pub(crate) fn set_background_weight(&mut self, x: usize, y: usize, weight: f32) {
+        if !self.background_weight.is_null() {
+            *self.pixel(self.background_weight, x, y) = weight;
+        }
+    }
+
+    /// Scales the flat background's weight in pixel (x, y): a blended layer
+    /// drawn over it with weight `w` leaves `1 − w` of it.
+    #[inline]
+    pub(crate) fn cover_background(&mut self, x: usize, y: usize, w: f32) {
+        if !self.background_weight.is_null() {
+            *self.pixel(self.background_weight, x, y) *= 1.0 - w;
+        }
+    }
+
     /// Writes what the resolve found for pixel (x, y) into every image it has.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
@@ -507,14 +634,19 @@ impl<'a> TileOutput<'a> {
         }
         for y in 0..self.height {
             let row = y * self.stride;
-            // SAFETY: row `y` of the tile's rectangle in both images (see `pixel`).
+            // SAFETY: row `y` of the tile's rectangle in the images (see `pixel`).
             let (colors, bytes) = unsafe {
                 (
                     std::slice::from_raw_parts(self.color.add(row), self.width),
                     std::slice::from_raw_parts_mut(self.srgb8.add(row * 3), self.width * 3),
                 )
             };
-            crate::tonemap::encode_srgb8(colors, bytes, tone_mapping, exposure);
+            let background = (!self.background_weight.is_null()).then(|| crate::tonemap::FlatBackground {
+                color: self.background,
+                // SAFETY: as above, row `y` of the weights.
+                weights: unsafe { std::slice::from_raw_parts(self.background_weight.add(row), self.width) },
+            });
+            crate::tonemap::encode_srgb8(colors, bytes, tone_mapping, exposure, background);
         }
     }
 }
@@ -550,12 +682,14 @@ pub fn shade_tile(ctx: &ShadeContext, vis: &VisBuffer, x0: u32, y0: u32, passes:
             }
             let mut color = Vec3::ZERO;
             let mut albedo = Vec3::ZERO;
+            let mut background = 0.0;
             // The triangle covering most samples (the first such in sample order).
             let mut dominant: Option<(u32, u32, Fragment)> = None;
             for &(id, covered, (sum_x, sum_y)) in &distinct[..count] {
                 let weight = covered as f32 * inv_samples;
                 if id == NO_TRIANGLE {
                     color += ctx.background_at(px, py) * weight;
+                    background += weight;
                     continue;
                 }
                 // Centroid sampling: a partly covered triangle is shaded at the mean
@@ -575,6 +709,7 @@ pub fn shade_tile(ctx: &ShadeContext, vis: &VisBuffer, x0: u32, y0: u32, passes:
                 }
             }
             let p = (x as usize, y as usize);
+            out.set_background_weight(p.0, p.1, background);
             let f = dominant.map(|(_, _, f)| f);
             out.put(
                 p,

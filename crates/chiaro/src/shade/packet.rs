@@ -334,12 +334,14 @@ fn tile_with<const N: usize>(
         let range = first[p] as usize..first[p + 1] as usize;
         let mut color = Vec3::ZERO;
         let mut albedo = Vec3::ZERO;
+        let mut background = 0.0;
         let mut dominant: Option<(u16, usize)> = None;
         for i in range {
             let it = &items[i];
             let weight = it.covered as f32 * inv_samples;
             color += colors[i] * weight;
             if it.tri == NO_TRIANGLE {
+                background += weight;
                 continue;
             }
             if attrs {
@@ -350,6 +352,7 @@ fn tile_with<const N: usize>(
             }
         }
         let f = if attrs { dominant.map(|(_, i)| &shaded[i]) } else { None };
+        out.set_background_weight(x, y, background);
         out.put(
             (x, y),
             color,
@@ -472,6 +475,8 @@ fn tile_single<const N: usize>(
                     ctx.background_at((x0 as usize + x) as f64 + 0.5, (y0 as usize + y) as f64 + 0.5)
                 };
                 out.put((x, y), resolved(color), Vec3::ZERO, f32::INFINITY, Vec2::NAN, Vec3::NAN, u32::MAX);
+                // All background (surface pixels keep the frame's zeroed weight).
+                out.set_background_weight(x, y, 1.0);
                 if passes.shadow {
                     out.shadow(x, y).fill(1.0);
                 }
