@@ -674,12 +674,17 @@ fn shade_packet<const N: usize>(
     mask: M<N>,
 ) -> Out<N> {
     // Barycentrics and exact derivatives (interpolate.rs), in f32.
-    let e = [0, 1, 2].map(|i| lx * u.a[i] + ly * u.b[i] + F::splat(u.c[i]));
+    // Written out per vertex, not as array maps: a map's closure is compiled
+    // out of line, without the kernel's target features.
+    let edge = |i: usize| lx * u.a[i] + ly * u.b[i] + F::splat(u.c[i]);
+    let e = [edge(0), edge(1), edge(2)];
     let s = e[0] + e[1] + e[2];
     let inv = F::ONE / s;
-    let w = e.map(|e| e * inv);
-    let dx = [0, 1, 2].map(|i| (F::splat(u.a[i]) - w[i] * u.sx) * inv);
-    let dy = [0, 1, 2].map(|i| (F::splat(u.b[i]) - w[i] * u.sy) * inv);
+    let w = [e[0] * inv, e[1] * inv, e[2] * inv];
+    let ddx = |i: usize| (F::splat(u.a[i]) - w[i] * u.sx) * inv;
+    let ddy = |i: usize| (F::splat(u.b[i]) - w[i] * u.sy) * inv;
+    let dx = [ddx(0), ddx(1), ddx(2)];
+    let dy = [ddy(0), ddy(1), ddy(2)];
     let position = V3::lerp3(&w, u.world);
     let uvs_u = u.uv.map(|t| t.x);
     let uvs_v = u.uv.map(|t| t.y);
