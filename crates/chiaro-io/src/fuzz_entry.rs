@@ -91,7 +91,11 @@ fn load_obj(bytes: &[u8]) -> Result<crate::asset::Asset, String> {
         Some(i) => (&bytes[..i], &bytes[i + 1..]),
         None => (bytes, &[][..]),
     };
-    let dir = std::env::temp_dir().join(format!("chiaro-fuzz-obj-{}", std::process::id()));
+    // One folder per process and thread: tests replay seeds on several threads
+    // at once, and a shared folder let one thread's files replace another's
+    // mid-load (a seed that loaded on its second try).
+    let thread = format!("{:?}", std::thread::current().id()).replace(|c: char| !c.is_ascii_alphanumeric(), "");
+    let dir = std::env::temp_dir().join(format!("chiaro-fuzz-obj-{}-{thread}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(|e| format!("fuzz folder: {e}"))?;
     // A texture the MTL statements can name (`map_Kd tex.png`).
     let texture = dir.join("tex.png");

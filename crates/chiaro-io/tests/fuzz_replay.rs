@@ -78,9 +78,10 @@ fn the_seeds_mostly_load() {
     // only the refusals (a render seed may still be refused for its paths).
     for target in ["gltf", "obj_mtl", "image", "hdr"] {
         let files: Vec<_> = inputs("corpus").into_iter().filter(|(t, _)| t == target).collect();
-        let loaded = files.iter().filter(|(_, p)| entry(target)(&std::fs::read(p).unwrap()).is_ok()).count();
-        let errors: Vec<String> =
-            files.iter().filter_map(|(_, p)| entry(target)(&std::fs::read(p).unwrap()).err()).collect();
+        // One pass, so the count and the errors describe the same loads.
+        let results: Vec<_> = files.iter().map(|(_, p)| entry(target)(&std::fs::read(p).unwrap())).collect();
+        let loaded = results.iter().filter(|r| r.is_ok()).count();
+        let errors: Vec<String> = results.into_iter().filter_map(|r| r.err()).collect();
         assert_eq!(loaded, files.len(), "{target}: only {loaded} of {} seeds load: {errors:?}", files.len());
     }
 }
