@@ -32,7 +32,7 @@ use crate::shadow::lookup_simd::packet_filter;
 use crate::shadow::terminator::{SmoothPacket, SmoothTriangle};
 use crate::simd::Isa;
 use crate::simd::math::pow;
-use crate::simd::vector::{F, M, V3};
+use crate::simd::vector::{F, I, M, V3};
 use crate::tangent::TangentSource;
 use crate::texture::sample_simd::{PacketMap, UvPacket};
 
@@ -498,13 +498,23 @@ fn tile_single<const N: usize>(
         };
         for chunk in group.chunks(N) {
             let mask = M::<N>::first(chunk.len());
-            let mut lx = [0.5f32; N];
-            let mut ly = [0.5f32; N];
-            for (k, &packed) in chunk.iter().enumerate() {
-                let (x, y) = xy(packed);
-                (lx[k], ly[k]) = (x as f32 + 0.5, y as f32 + 0.5);
+            // Pixel centres from the packed (y, x) as vector operations: lanes
+            // stored one by one and loaded as a vector stalled store forwarding
+            // (10% of the kernel). Missing lanes are (0, 0): pixel centre 0.5.
+            let mut packed = [0i32; N];
+            if let Ok(full) = <&[u32; N]>::try_from(chunk) {
+                for k in 0..N {
+                    packed[k] = full[k] as i32;
+                }
+            } else {
+                for (k, &p) in chunk.iter().enumerate() {
+                    packed[k] = p as i32;
+                }
             }
-            let r = shade_packet::<N>(ctx, &u, F(lx), F(ly), (x0, y0), mask);
+            let packed = I(packed);
+            let lx = packed.and(I::splat(0xffff)).to_f32() + F::splat(0.5);
+            let ly = packed.shift_right(16).to_f32() + F::splat(0.5);
+            let r = shade_packet::<N>(ctx, &u, lx, ly, (x0, y0), mask);
             for (k, &packed) in chunk.iter().enumerate() {
                 let shaded = if attrs {
                     Shaded {
