@@ -160,21 +160,22 @@ impl ShadeContext<'_> {
             let dn = normal_derivatives(&b, [vb.normal[i0], vb.normal[i1], vb.normal[i2]]);
             let geometry_roughness = geometry_roughness(self.view_rotation, dn);
             let surface = standard::Surface::new(&material.standard, diffuse, &uvs);
+            // The surface point on the non-perturbed normal, on a given uv set.
+            let smooth_point = |(uv, duv_dx, duv_dy)| detail::SurfacePoint {
+                bary: &b,
+                vertices: [i0, i1, i2],
+                buffer: vb,
+                normal: smooth_normal,
+                uv,
+                duv_dx,
+                duv_dy,
+            };
             // The coat's normal: its own normal map, else the geometry's (not the base map's).
             let coat_normal = match (&surface.clearcoat, material.standard.physical.as_deref()) {
                 (Some(_), Some(p)) => {
                     let mut n = smooth_normal;
                     if let Some(map) = &p.clearcoat_normal_map {
-                        let (uv, duv_dx, duv_dy) = uvs.of(map);
-                        let point = detail::SurfacePoint {
-                            bary: &b,
-                            vertices: [i0, i1, i2],
-                            buffer: vb,
-                            normal: smooth_normal,
-                            uv,
-                            duv_dx,
-                            duv_dy,
-                        };
+                        let point = smooth_point(uvs.of(map));
                         n = detail::tangent_map_normal(material, &point, map, p.clearcoat_normal_scale);
                     }
                     if flips_normal(material.side, tri.front_facing) { -n } else { n }
@@ -187,16 +188,7 @@ impl ShadeContext<'_> {
                 // flipped with the face as three.js's DOUBLE_SIDED does.
                 Some(_) => {
                     // On the normal map's uv set, else the first (three.js getTangentFrame's uv).
-                    let (uv, duv_dx, duv_dy) = material.normal_map.as_ref().map_or(uvs.uv0, |m| uvs.of(m));
-                    let point = detail::SurfacePoint {
-                        bary: &b,
-                        vertices: [i0, i1, i2],
-                        buffer: vb,
-                        normal: smooth_normal,
-                        uv,
-                        duv_dx,
-                        duv_dy,
-                    };
+                    let point = smooth_point(material.normal_map.as_ref().map_or(uvs.uv0, |m| uvs.of(m)));
                     let s = if flips_normal(material.side, tri.front_facing) { -1.0 } else { 1.0 };
                     match detail::tangent_axes(material, &point) {
                         Some((t, bt)) => surface.with_tangent_frame(t * s, bt * s),

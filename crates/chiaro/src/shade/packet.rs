@@ -225,29 +225,7 @@ fn tile_with<const N: usize>(
     first.push(items.len() as u32);
 
     // 2. Group items by triangle: counting sort on the position in the bin list.
-    // Slot list.len() holds background items, list.len() + 1 any id not in the
-    // list (none are expected; they are shaded one by one).
-    let (background_slot, unlisted_slot) = (list.len(), list.len() + 1);
-    let slots = list.len() + 2;
-    slot.clear();
-    counts.clear();
-    counts.resize(slots + 1, 0);
-    let mut last = (NO_TRIANGLE, background_slot as u32);
-    for it in items.iter() {
-        if it.tri != last.0 {
-            let s = if it.tri == NO_TRIANGLE {
-                background_slot
-            } else {
-                list.binary_search(&it.tri).unwrap_or(unlisted_slot)
-            };
-            last = (it.tri, s as u32);
-        }
-        slot.push(last.1);
-        counts[last.1 as usize + 1] += 1;
-    }
-    for s in 0..slots {
-        counts[s + 1] += counts[s];
-    }
+    let (background_slot, unlisted_slot, slots) = count_slots(list, items.iter().map(|it| it.tri), slot, counts);
     order.clear();
     order.resize(items.len(), 0);
     next.clear();
@@ -379,6 +357,38 @@ fn tile_with<const N: usize>(
     }
 }
 
+/// The counting sort's first half: `slot[i]` = the position in the tile's
+/// bin list of entry i's triangle, with slot `list.len()` for background and
+/// `list.len() + 1` for an id not in the list (none are expected; they are
+/// shaded one by one); `counts[s]..counts[s + 1]` is slot s's range in the
+/// sorted order. Returns (background slot, unlisted slot, slot count).
+#[inline(always)]
+fn count_slots(
+    list: &[u32],
+    tris: impl Iterator<Item = u32>,
+    slot: &mut Vec<u32>,
+    counts: &mut Vec<u32>,
+) -> (usize, usize, usize) {
+    let (background_slot, unlisted_slot) = (list.len(), list.len() + 1);
+    let slots = list.len() + 2;
+    slot.clear();
+    counts.clear();
+    counts.resize(slots + 1, 0);
+    let mut last = (NO_TRIANGLE, background_slot as u32);
+    for tri in tris {
+        if tri != last.0 {
+            let s = if tri == NO_TRIANGLE { background_slot } else { list.binary_search(&tri).unwrap_or(unlisted_slot) };
+            last = (tri, s as u32);
+        }
+        slot.push(last.1);
+        counts[last.1 as usize + 1] += 1;
+    }
+    for s in 0..slots {
+        counts[s + 1] += counts[s];
+    }
+    (background_slot, unlisted_slot, slots)
+}
+
 /// [`tile_with`] for one sample per pixel, the common case: every pixel is
 /// one item, so the per-pixel item list, its dedupe and the weighted resolve
 /// are skipped. Pixels are grouped by triangle (the same counting sort), each
@@ -401,25 +411,8 @@ fn tile_single<const N: usize>(
     let tile_width = vis.width as usize;
     let pixels = tile_width * vis.height as usize;
     let ids = &vis.id[..pixels];
-    // Group pixels by triangle: slot = position in the bin list (background
-    // and unlisted ids after it), then a counting sort of packed (y, x).
-    let (background_slot, unlisted_slot) = (list.len(), list.len() + 1);
-    let slots = list.len() + 2;
-    slot.clear();
-    counts.clear();
-    counts.resize(slots + 1, 0);
-    let mut last = (NO_TRIANGLE, background_slot as u32);
-    for &id in ids {
-        if id != last.0 {
-            let s = if id == NO_TRIANGLE { background_slot } else { list.binary_search(&id).unwrap_or(unlisted_slot) };
-            last = (id, s as u32);
-        }
-        slot.push(last.1);
-        counts[last.1 as usize + 1] += 1;
-    }
-    for s in 0..slots {
-        counts[s + 1] += counts[s];
-    }
+    // Group pixels by triangle (the counting sort of `tile_with`), sorting packed (y, x).
+    let (background_slot, unlisted_slot, slots) = count_slots(list, ids.iter().copied(), slot, counts);
     order.clear();
     order.resize(pixels, 0);
     next.clear();

@@ -33,23 +33,11 @@ const MAX_TAPS: usize = 64;
 
 /// The unrotated Vogel disk of `n` taps (n ≤ 64), computed once per size, so a
 /// pixel's taps cost one `sin_cos` for its rotation instead of one per tap.
-/// Asked once per shadow packet, so the ready table is one acquire load away.
-#[inline]
 pub(crate) fn vogel_disk(n: usize) -> &'static [(f32, f32)] {
-    type Disks = [[(f32, f32); MAX_TAPS]; MAX_TAPS + 1];
-    static DISKS: std::sync::OnceLock<Box<Disks>> = std::sync::OnceLock::new();
-    #[cold]
-    fn build() -> &'static Disks {
-        DISKS.get_or_init(|| {
-            Box::new(std::array::from_fn(|n| std::array::from_fn(|i| if i < n { vogel(i, n, 0.0) } else { (0.0, 0.0) })))
-        })
-    }
+    use std::sync::OnceLock;
+    static DISKS: [OnceLock<[(f32, f32); MAX_TAPS]>; MAX_TAPS + 1] = [const { OnceLock::new() }; MAX_TAPS + 1];
     let n = n.min(MAX_TAPS);
-    let disks = match DISKS.get() {
-        Some(d) => d,
-        None => build(),
-    };
-    &disks[n][..n]
+    &DISKS[n].get_or_init(|| std::array::from_fn(|i| if i < n { vogel(i, n, 0.0) } else { (0.0, 0.0) }))[..n]
 }
 
 /// The `n` Vogel taps rotated by `phi`.

@@ -179,17 +179,26 @@ unsafe fn gather<const N: usize, const GATHER: bool>(base: *const f32, offset: I
     F(out)
 }
 
+/// Panics unless every lane of every index vector is in 0..len: one check per
+/// packet in place of one per load.
+#[inline(always)]
+fn assert_in_range<const N: usize>(indices: &[I<N>], len: usize) {
+    let (mut lo, mut hi) = (0i32, 0i32);
+    for index in indices {
+        for i in 0..N {
+            lo = lo.min(index.0[i]);
+            hi = hi.max(index.0[i]);
+        }
+    }
+    assert!(lo >= 0 && (hi as usize) < len, "texel index outside its image");
+}
+
 /// `values[index[i]]` for every lane, bounds-checked once for the packet
 /// (panics on an index outside `values`), with the vector gather where the
 /// running CPU has it for this width (checked at run time: a cached flag).
 #[inline(always)]
 pub fn gather_checked<const N: usize>(values: &[f32], index: I<N>) -> F<N> {
-    let (mut lo, mut hi) = (0i32, 0i32);
-    for i in 0..N {
-        lo = lo.min(index.0[i]);
-        hi = hi.max(index.0[i]);
-    }
-    assert!(lo >= 0 && (hi as usize) < values.len(), "gather index outside its slice");
+    assert_in_range(&[index], values.len());
     #[cfg(target_arch = "x86_64")]
     {
         use crate::simd::Isa;
@@ -339,12 +348,7 @@ impl Texture {
         v: F<N>,
         mask: M<N>,
     ) -> Rgba<N> {
-        let last = (self.levels.len() - 1) as f32;
-        let lambda = lambda.max(F::ZERO);
-        let beyond = lambda.ge(F::splat(last));
-        let d = beyond.select(F::splat(last), lambda.floor());
-        let f = beyond.select(F::ZERO, lambda - d);
-        let di = d.to_i32();
+        let (di, f) = self.level_pair(lambda);
         // The first active lane's level, and whether every active lane has it.
         let mut first = None;
         let mut uniform = true;
@@ -390,14 +394,7 @@ impl Texture {
         let texels = self.levels[level].texels();
         // Every index is wrapped into the level, so in range; checked once here
         // instead of per load.
-        let (mut lo, mut hi) = (0i32, 0i32);
-        for k in 0..4 {
-            for i in 0..N {
-                lo = lo.min(taps.index[k].0[i]);
-                hi = hi.max(taps.index[k].0[i]);
-            }
-        }
-        assert!(lo >= 0 && (hi as usize) < texels.len(), "texel index outside its level");
+        assert_in_range(&taps.index, texels.len());
         let base = texels.as_ptr().cast::<f32>();
         // Channel c of tap k for every lane (no closures or array maps here:
         // those are compiled out of line, without the caller's target features).
@@ -434,12 +431,7 @@ impl Texture {
         v: F<N>,
         mask: M<N>,
     ) -> [Vec4; N] {
-        let last = (self.levels.len() - 1) as f32;
-        let lambda = lambda.max(F::ZERO);
-        let beyond = lambda.ge(F::splat(last));
-        let d = beyond.select(F::splat(last), lambda.floor());
-        let f = beyond.select(F::ZERO, lambda - d);
-        let di = d.to_i32();
+        let (di, f) = self.level_pair(lambda);
         let blend = f.gt(F::ZERO) & mask;
         if linear && blend.any() {
             // Both levels' footprints in vector form, then one pass per lane.
@@ -511,6 +503,17 @@ impl Texture {
             sum[k] *= inv_n.0[k];
         }
         sum
+    }
+
+    /// The `*_MIPMAP_LINEAR` level split of λ per lane: floor(λ) and the
+    /// fraction towards the next level; the last level alone past it.
+    #[inline(always)]
+    fn level_pair<const N: usize>(&self, lambda: F<N>) -> (I<N>, F<N>) {
+        let last = (self.levels.len() - 1) as f32;
+        let lambda = lambda.max(F::ZERO);
+        let beyond = lambda.ge(F::splat(last));
+        let d = beyond.select(F::splat(last), lambda.floor());
+        (d.to_i32(), beyond.select(F::ZERO, lambda - d))
     }
 
     /// Whether both sides are powers of two, so every level's are and repeat
