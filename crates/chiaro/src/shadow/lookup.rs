@@ -35,8 +35,8 @@ pub struct Probe {
     /// (cx, cy) is q(cx, cy) = plane[0] + plane[1] cx + plane[2] cy (orthographic
     /// views), or n·p / q(cx, cy) (perspective views, `n_dot_p`): the ray–plane
     /// intersection of `texel_ray`, solved once per probe instead of per compare.
-    plane: [f32; 3],
-    n_dot_p: Option<f32>,
+    pub(super) plane: [f32; 3],
+    pub(super) n_dot_p: Option<f32>,
 }
 
 impl LightMaps {

@@ -1,10 +1,12 @@
-//! Packet shadow lookups for 2D maps (directional and spot lights): the same
+//! Packet shadow lookups (directional, spot and point lights): the same
 //! receiver-plane probe, tolerance and filters as [`super::lookup`] and
 //! [`super::filter`], with N receivers per call. Light-space positions,
-//! slopes, the per-texel receiver depths, the Vogel taps and the bilinear
-//! weights are vector operations; only the 2×2 depth fetches are per lane.
-//! Cube maps, PCSS and VSM stay on the scalar path ([`LightMaps::visibility`]),
-//! called lane by lane.
+//! slopes, the per-texel receiver depths, the Vogel taps, the bilinear
+//! weights and the 2×2 depth fetches are vector operations. A point light's
+//! lanes are grouped by cube face; a tap that leaves its face's core (it must
+//! move to the neighbouring face, `LightMaps::tap`) runs the scalar lookup for
+//! that lane. PCSS and VSM (with moments) stay on the scalar path
+//! ([`LightMaps::visibility`]), called lane by lane.
 
 // Lane loops index several parallel arrays by lane on purpose.
 #![allow(clippy::needless_range_loop)]
@@ -12,8 +14,8 @@
 use glam::Mat4;
 
 use super::LightMaps;
-use super::camera::ViewLens;
-use super::lookup::MAX_SLOPE;
+use super::camera::{ShadowView, ViewLens};
+use super::lookup::{MAX_SLOPE, Probe};
 use crate::scene::ShadowType;
 use crate::simd::math::sin_cos;
 use crate::simd::vector::{F, I, M, V3};
@@ -21,7 +23,12 @@ use crate::simd::vector::{F, I, M, V3};
 /// Whether [`LightMaps::visibility_packet`] handles this light and filter in
 /// vector form (else the caller runs the scalar lookup per lane).
 pub fn packet_filter(maps: &LightMaps, kind: ShadowType) -> bool {
-    !maps.is_cube() && matches!(kind, ShadowType::Basic | ShadowType::Pcf | ShadowType::PcfSoft)
+    match kind {
+        ShadowType::Basic | ShadowType::Pcf | ShadowType::PcfSoft => true,
+        // Without moments (cube maps) VSM filters as PCF (`LightMaps::filtered`).
+        ShadowType::Vsm => maps.moments.is_none(),
+        ShadowType::Pcss => false,
+    }
 }
 
 #[inline(always)]
@@ -51,8 +58,11 @@ fn gather<const N: usize>(depth: &[f32], index: I<N>) -> F<N> {
     crate::texture::sample_simd::gather_checked(depth, index)
 }
 
-/// A packet of receivers prepared for one 2D view (the vector [`super::lookup::Probe`]).
+/// A packet of receivers prepared for one view (the vector [`Probe`]).
 struct Probes<const N: usize> {
+    view: usize,
+    /// View-space unit normals (for the scalar fallback of cube taps).
+    n: V3<N>,
     tx: F<N>,
     ty: F<N>,
     depth: F<N>,
@@ -64,6 +74,23 @@ struct Probes<const N: usize> {
 }
 
 /// three.js's interleaved gradient noise angle (as `filter::ign_angle`).
+impl<const N: usize> Probes<N> {
+    /// Lane `i` as the scalar [`Probe`].
+    fn lane(&self, i: usize) -> Probe {
+        Probe {
+            view: self.view,
+            n: self.n.lane(i),
+            tx: self.tx.0[i],
+            ty: self.ty.0[i],
+            depth: self.depth.0[i],
+            tolerance: self.tolerance.0[i],
+            texel: self.texel.0[i],
+            plane: [self.plane[0].0[i], self.plane[1].0[i], self.plane[2].0[i]],
+            n_dot_p: self.n_dot_p.map(|d| d.0[i]),
+        }
+    }
+}
+
 #[inline(always)]
 fn ign_angle<const N: usize>(x: F<N>, y: F<N>) -> F<N> {
     let f = (x * 0.067_110_56 + y * 0.005_837_15).fract();
@@ -101,7 +128,39 @@ impl LightMaps {
         let facing = n.dot(to_light).lt(F::ZERO);
         let n = (-n).select(facing, n);
         let p = p + n.scale(F::splat(self.params.normal_bias));
-        let v = &self.views[0];
+        let phi = ign_angle(fx, fy);
+        if !self.is_cube() {
+            return self.view_packet(0, p, n, kind, phi, mask);
+        }
+        // Each lane's cube face (GL's major-axis rule), then one pass per face present.
+        let mut face = [0i32; N];
+        for i in 0..N {
+            face[i] = ShadowView::cube_face(p.lane(i) - self.position) as i32;
+        }
+        let face = I(face);
+        let mut vis = F::ONE;
+        let mut left = mask;
+        while let Some(first) = (0..N).find(|&i| left.lane(i)) {
+            let lanes = left & face.eq(I::splat(face.0[first]));
+            vis = lanes.select(self.view_packet(face.0[first] as usize, p, n, kind, phi, lanes), vis);
+            left = left & !lanes;
+        }
+        vis
+    }
+
+    /// The lookup of the lanes of `mask` in view `view` (a 2D map, or the
+    /// cube face each of them falls in); lanes outside `mask` read 1.
+    #[inline(always)]
+    fn view_packet<const N: usize>(
+        &self,
+        view: usize,
+        p: V3<N>,
+        n: V3<N>,
+        kind: ShadowType,
+        phi: F<N>,
+        mask: M<N>,
+    ) -> F<N> {
+        let v = &self.views[view];
         let pv = point(&v.view, p);
         let nv = vector(&v.view, n).normalize_or_zero();
         let size = v.size as f32;
@@ -146,22 +205,20 @@ impl LightMaps {
                 ([d0, nv.x * 2.0 * tan_half / sz, -(nv.y * 2.0) * tan_half / sz], Some(nv.dot(pv)))
             }
         };
-        let probes = Probes { tx, ty, depth, tolerance, texel, plane, n_dot_p };
-        // Outside the light's frustum or the map: lit (three.js).
-        let inside = depth.ge(F::splat(v.near))
-            & depth.le(F::splat(v.far))
-            & tx.ge(F::ZERO)
-            & ty.ge(F::ZERO)
-            & tx.le(F::splat(size))
-            & ty.le(F::splat(size));
+        let probes = Probes { view, n: nv, tx, ty, depth, tolerance, texel, plane, n_dot_p };
+        // Outside the light's frustum or the map: lit (three.js). A cube
+        // face's lanes are inside it by the choice of face.
+        let mut inside = depth.ge(F::splat(v.near)) & depth.le(F::splat(v.far));
+        if !self.is_cube() {
+            inside = inside & tx.ge(F::ZERO) & ty.ge(F::ZERO) & tx.le(F::splat(size)) & ty.le(F::splat(size));
+        }
         let active = inside & mask;
         if !active.any() {
             return F::ONE;
         }
         let radius = self.params.radius.max(0.0);
-        let phi = ign_angle(fx, fy);
         let vis = match kind {
-            ShadowType::Basic => self.compare_packet(&probes, tx.floor(), ty.floor(), active),
+            ShadowType::Basic => self.tap_packet(&probes, tx, ty, false, active),
             ShadowType::PcfSoft => self.pcf_packet(&probes, 16, 2.0 * radius + 1.0, phi, active),
             // PCF, and VSM where no moments exist (as `filtered`).
             _ => self.pcf_packet(&probes, 5, radius, phi, active),
@@ -178,9 +235,34 @@ impl LightMaps {
         for &(x, y) in super::filter::vogel_disk(taps) {
             let ox = F::splat(x) * c - F::splat(y) * s;
             let oy = F::splat(x) * s + F::splat(y) * c;
-            sum += self.bilinear_packet(pr, pr.tx + ox * radius, pr.ty + oy * radius, mask);
+            sum += self.tap_packet(pr, pr.tx + ox * radius, pr.ty + oy * radius, true, mask);
         }
         sum / F::splat(taps as f32)
+    }
+
+    /// A filter tap at texel position (tx, ty) (as `LightMaps::tap`): bilinear
+    /// or nearest. On a cube, lanes whose tap leaves the face's core take the
+    /// scalar tap, which moves it to the face that sees it.
+    #[inline(always)]
+    fn tap_packet<const N: usize>(&self, pr: &Probes<N>, tx: F<N>, ty: F<N>, bilinear: bool, mask: M<N>) -> F<N> {
+        let mut vis = if bilinear {
+            self.bilinear_packet(pr, tx, ty, mask)
+        } else {
+            self.compare_packet(pr, tx.floor(), ty.floor(), mask)
+        };
+        if self.is_cube() {
+            let v = &self.views[pr.view];
+            let (lo, hi) = (F::splat(v.border as f32), F::splat((v.size - v.border) as f32));
+            let out = (tx.lt(lo) | ty.lt(lo) | tx.gt(hi) | ty.gt(hi)) & mask;
+            if out.any() {
+                for i in 0..N {
+                    if out.lane(i) {
+                        vis.0[i] = self.tap(&pr.lane(i), tx.0[i], ty.0[i], bilinear);
+                    }
+                }
+            }
+        }
+        vis
     }
 
     /// The receiver depth at texel centre (cx, cy) minus the tolerance, kept
@@ -209,7 +291,7 @@ impl LightMaps {
         };
         // As `plane_depth`: a non-finite intersection falls back to the receiver's depth.
         let d = t.is_finite().select(t.max(lo).min(hi), pr.depth) - pr.tolerance;
-        let map = &self.maps[0];
+        let map = &self.maps[pr.view];
         let mut stored = [f32::INFINITY; N];
         let (xi, yi) = (ix.to_i32(), iy.to_i32());
         for (i, s) in stored.iter_mut().enumerate() {
@@ -237,7 +319,7 @@ impl LightMaps {
         let d11 = Self::receiver_at(pr, q00 + p1 + p2, lo, hi);
         // The 2x2 texels, each clamped to the edge as `ShadowMap::quad` does;
         // far-out or NaN positions convert to i32::MIN and clamp to texel 0.
-        let map = &self.maps[0];
+        let map = &self.maps[pr.view];
         let last = map.size as i32 - 1;
         let (xi, yi) = (x0.to_i32(), y0.to_i32());
         let one = I::splat(1);
@@ -262,6 +344,7 @@ mod tests {
     use crate::primitives::{BoxGeometry, PlaneGeometry};
     use crate::scene::{Light, LightKind, Material, Object, Scene, Transform};
     use crate::shadow::ShadowSet;
+    use crate::shadow::camera::ShadowView;
     use glam::Vec3;
     use std::sync::Arc;
 
@@ -313,25 +396,46 @@ mod tests {
         );
         spot.cast_shadow = true;
         spot.shadow.map_size = 96;
-        scene.lights = vec![sun, spot];
+        // Low over the ground, so receivers fall on the −Y face and the four side faces.
+        let mut point = Light::new(
+            LightKind::Point { distance: 30.0, decay: 2.0 },
+            Vec3::ONE,
+            10.0,
+            Vec3::new(1.0, 1.6, 0.5),
+        );
+        point.cast_shadow = true;
+        point.shadow.map_size = 48;
+        scene.lights = vec![sun, spot, point];
         scene.renderer.shadow_map.enabled = true;
         scene
     }
 
     /// The packet lookup equals the scalar `LightMaps::visibility` on random
-    /// receivers of the ground and the box's faces, for every packet filter,
-    /// with partial masks; only a compare sitting exactly on an edge may flip.
+    /// receivers of the ground, for every packet filter, with partial masks,
+    /// for a 2D directional and spot map and a point light's cube (lanes on
+    /// different faces in one packet, taps crossing face edges); only a
+    /// compare sitting exactly on an edge may flip.
     #[test]
     fn packets_match_the_scalar_lookup() {
         let mut scene = scene();
         let mut state = 0x9E37_79B9_7F4A_7C15u64;
         let mut unit = move || crate::test_rng::unit(&mut state);
-        for kind in [ShadowType::Basic, ShadowType::Pcf, ShadowType::PcfSoft] {
+        for kind in [ShadowType::Basic, ShadowType::Pcf, ShadowType::PcfSoft, ShadowType::Vsm] {
             scene.renderer.shadow_map.kind = kind;
             let set = ShadowSet::prepare(&scene, &scene.camera);
-            for k in 0..2 {
+            for k in 0..3 {
                 let maps = set.direct[k].as_ref().unwrap();
+                if kind == ShadowType::Vsm {
+                    // 2D maps filter VSM from their moments (scalar); a cube has none and filters as PCF.
+                    assert_eq!(packet_filter(maps, kind), maps.is_cube());
+                    if !maps.is_cube() {
+                        continue;
+                    }
+                }
                 assert!(packet_filter(maps, kind));
+                assert_eq!(maps.is_cube(), k == 2);
+                let mut faces = [0usize; 6];
+                let mut mixed_packets = 0;
                 let (mut total, mut differ, mut shadowed) = (0, 0, 0);
                 for round in 0..400 {
                     let mut p = V3::<8>::ZERO;
@@ -344,6 +448,11 @@ mod tests {
                         fy[i] = (unit() * 1080.0).floor() + 0.5;
                     }
                     let mask = M::first(if round % 4 == 0 { 3 } else { 8 });
+                    if maps.is_cube() {
+                        let face = |i: usize| ShadowView::cube_face(p.lane(i) - maps.position);
+                        (0..8).for_each(|i| faces[face(i)] += 1);
+                        mixed_packets += usize::from((1..8).any(|i| face(i) != face(0)));
+                    }
                     let got = maps.visibility_packet(p, V3::splat(n), kind, F(fx), F(fy), mask);
                     for i in 0..8 {
                         if !mask.lane(i) {
@@ -363,6 +472,11 @@ mod tests {
                     }
                 }
                 assert!(shadowed > total / 50, "{kind:?} light {k}: only {shadowed} of {total} receivers in shadow");
+                if maps.is_cube() {
+                    // −X, +X, −Y, +Z, −Z all receive, and most packets mix faces.
+                    assert!([0, 1, 3, 4, 5].iter().all(|&f| faces[f] > 100), "{faces:?}");
+                    assert!(mixed_packets > 100, "{mixed_packets}");
+                }
                 assert!(differ * 200 < total, "{kind:?} light {k}: {differ} of {total} lookups differ");
             }
         }

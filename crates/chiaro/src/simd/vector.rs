@@ -63,6 +63,113 @@ mod wide {
     w!(sub, _mm256_sub_ps);
     w!(mul, _mm256_mul_ps);
     w!(div, _mm256_div_ps);
+
+    // The integer, mask and compare operations likewise (AVX2 for the
+    // integer ones): as lane loops they were split into 128-bit halves
+    // stored to and reloaded from the stack (`vinsertf128` from memory
+    // ahead of every gather of an index vector).
+    macro_rules! wi {
+        ($name:ident, $intr:ident) => {
+            #[inline]
+            #[target_feature(enable = "avx2")]
+            pub unsafe fn $name(a: [i32; 8], b: [i32; 8]) -> [i32; 8] {
+                unsafe {
+                    let (a, b) = (std::mem::transmute::<[i32; 8], __m256i>(a), std::mem::transmute::<[i32; 8], __m256i>(b));
+                    std::mem::transmute::<__m256i, [i32; 8]>($intr(a, b))
+                }
+            }
+        };
+    }
+    wi!(iadd, _mm256_add_epi32);
+    wi!(isub, _mm256_sub_epi32);
+    wi!(imul, _mm256_mullo_epi32);
+    wi!(imin, _mm256_min_epi32);
+    wi!(imax, _mm256_max_epi32);
+    wi!(iand, _mm256_and_si256);
+    wi!(ior, _mm256_or_si256);
+    wi!(ieq, _mm256_cmpeq_epi32);
+    wi!(igt, _mm256_cmpgt_epi32);
+
+    /// Shifts by a run-time count (`wrapping_shl`/`shr` take it mod 32).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn ishl(a: [i32; 8], s: u32) -> [i32; 8] {
+        unsafe {
+            let a = std::mem::transmute::<[i32; 8], __m256i>(a);
+            let c = _mm_cvtsi32_si128((s & 31) as i32);
+            std::mem::transmute::<__m256i, [i32; 8]>(_mm256_sll_epi32(a, c))
+        }
+    }
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn ishr(a: [i32; 8], s: u32) -> [i32; 8] {
+        unsafe {
+            let a = std::mem::transmute::<[i32; 8], __m256i>(a);
+            let c = _mm_cvtsi32_si128((s & 31) as i32);
+            std::mem::transmute::<__m256i, [i32; 8]>(_mm256_sra_epi32(a, c))
+        }
+    }
+
+    /// Ordered compares (false for NaN), and `x != y` unordered (true for NaN),
+    /// as Rust's `<`, `<=`, `>`, `>=`, `==` and `!=` on f32.
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub unsafe fn fcmp<const P: i32>(a: [f32; 8], b: [f32; 8]) -> [u32; 8] {
+        unsafe {
+            let (a, b) = (std::mem::transmute::<[f32; 8], __m256>(a), std::mem::transmute::<[f32; 8], __m256>(b));
+            std::mem::transmute::<__m256, [u32; 8]>(_mm256_cmp_ps::<P>(a, b))
+        }
+    }
+    macro_rules! c {
+        ($name:ident, $p:ident) => {
+            #[inline]
+            #[target_feature(enable = "avx")]
+            pub unsafe fn $name(a: [f32; 8], b: [f32; 8]) -> [u32; 8] {
+                unsafe { fcmp::<$p>(a, b) }
+            }
+        };
+    }
+    c!(flt, _CMP_LT_OQ);
+    c!(fle, _CMP_LE_OQ);
+    c!(fgt, _CMP_GT_OQ);
+    c!(fge, _CMP_GE_OQ);
+    c!(feq, _CMP_EQ_OQ);
+    c!(fne, _CMP_NEQ_UQ);
+
+    /// Whether any lane's mask is set (every mask lane is all ones or zero).
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub unsafe fn any(m: [u32; 8]) -> bool {
+        unsafe { _mm256_movemask_ps(std::mem::transmute::<[u32; 8], __m256>(m)) != 0 }
+    }
+    /// a where the mask is set, else b: a bit blend (masks are all ones or zero).
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub unsafe fn select(m: [u32; 8], a: [f32; 8], b: [f32; 8]) -> [f32; 8] {
+        unsafe {
+            let m = std::mem::transmute::<[u32; 8], __m256>(m);
+            let (a, b) = (std::mem::transmute::<[f32; 8], __m256>(a), std::mem::transmute::<[f32; 8], __m256>(b));
+            std::mem::transmute::<__m256, [f32; 8]>(_mm256_blendv_ps(b, a, m))
+        }
+    }
+    #[inline]
+    #[target_feature(enable = "avx")]
+    pub unsafe fn to_f32(a: [i32; 8]) -> [f32; 8] {
+        unsafe { std::mem::transmute::<__m256, [f32; 8]>(_mm256_cvtepi32_ps(std::mem::transmute::<[i32; 8], __m256i>(a))) }
+    }
+}
+
+/// Returns `wide::$f(args)` (its result of type `$out` reinterpreted as the
+/// caller's return type) when N == 8, else evaluates `$fallback`.
+macro_rules! wide8 {
+    ($f:ident($($arg:expr),*) as $out:ty, $fallback:expr) => {{
+        #[cfg(target_arch = "x86_64")]
+        if N == 8 {
+            // SAFETY: N == 8: same layout; AVX2 is present where 8 lanes run (see `wide`).
+            return unsafe { std::mem::transmute_copy::<$out, _>(&wide::$f($(std::mem::transmute_copy(&$arg)),*)) };
+        }
+        $fallback
+    }};
 }
 
 macro_rules! binop {
@@ -155,30 +262,30 @@ impl<const N: usize> F<N> {
 
     #[inline(always)]
     pub fn lt(self, o: Self) -> M<N> {
-        self.cmp(o, |a, b| a < b)
+        wide8!(flt(self.0, o.0) as [u32; 8], self.cmp(o, |a, b| a < b))
     }
     #[inline(always)]
     pub fn le(self, o: Self) -> M<N> {
-        self.cmp(o, |a, b| a <= b)
+        wide8!(fle(self.0, o.0) as [u32; 8], self.cmp(o, |a, b| a <= b))
     }
     #[inline(always)]
     pub fn gt(self, o: Self) -> M<N> {
-        self.cmp(o, |a, b| a > b)
+        wide8!(fgt(self.0, o.0) as [u32; 8], self.cmp(o, |a, b| a > b))
     }
     #[inline(always)]
     pub fn ge(self, o: Self) -> M<N> {
-        self.cmp(o, |a, b| a >= b)
+        wide8!(fge(self.0, o.0) as [u32; 8], self.cmp(o, |a, b| a >= b))
     }
     #[inline(always)]
     pub fn eq(self, o: Self) -> M<N> {
-        self.cmp(o, |a, b| a == b)
+        wide8!(feq(self.0, o.0) as [u32; 8], self.cmp(o, |a, b| a == b))
     }
     #[inline(always)]
+    #[allow(clippy::eq_op)]
     pub fn is_nan(self) -> M<N> {
         // x != x (an unordered compare): one vector instruction, where
         // `f32::is_nan` per lane was kept scalar by LLVM.
-        #[allow(clippy::eq_op)]
-        self.cmp(self, |a, b| a != b)
+        wide8!(fne(self.0, self.0) as [u32; 8], self.cmp(self, |a, b| a != b))
     }
     /// 0 < x < ∞ (false for NaN), as two integer compares on the bits: the
     /// float form was folded by LLVM into a per-lane class test.
@@ -191,7 +298,7 @@ impl<const N: usize> F<N> {
     pub fn is_finite(self) -> M<N> {
         // |x| < ∞ (false for NaN), a vector compare; `f32::is_finite` fused
         // with neighbouring compares into per-lane integer tests.
-        self.abs().cmp(F::splat(f32::INFINITY), |a, b| a < b)
+        self.abs().lt(F::splat(f32::INFINITY))
     }
 
     /// `f32::min` per lane (a NaN lane takes the other operand).
@@ -298,6 +405,7 @@ impl<const N: usize> I<N> {
     }
     #[inline(always)]
     pub fn to_f32(self) -> F<N> {
+        wide8!(to_f32(self.0) as [f32; 8], ());
         let mut r = [0f32; N];
         for i in 0..N {
             r[i] = self.0[i] as f32;
@@ -314,11 +422,11 @@ impl<const N: usize> I<N> {
     }
     #[inline(always)]
     pub fn min(self, o: Self) -> Self {
-        I(lanewise!(self.0, o.0, |x, y| x.min(y)))
+        wide8!(imin(self.0, o.0) as [i32; 8], I(lanewise!(self.0, o.0, |x, y| x.min(y))))
     }
     #[inline(always)]
     pub fn max(self, o: Self) -> Self {
-        I(lanewise!(self.0, o.0, |x, y| x.max(y)))
+        wide8!(imax(self.0, o.0) as [i32; 8], I(lanewise!(self.0, o.0, |x, y| x.max(y))))
     }
     #[inline(always)]
     pub fn clamp(self, lo: i32, hi: i32) -> Self {
@@ -326,18 +434,29 @@ impl<const N: usize> I<N> {
     }
     #[inline(always)]
     pub fn shift_left(self, s: u32) -> Self {
-        I(self.0.map(|x| x.wrapping_shl(s)))
+        wide8!(ishl(self.0, s) as [i32; 8], ());
+        let mut r = self.0;
+        for x in r.iter_mut() {
+            *x = x.wrapping_shl(s);
+        }
+        I(r)
     }
     #[inline(always)]
     pub fn shift_right(self, s: u32) -> Self {
-        I(self.0.map(|x| x.wrapping_shr(s)))
+        wide8!(ishr(self.0, s) as [i32; 8], ());
+        let mut r = self.0;
+        for x in r.iter_mut() {
+            *x = x.wrapping_shr(s);
+        }
+        I(r)
     }
     #[inline(always)]
     pub fn and(self, o: Self) -> Self {
-        I(lanewise!(self.0, o.0, |x, y| x & y))
+        wide8!(iand(self.0, o.0) as [i32; 8], I(lanewise!(self.0, o.0, |x, y| x & y)))
     }
     #[inline(always)]
     pub fn eq(self, o: Self) -> M<N> {
+        wide8!(ieq(self.0, o.0) as [i32; 8], ());
         let mut r = [0u32; N];
         for i in 0..N {
             r[i] = if self.0[i] == o.0[i] { u32::MAX } else { 0 };
@@ -346,6 +465,7 @@ impl<const N: usize> I<N> {
     }
     #[inline(always)]
     pub fn gt(self, o: Self) -> M<N> {
+        wide8!(igt(self.0, o.0) as [i32; 8], ());
         let mut r = [0u32; N];
         for i in 0..N {
             r[i] = if self.0[i] > o.0[i] { u32::MAX } else { 0 };
@@ -362,21 +482,21 @@ impl<const N: usize> Add for I<N> {
     type Output = Self;
     #[inline(always)]
     fn add(self, o: Self) -> Self {
-        I(lanewise!(self.0, o.0, |x, y| x.wrapping_add(y)))
+        wide8!(iadd(self.0, o.0) as [i32; 8], I(lanewise!(self.0, o.0, |x, y| x.wrapping_add(y))))
     }
 }
 impl<const N: usize> Sub for I<N> {
     type Output = Self;
     #[inline(always)]
     fn sub(self, o: Self) -> Self {
-        I(lanewise!(self.0, o.0, |x, y| x.wrapping_sub(y)))
+        wide8!(isub(self.0, o.0) as [i32; 8], I(lanewise!(self.0, o.0, |x, y| x.wrapping_sub(y))))
     }
 }
 impl<const N: usize> Mul for I<N> {
     type Output = Self;
     #[inline(always)]
     fn mul(self, o: Self) -> Self {
-        I(lanewise!(self.0, o.0, |x, y| x.wrapping_mul(y)))
+        wide8!(imul(self.0, o.0) as [i32; 8], I(lanewise!(self.0, o.0, |x, y| x.wrapping_mul(y))))
     }
 }
 
@@ -395,6 +515,7 @@ impl<const N: usize> M<N> {
     }
     #[inline(always)]
     pub fn any(self) -> bool {
+        wide8!(any(self.0) as bool, ());
         self.0.iter().fold(0, |a, &b| a | b) != 0
     }
     #[inline(always)]
@@ -408,6 +529,7 @@ impl<const N: usize> M<N> {
     /// a where set, else b (a bit blend: exact for every value, NaN included).
     #[inline(always)]
     pub fn select(self, a: F<N>, b: F<N>) -> F<N> {
+        wide8!(select(self.0, a.0, b.0) as [f32; 8], ());
         let mut r = [0f32; N];
         for i in 0..N {
             let m = self.0[i];
@@ -421,14 +543,14 @@ impl<const N: usize> BitAnd for M<N> {
     type Output = Self;
     #[inline(always)]
     fn bitand(self, o: Self) -> Self {
-        M(lanewise!(self.0, o.0, |x, y| x & y))
+        wide8!(iand(self.0, o.0) as [i32; 8], M(lanewise!(self.0, o.0, |x, y| x & y)))
     }
 }
 impl<const N: usize> BitOr for M<N> {
     type Output = Self;
     #[inline(always)]
     fn bitor(self, o: Self) -> Self {
-        M(lanewise!(self.0, o.0, |x, y| x | y))
+        wide8!(ior(self.0, o.0) as [i32; 8], M(lanewise!(self.0, o.0, |x, y| x | y)))
     }
 }
 impl<const N: usize> Not for M<N> {
@@ -582,6 +704,88 @@ mod tests {
                 assert_eq!(finite.lane(i), v.is_finite(), "is_finite({v:?})");
                 assert_eq!(sign.0[i].to_bits(), v.signum().to_bits(), "signum({v:?})");
             }
+        }
+    }
+
+    /// The explicit 8-lane AVX forms give the lane loops' bits: every
+    /// operation of an 8-lane value against the same operation on two 4-lane
+    /// halves (which run the loops), on special floats and random integers.
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn wide_forms_match_the_lane_loops() {
+        if !crate::simd::Isa::Avx2.supported() {
+            return;
+        }
+        let floats = [
+            0.0,
+            -0.0,
+            1e-40,
+            1.5,
+            -2.0,
+            f32::MAX,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            -f32::NAN,
+            3.0,
+            -7.25,
+            1.5,
+            2.0,
+            f32::MIN_POSITIVE,
+            0.5,
+        ];
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state as i32
+        };
+        for round in 0..64 {
+            let pick = |k: usize| floats[(k * 7 + round * 3) % floats.len()];
+            let a = F::<8>(std::array::from_fn(pick));
+            let b = F::<8>(std::array::from_fn(|k| pick(k + round)));
+            let (ia, ib) = (I::<8>(std::array::from_fn(|_| next())), I::<8>(std::array::from_fn(|_| next() % 64)));
+            let half = |v: [f32; 8], h: usize| F::<4>(std::array::from_fn(|k| v[h * 4 + k]));
+            let ihalf = |v: [i32; 8], h: usize| I::<4>(std::array::from_fn(|k| v[h * 4 + k]));
+            let mask = a.lt(b);
+            for h in 0..2 {
+                let (a4, b4, ia4, ib4) = (half(a.0, h), half(b.0, h), ihalf(ia.0, h), ihalf(ib.0, h));
+                let lanes = |m: M<8>| M::<4>(std::array::from_fn(|k| m.0[h * 4 + k]));
+                assert_eq!(lanes(a.lt(b)), a4.lt(b4));
+                assert_eq!(lanes(a.le(b)), a4.le(b4));
+                assert_eq!(lanes(a.gt(b)), a4.gt(b4));
+                assert_eq!(lanes(a.ge(b)), a4.ge(b4));
+                assert_eq!(lanes(a.eq(b)), a4.eq(b4));
+                assert_eq!(lanes(a.is_nan()), a4.is_nan());
+                assert_eq!(lanes(a.is_finite()), a4.is_finite());
+                assert_eq!(lanes(mask & b.ge(a)), lanes(mask) & b4.ge(a4));
+                assert_eq!(lanes(mask | b.ge(a)), lanes(mask) | b4.ge(a4));
+                let bits = |v: F<4>| v.0.map(f32::to_bits);
+                assert_eq!(bits(half(mask.select(a, b).0, h)), bits(lanes(mask).select(a4, b4)));
+                assert_eq!(ihalf((ia + ib).0, h), ia4 + ib4);
+                assert_eq!(ihalf((ia - ib).0, h), ia4 - ib4);
+                assert_eq!(ihalf((ia * ib).0, h), ia4 * ib4);
+                assert_eq!(ihalf(ia.min(ib).0, h), ia4.min(ib4));
+                assert_eq!(ihalf(ia.max(ib).0, h), ia4.max(ib4));
+                assert_eq!(ihalf(ia.and(ib).0, h), ia4.and(ib4));
+                let s = (round % 33) as u32;
+                assert_eq!(ihalf(ia.shift_left(s).0, h), ia4.shift_left(s));
+                assert_eq!(ihalf(ia.shift_right(s).0, h), ia4.shift_right(s));
+                assert_eq!(
+                    ihalf(ia.eq(ib).0.map(|m| m as i32), h),
+                    I(ia4.eq(ib4).0.map(|m| m as i32)),
+                    "eq"
+                );
+                assert_eq!(
+                    ihalf(ia.gt(ib).0.map(|m| m as i32), h),
+                    I(ia4.gt(ib4).0.map(|m| m as i32)),
+                    "gt"
+                );
+                assert_eq!(bits(half(ia.to_f32().0, h)), bits(ia4.to_f32()));
+            }
+            assert_eq!(mask.any(), mask.0.iter().any(|&m| m != 0));
+            assert!(!M::<8>::NONE.any() && M::<8>::first(1).any() && M::<8>::first(8).all());
         }
     }
 }
