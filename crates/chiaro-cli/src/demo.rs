@@ -257,8 +257,9 @@ pub fn depth_mismatch_figure(m: &DepthMismatch) -> Rgb8 {
 }
 
 /// Embedded example scenes: (file name, text).
-pub const SCENES: [(&str, &str); 5] = [
+pub const SCENES: [(&str, &str); 6] = [
     ("checker-floor.toml", include_str!("../../../examples/checker-floor.toml")),
+    ("glass.toml", include_str!("../../../examples/glass.toml")),
     ("primitives.toml", include_str!("../../../examples/primitives.toml")),
     ("shadows.toml", include_str!("../../../examples/shadows.toml")),
     ("shadow-filters.toml", include_str!("../../../examples/shadow-filters.toml")),

@@ -49,7 +49,7 @@ fn render(scene: &Path, dir: &Path, tag: &str, simd: &str, by_env: bool, threads
 #[test]
 fn every_path_and_thread_count_gives_the_same_bytes() {
     let root = repo();
-    let mut scenes: Vec<PathBuf> = ["checker-floor", "primitives", "shadows", "stone-wall"]
+    let mut scenes: Vec<PathBuf> = ["checker-floor", "primitives", "shadows", "stone-wall", "glass"]
         .iter()
         .map(|n| root.join("examples").join(format!("{n}.toml")))
         .collect();

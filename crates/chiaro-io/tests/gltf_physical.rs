@@ -277,3 +277,124 @@ fn anisotropy_is_read_as_gltf_loader_maps_it() {
     assert_eq!((p.anisotropy, p.anisotropy_rotation), (0.6, 1.25));
     std::fs::remove_dir_all(path.parent().unwrap()).unwrap();
 }
+
+#[test]
+fn transmission_and_volume_are_read_as_gltf_loader_maps_them() {
+    let material = "{\"pbrMetallicRoughness\": {\"metallicFactor\": 0}, \"extensions\": {\
+                    \"KHR_materials_transmission\": {\"transmissionFactor\": 0.75}, \
+                    \"KHR_materials_volume\": {\"thicknessFactor\": 0.5, \"attenuationDistance\": 2.5, \
+                    \"attenuationColor\": [0.9, 0.5, 0.25]}}}";
+    let used = "\"extensionsUsed\": [\"KHR_materials_transmission\", \"KHR_materials_volume\"], \
+                \"extensionsRequired\": [\"KHR_materials_transmission\", \"KHR_materials_volume\"], ";
+    let path = triangle_gltf(material, used);
+    let asset = load_gltf(&path, &LoadOptions::default()).unwrap();
+    assert!(asset.warnings.is_empty(), "{:?}", asset.warnings);
+    let p = asset.materials[0].standard.physical.as_ref().expect("physical parameters");
+    assert_eq!((p.transmission, p.thickness, p.attenuation_distance), (0.75, 0.5, 2.5));
+    assert_eq!(p.attenuation_color, Vec3::new(0.9, 0.5, 0.25));
+    std::fs::remove_dir_all(path.parent().unwrap()).unwrap();
+    // GLTFLoader: `attenuationDistance || Infinity`, thickness 0 and white by default.
+    let material = "{\"extensions\": {\"KHR_materials_transmission\": {}, \
+                    \"KHR_materials_volume\": {\"attenuationDistance\": 0}}}";
+    let path = triangle_gltf(material, "");
+    let asset = load_gltf(&path, &LoadOptions::default()).unwrap();
+    let p = asset.materials[0].standard.physical.as_ref().unwrap();
+    assert_eq!((p.transmission, p.thickness, p.attenuation_color), (0.0, 0.0, Vec3::ONE));
+    assert!(p.attenuation_distance.is_infinite());
+    std::fs::remove_dir_all(path.parent().unwrap()).unwrap();
+    // A bad value is named with its place.
+    let material = "{\"extensions\": {\"KHR_materials_volume\": {\"attenuationColor\": [1, 2]}}}";
+    let path = triangle_gltf(material, "");
+    let Err(e) = load_gltf(&path, &LoadOptions::default()) else { panic!("accepted a two-number colour") };
+    assert!(e.to_string().contains("KHR_materials_volume.attenuationColor"), "{e}");
+    std::fs::remove_dir_all(path.parent().unwrap()).unwrap();
+}
+
+/// Pixels of the objects whose material is named `name`, away from their
+/// outlines (all four neighbours are the same object).
+fn interior_of(scene: &Scene, frame: &chiaro::Frame, name: &str) -> Vec<usize> {
+    let ids = frame.object_id.as_ref().unwrap();
+    let w = frame.width as usize;
+    let of = |i: usize| {
+        let id = ids[i];
+        id != u32::MAX && scene.materials[scene.objects[id as usize].material].name == name
+    };
+    (w + 1..ids.len() - w - 1).filter(|&i| of(i) && of(i - 1) && of(i + 1) && of(i - w) && of(i + w)).collect()
+}
+
+/// Pearson correlation of the green channel of two frames over `pixels`.
+fn correlation(a: &chiaro::Frame, b: &chiaro::Frame, pixels: &[usize]) -> f64 {
+    let n = pixels.len() as f64;
+    let (ma, mb) =
+        pixels.iter().fold((0.0, 0.0), |(x, y), &i| (x + a.color[i].y as f64 / n, y + b.color[i].y as f64 / n));
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for &i in pixels {
+        let (x, y) = (a.color[i].y as f64 - ma, b.color[i].y as f64 - mb);
+        sab += x * y;
+        saa += x * x;
+        sbb += y * y;
+    }
+    sab / (saa * sbb).sqrt().max(1e-30)
+}
+
+/// Mean absolute difference of horizontally adjacent pixels (green) over
+/// `pixels`, relative to their mean: how much fine detail shows.
+fn detail(f: &chiaro::Frame, pixels: &[usize]) -> f64 {
+    let (mut d, mut m) = (0.0, 0.0);
+    for &i in pixels {
+        d += (f.color[i + 1].y - f.color[i].y).abs() as f64;
+        m += f.color[i].y as f64;
+    }
+    d / m.max(1e-30)
+}
+
+#[test]
+fn transmission_test_spheres_show_the_backdrop_as_the_sample_shows() {
+    // TransmissionTest (Adobe, CC0): spheres with transmission 1 in front of a
+    // patterned cloth backdrop; columns add a transmission texture, opacity
+    // masks; rows smooth, rough and metallic. Its screenshot shows the cloth
+    // through the smooth spheres tinted by their colour, blurred through the
+    // rough ones, and the metallic ones mirror-like, without the cloth.
+    let asset = load_gltf(&data("TransmissionTest/glTF-Binary/TransmissionTest.glb"), &LoadOptions::default()).unwrap();
+    assert!(asset.warnings.iter().all(|w| !w.contains("KHR_materials_transmission")), "{:?}", asset.warnings);
+    let named = |n: &str| asset.materials.iter().find(|m| m.name == n).unwrap().standard.physical.as_deref().unwrap();
+    assert_eq!(named("YellowTrans").transmission, 1.0);
+    assert!(named("RedTransTexture").transmission_map.is_some(), "the transmission texture is loaded");
+    let (lo, hi) = asset.bounds().unwrap();
+    let scene = scene(&asset, lo, hi, 200.0 / (hi.x - lo.x));
+    let frame = render(&scene);
+    // The same view without the transmissive objects: what is behind them.
+    let mut behind = scene.clone();
+    for o in &mut behind.objects {
+        o.visible = !behind.materials[o.material].is_transmissive();
+    }
+    let back = render(&behind);
+    let smooth = interior_of(&scene, &frame, "YellowTrans");
+    let rough = interior_of(&scene, &frame, "YellowTransRough");
+    let metal = interior_of(&scene, &frame, "YellowTransMetal");
+    assert!(
+        smooth.len() > 100 && rough.len() > 100 && metal.len() > 100,
+        "{} {} {}",
+        smooth.len(),
+        rough.len(),
+        metal.len()
+    );
+    let (c_smooth, c_rough) = (correlation(&frame, &back, &smooth), correlation(&frame, &back, &rough));
+    let (d_smooth, d_rough) = (detail(&frame, &smooth), detail(&frame, &rough));
+    let d_behind = detail(&back, &smooth);
+    // Smooth: the cloth's pattern shows through, with its fine detail.
+    assert!(c_smooth > 0.8, "smooth sphere vs backdrop: correlation {c_smooth}");
+    assert!(d_smooth > 0.5 * d_behind, "smooth keeps the detail: {d_smooth} vs {d_behind}");
+    // Rough: blurred, much less fine detail.
+    assert!(d_rough < 0.6 * d_smooth && c_rough < c_smooth - 0.3, "rough blurs: {d_rough} vs {d_smooth}");
+    // Yellow tint: a yellow sphere passes red and green, little blue.
+    let mean = |f: &chiaro::Frame, px: &[usize]| px.iter().map(|&i| f.color[i]).sum::<Vec3>() / px.len() as f32;
+    let (t, b) = (mean(&frame, &smooth), mean(&back, &smooth));
+    assert!(t.z < 0.3 * b.z && t.y > 0.6 * b.y, "yellow tint: {t} over {b}");
+    // Metallic: no transmitted diffuse; the cloth does not show.
+    let c_metal = correlation(&frame, &back, &metal);
+    assert!(c_metal < c_smooth - 0.2, "metal hides the backdrop: correlation {c_metal}");
+    // The backdrop itself (opaque) is untouched by the transmissive objects.
+    let cloth = interior_of(&scene, &frame, "Cloth Backdrop");
+    assert!(cloth.len() > 1000 && cloth.iter().all(|&i| frame.color[i] == back.color[i]));
+}

@@ -116,3 +116,65 @@ fn anisotropy_stretches_the_highlight_along_the_tangent() {
     let (r2, c2) = extents(&sphere("anisotropy = 0.8\nanisotropy_rotation = 90"));
     assert!(c2 > 1.5 * r2, "rotated 90°: {r2} x {c2}");
 }
+
+#[test]
+fn transmission_and_volume_keys_are_read_with_three_js_defaults() {
+    let text = r##"
+[renderer]
+transmission_resolution_scale = 0.5
+
+[materials.glass]
+type = "physical"
+transmission = 0.9
+thickness = 0.25
+attenuation_distance = 2.0
+attenuation_color = [0.5, 0.25, 1.0]
+
+[materials.plain]
+type = "physical"
+"##;
+    let scene = parse(text).unwrap();
+    assert_eq!(scene.renderer.transmission_resolution_scale, 0.5);
+    let p = scene.materials.iter().find(|m| m.name == "glass").unwrap().standard.physical.as_ref().unwrap();
+    assert_eq!((p.transmission, p.thickness, p.attenuation_distance), (0.9, 0.25, 2.0));
+    assert_eq!(p.attenuation_color, Vec3::new(0.5, 0.25, 1.0));
+    let d = scene.materials.iter().find(|m| m.name == "plain").unwrap().standard.physical.as_ref().unwrap();
+    assert_eq!((d.transmission, d.thickness, d.attenuation_color), (0.0, 0.0, Vec3::ONE));
+    assert!(d.attenuation_distance.is_infinite() && d.transmission_map.is_none() && d.thickness_map.is_none());
+    assert_eq!(parse("").unwrap().renderer.transmission_resolution_scale, 1.0);
+}
+
+#[test]
+fn bad_transmission_keys_are_refused_at_their_line() {
+    let cases = [
+        (
+            "[materials.s]\ntype = \"standard\"\ntransmission = 0.5\n",
+            "only a material of type = \"physical\" has transmission",
+        ),
+        ("[materials.s]\ntype = \"phong\"\nthickness = 1\n", "only a material of type = \"physical\" has thickness"),
+        ("[materials.p]\ntype = \"physical\"\ntransmission = 1.5\n", "transmission = 1.5: must be in 0..=1"),
+        ("[materials.p]\ntype = \"physical\"\ntransmission = -0.1\n", "transmission = -0.1: must be in 0..=1"),
+        ("[materials.p]\ntype = \"physical\"\nthickness = -2\n", "thickness = -2: must be in 0..=1000000000"),
+        (
+            "[materials.p]\ntype = \"physical\"\nattenuation_distance = 0\n",
+            "attenuation_distance = 0: must be greater than 0",
+        ),
+        (
+            "[materials.p]\ntype = \"physical\"\nattenuation_distance = -1\n",
+            "attenuation_distance = -1: must be greater than 0",
+        ),
+        ("[materials.p]\ntype = \"physical\"\nattenuation_distance = inf\n", "attenuation_distance"),
+        ("[materials.p]\ntype = \"physical\"\nattenuation_color = [1, 2]\n", "attenuation_color"),
+    ];
+    for (text, want) in cases {
+        let e = parse(text).unwrap_err();
+        assert_eq!(e.line, Some(3), "{text}: {e}");
+        assert!(e.message.contains(want), "{text}: {e}");
+        assert!(e.to_string().contains("scene.toml"), "{e}");
+    }
+    for bad in ["0", "1.5", "-1"] {
+        let e = parse(&format!("[renderer]\ntransmission_resolution_scale = {bad}\n")).unwrap_err();
+        assert_eq!(e.line, Some(2), "{e}");
+        assert!(e.message.contains("transmission_resolution_scale") && e.message.contains("0.001..=1"), "{e}");
+    }
+}

@@ -94,6 +94,9 @@ stages! {
     shade;
     /// Alpha mask and blend layers.
     alpha;
+    /// The transmission target (the opaque scene behind transmissive
+    /// surfaces) and three.js's refraction formulas.
+    transmission;
     /// One frame through every stage, and its images.
     render;
     /// Lane types and run-time instruction-set dispatch.

@@ -49,6 +49,9 @@ pub enum RenderError {
     /// A sample count other than 1, 4, 8 or 16.
     #[error("invalid render settings: samples = {0}: must be 1, 4, 8 or 16")]
     Samples(u32),
+    /// `renderer.transmission_resolution_scale` outside (0, 1].
+    #[error("invalid render settings: transmission_resolution_scale = {0}: must be in (0, 1]")]
+    TransmissionScale(f32),
     /// The camera's clip range is empty or not finite.
     #[error("camera near {near} / far {far}: need 0 < near < far (orthographic: near < far)")]
     CameraRange {
@@ -314,6 +317,10 @@ pub(crate) fn validate_settings(scene: &Scene) -> Result<(), RenderError> {
     if ![1, 4, 8, 16].contains(&r.samples) {
         return Err(RenderError::Samples(r.samples));
     }
+    let scale = r.transmission_resolution_scale;
+    if !(scale > 0.0 && scale <= 1.0) {
+        return Err(RenderError::TransmissionScale(scale));
+    }
     let mut vertices = 0u64;
     for (i, o) in scene.objects.iter().enumerate() {
         let m = &o.mesh;
@@ -462,22 +469,131 @@ pub(crate) fn render_in_pool(
     buffers: &SetupBufferSlot,
     cancel: Option<&std::sync::atomic::AtomicBool>,
 ) -> Frame {
-    // A cancelled frame skips its remaining tiles; the caller discards it.
-    let cancelled = || cancel.is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed));
     let settings = &scene.renderer;
     let (width, height) = (settings.width, settings.height);
-    let viewport = Viewport { width, height };
     let view_proj = camera.projection_matrix(width, height) * camera.view_matrix();
 
     // geometry
     let (vertices, draw) = transform_scene(&scene.objects, &scene.materials, view_proj);
+    // shadow pass: each casting light's depth maps
+    let shadows = crate::shadow::ShadowSet::prepare(scene, camera);
+    let lights = LightSetup::new(&scene.lights);
+    let view = View { scene, camera, view_proj, vertices: &vertices, draw: &draw, shadows: &shadows, lights: &lights };
+    let run = Run { mode, buffers, cancel };
+
+    // transmission pass: only when a visible object is transmissive.
+    let transmissive = scene
+        .objects
+        .iter()
+        .any(|o| o.visible && scene.materials.get(o.material).is_some_and(|m| m.is_transmissive()));
+    let target = transmissive.then(|| transmission_pass(&view, &run));
+    let (w, h, samples) = (width, height, settings.samples);
+    draw_view(&view, &run, Image { width: w, height: h, samples, passes, encode: true }, &|o| Some(side_of(scene, o)), target.as_ref())
+}
+
+/// What every pass of a frame shares: the scene, the camera, the transformed
+/// vertices and triangles, the shadow maps and the lights.
+struct View<'a> {
+    scene: &'a Scene,
+    camera: &'a Camera,
+    view_proj: glam::Mat4,
+    vertices: &'a crate::geometry::VertexBuffer,
+    draw: &'a [crate::geometry::DrawTriangle],
+    shadows: &'a crate::shadow::ShadowSet,
+    lights: &'a LightSetup,
+}
+
+/// How the passes run: the shading mode, the kept setup lists, the cancel flag.
+struct Run<'a> {
+    mode: ShadeMode,
+    buffers: &'a SetupBufferSlot,
+    cancel: Option<&'a std::sync::atomic::AtomicBool>,
+}
+
+/// The image a pass draws.
+#[derive(Clone, Copy)]
+struct Image {
+    width: u32,
+    height: u32,
+    samples: u32,
+    passes: PassSet,
+    /// Encode 8-bit sRGB (the frame); the transmission target is linear only.
+    encode: bool,
+}
+
+/// An object's material side.
+fn side_of(scene: &Scene, object: u32) -> crate::scene::Side {
+    scene.materials[scene.objects[object as usize].material].side
+}
+
+/// three.js r187 `renderTransmissionPass`: the opaque objects (not
+/// transmissive, not blended) drawn without tone mapping into a linear target
+/// of the image's size × `transmission_resolution_scale` with at least 4
+/// samples, mipmapped; then, if any transmissive material is double-sided,
+/// its back faces drawn into it too (shaded against the first target) and the
+/// mips rebuilt.
+fn transmission_pass(view: &View, run: &Run) -> crate::transmission::TransmissionTarget {
+    use crate::scene::{AlphaMode, Side};
+    let scene = view.scene;
+    let settings = &scene.renderer;
+    let scale = settings.transmission_resolution_scale;
+    let side = |n: u32| ((n as f32 * scale).floor() as u32).max(1);
+    let image = Image {
+        width: side(settings.width),
+        height: side(settings.height),
+        samples: settings.samples.max(4),
+        passes: PassSet::default(),
+        encode: false,
+    };
+    let material = |o: u32| &scene.materials[scene.objects[o as usize].material];
+    let opaque = |o: u32| {
+        let m = material(o);
+        (!m.is_transmissive() && m.alpha_mode != AlphaMode::Blend).then_some(m.side)
+    };
+    let frame = draw_view(view, run, image, &opaque, None);
+    let target = crate::transmission::TransmissionTarget::new(frame.width, frame.height, frame.color);
+    let backs = scene
+        .objects
+        .iter()
+        .any(|o| o.visible && scene.materials[o.material].is_transmissive() && scene.materials[o.material].side == Side::Double);
+    if !backs {
+        return target;
+    }
+    let with_backs = |o: u32| {
+        let m = material(o);
+        match (m.is_transmissive(), m.side) {
+            (true, Side::Double) => Some(Side::Back),
+            (true, _) => None,
+            _ => opaque(o),
+        }
+    };
+    let frame = draw_view(view, run, image, &with_backs, Some(&target));
+    crate::transmission::TransmissionTarget::new(frame.width, frame.height, frame.color)
+}
+
+/// Sets up, bins, rasterizes and shades the triangles of the objects
+/// `keep` returns a side for (drawn as that side) into an image.
+fn draw_view(
+    view: &View,
+    run: &Run,
+    image: Image,
+    keep: &(dyn Fn(u32) -> Option<crate::scene::Side> + Sync),
+    transmission: Option<&crate::transmission::TransmissionTarget>,
+) -> Frame {
+    let View { scene, camera, view_proj, vertices, draw, shadows, lights } = *view;
+    let Image { width, height, samples, passes, encode } = image;
+    let (mode, cancel) = (run.mode, run.cancel);
+    // A cancelled frame skips its remaining tiles; the caller discards it.
+    let cancelled = || cancel.is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed));
+    let settings = &scene.renderer;
+    let viewport = Viewport { width, height };
 
     // geometry (clip) + setup, in parallel over chunks, then concatenated in
     // order, in parallel, into one list. The lists are kept from frame to frame
     // (`SetupBuffers`), so a frame like the last one writes no fresh pages.
     const CHUNK: usize = 4096;
     let perspective = settings.perspective_correct;
-    let slot = buffers;
+    let slot = run.buffers;
     let mut buffers = slot.take();
     let chunks = draw.len().div_ceil(CHUNK);
     buffers.chunks.truncate(chunks);
@@ -489,12 +605,12 @@ pub(crate) fn render_in_pool(
         shade.reserve(chunk.len());
         let mut poly = [ClipVertex { clip: glam::Vec4::ZERO, bary: Vec3::ZERO }; MAX_CLIPPED + 3];
         for t in chunk {
+            let Some(side) = keep(t.object) else { continue };
             let clip = t.vertices.map(|v| vertices.clip[v as usize]);
             let n = clip_triangle(clip, &mut poly);
             if n < 3 {
                 continue;
             }
-            let side = scene.materials[scene.objects[t.object as usize].material].side;
             // The original triangle's planes, computed once it has a sub-triangle
             // that survives culling (about half the triangles do not); a
             // triangle without planes is dropped whole, as before.
@@ -522,23 +638,19 @@ pub(crate) fn render_in_pool(
     let layered = crate::alpha::take_layered(
         &mut bins.lists,
         &shade_tris,
-        &vertices,
+        vertices,
         &scene.objects,
         &scene.materials,
         camera.position,
     );
 
-    // shadow pass: each casting light's depth maps
-    let shadows = crate::shadow::ShadowSet::prepare(scene, camera);
-
     // raster + shade per tile
-    let lights = LightSetup::new(&scene.lights);
     let ctx = ShadeContext {
-        vertices: &vertices,
+        vertices,
         triangles: &shade_tris,
         objects: &scene.objects,
         materials: &scene.materials,
-        lights: &lights,
+        lights,
         camera_position: camera.position,
         camera_forward: camera.forward(),
         orthographic: camera.is_orthographic(),
@@ -552,7 +664,9 @@ pub(crate) fn render_in_pool(
                 height: height as f32,
             }
         }),
-        shadows: &shadows,
+        shadows,
+        view_proj,
+        transmission,
     };
     // The frame's images, zeroed by the allocator (fresh pages for large
     // images, so their first touch happens in the tile tasks, in parallel).
@@ -581,7 +695,7 @@ pub(crate) fn render_in_pool(
         },
         tone_mapping: settings.tone_mapping,
         exposure: settings.exposure,
-        srgb8: zeroed(n * 3),
+        srgb8: if encode { zeroed(n * 3) } else { Vec::new() },
         srgb8_encoding: (settings.tone_mapping, settings.exposure),
         flat_background: ctx.background_rays.is_none().then(|| (settings.background, zeroed(n))),
     };
@@ -599,14 +713,14 @@ pub(crate) fn render_in_pool(
         albedo: base(&mut frame.albedo),
         shadow: base(&mut frame.shadow),
         shadow_channels: channels,
-        srgb8: frame.srgb8.as_mut_ptr(),
+        srgb8: if encode { frame.srgb8.as_mut_ptr() } else { std::ptr::null_mut() },
         background_weight: frame.flat_background.as_mut().map_or(std::ptr::null_mut(), |(_, w)| w.as_mut_ptr()),
         background: settings.background,
     };
 
     // raster + shade + resolve + encode per tile, each written in place into
     // its rectangle of the frame's images.
-    let offsets = sample_offsets(settings.samples);
+    let offsets = sample_offsets(samples);
     (0..bins.tile_count()).into_par_iter().for_each(|tile| {
         if cancelled() {
             return;

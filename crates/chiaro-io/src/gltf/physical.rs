@@ -1,7 +1,9 @@
 //! glTF's physical-material extensions into three.js `MeshPhysicalMaterial`'s
 //! parameters, as r187's GLTFLoader maps them: KHR_materials_ior,
 //! KHR_materials_specular, KHR_materials_clearcoat (with its normal map),
-//! KHR_materials_sheen, KHR_materials_iridescence and KHR_materials_anisotropy. They are read from the material's raw extension JSON.
+//! KHR_materials_sheen, KHR_materials_iridescence, KHR_materials_anisotropy,
+//! KHR_materials_transmission and KHR_materials_volume. They are read from the
+//! material's raw extension JSON.
 
 use chiaro::scene::PhysicalParams;
 use chiaro::texture::{ColorSpace, TextureMap};
@@ -12,13 +14,15 @@ use super::material::Transform;
 use super::{AssetError, Loader};
 
 /// The extensions this module reads.
-pub const EXTENSIONS: [&str; 6] = [
+pub const EXTENSIONS: [&str; 8] = [
     "KHR_materials_ior",
     "KHR_materials_specular",
     "KHR_materials_clearcoat",
     "KHR_materials_sheen",
     "KHR_materials_iridescence",
     "KHR_materials_anisotropy",
+    "KHR_materials_transmission",
+    "KHR_materials_volume",
 ];
 
 impl Loader<'_> {
@@ -78,6 +82,22 @@ impl Loader<'_> {
             p.anisotropy = self.number(e, "anisotropyStrength", 0.0, &where_)?.clamp(0.0, 1.0);
             p.anisotropy_rotation = self.number(e, "anisotropyRotation", 0.0, &where_)?;
             p.anisotropy_map = self.raw_map(e, "anisotropyTexture", ColorSpace::Linear, &where_)?;
+        }
+        if let Some(e) = ext("KHR_materials_transmission") {
+            let where_ = at("KHR_materials_transmission");
+            p.transmission = self.number(e, "transmissionFactor", 0.0, &where_)?.clamp(0.0, 1.0);
+            p.transmission_map = self.raw_map(e, "transmissionTexture", ColorSpace::Linear, &where_)?;
+        }
+        if let Some(e) = ext("KHR_materials_volume") {
+            let where_ = at("KHR_materials_volume");
+            p.thickness = self.number(e, "thicknessFactor", 0.0, &where_)?.max(0.0);
+            p.thickness_map = self.raw_map(e, "thicknessTexture", ColorSpace::Linear, &where_)?;
+            // GLTFLoader: `attenuationDistance || Infinity` (absent or 0 is none);
+            // the spec requires > 0, so a negative one is none too.
+            let d = self.number(e, "attenuationDistance", f32::INFINITY, &where_)?;
+            p.attenuation_distance = if d > 0.0 { d } else { f32::INFINITY };
+            // Linear, and in [0, 1] by the spec; ln(0) would be -inf.
+            p.attenuation_color = self.color(e, "attenuationColor", Vec3::ONE, &where_)?.clamp(Vec3::ZERO, Vec3::ONE);
         }
         Ok(Some(Box::new(p)))
     }

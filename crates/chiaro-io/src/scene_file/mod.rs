@@ -530,6 +530,7 @@ impl Resolver<'_> {
             tone_mapping: r.tone_mapping,
             exposure: r.exposure,
             shadow_map: chiaro::ShadowMapSettings { enabled: r.shadow_map.enabled, kind: r.shadow_map.kind },
+            transmission_resolution_scale: r.transmission_resolution_scale,
         })
     }
 

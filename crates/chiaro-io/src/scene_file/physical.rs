@@ -1,6 +1,6 @@
 //! Scene-file keys of the physical material (`type = "physical"`, three.js
 //! `MeshPhysicalMaterial`): ior, specular, clear coat, sheen, iridescence and
-//! anisotropy.
+//! anisotropy, transmission and volume.
 
 use chiaro::scene::PhysicalParams;
 use chiaro::texture::ColorSpace;
@@ -37,6 +37,12 @@ impl Resolver<'_> {
             ("anisotropy", m.anisotropy.is_some()),
             ("anisotropy_rotation", m.anisotropy_rotation.is_some()),
             ("anisotropy_map", m.anisotropy_map.is_some()),
+            ("transmission", m.transmission.is_some()),
+            ("transmission_map", m.transmission_map.is_some()),
+            ("thickness", m.thickness.is_some()),
+            ("thickness_map", m.thickness_map.is_some()),
+            ("attenuation_distance", m.attenuation_distance.is_some()),
+            ("attenuation_color", m.attenuation_color.is_some()),
         ]
         .into_iter()
         .filter_map(|(k, on)| on.then_some(k))
@@ -85,6 +91,23 @@ impl Resolver<'_> {
             m.iridescence_thickness_maximum,
             d.iridescence_thickness_maximum,
         )?;
+        let transmission = range("transmission", m.transmission, 0.0, 1.0, d.transmission)?;
+        let volume_thickness = range("thickness", m.thickness, 0.0, 1.0e9, d.thickness)?;
+        // Any positive distance; absent is +inf (three.js's default: no absorption).
+        let attenuation_distance = match m.attenuation_distance {
+            Some(v) if v <= 0.0 => {
+                let mut at = path.clone();
+                at.push("attenuation_distance");
+                return Err(self.error_at_key(
+                    &[&at],
+                    format!(
+                        "{key}.attenuation_distance = {v}: must be greater than 0 (leave it out for no absorption)"
+                    ),
+                ));
+            }
+            Some(v) => v,
+            None => d.attenuation_distance,
+        };
         let mut map = |t: &Option<TextureDesc>, space: ColorSpace, slot: &str| {
             t.as_ref().map(|t| self.texture(t, space, &format!("{key}.{slot}"))).transpose()
         };
@@ -117,6 +140,12 @@ impl Resolver<'_> {
             anisotropy,
             anisotropy_rotation: rotation.to_radians(),
             anisotropy_map: map(&m.anisotropy_map, ColorSpace::Linear, "anisotropy_map")?,
+            transmission,
+            transmission_map: map(&m.transmission_map, ColorSpace::Linear, "transmission_map")?,
+            thickness: volume_thickness,
+            thickness_map: map(&m.thickness_map, ColorSpace::Linear, "thickness_map")?,
+            attenuation_distance,
+            attenuation_color: m.attenuation_color.map_or(d.attenuation_color, |c| c.0),
         })))
     }
 }

@@ -67,6 +67,9 @@ pub struct RendererDesc {
     pub exposure: f32,
     #[serde(default)]
     pub shadow_map: ShadowMapDesc,
+    /// three.js `renderer.transmissionResolutionScale`.
+    #[serde(default = "one", deserialize_with = "values::resolution_scale")]
+    pub transmission_resolution_scale: f32,
 }
 
 /// `renderer.shadow_map = { enabled, type }` (three.js `renderer.shadowMap`).
@@ -147,6 +150,7 @@ impl Default for RendererDesc {
             tone_mapping: chiaro::ToneMapping::None,
             exposure: 1.0,
             shadow_map: ShadowMapDesc::default(),
+            transmission_resolution_scale: 1.0,
         }
     }
 }
@@ -369,6 +373,19 @@ pub struct MaterialDesc {
     pub anisotropy_rotation: Option<f32>,
     #[serde(default)]
     pub anisotropy_map: Option<TextureDesc>,
+    #[serde(default, deserialize_with = "values::finite_opt")]
+    pub transmission: Option<f32>,
+    #[serde(default)]
+    pub transmission_map: Option<TextureDesc>,
+    #[serde(default, deserialize_with = "values::finite_opt")]
+    pub thickness: Option<f32>,
+    #[serde(default)]
+    pub thickness_map: Option<TextureDesc>,
+    /// Absent = +inf (no absorption).
+    #[serde(default, deserialize_with = "values::finite_opt")]
+    pub attenuation_distance: Option<f32>,
+    #[serde(default)]
+    pub attenuation_color: Option<Color>,
 }
 
 /// A material's `type`: the shading models, and `physical` (the standard

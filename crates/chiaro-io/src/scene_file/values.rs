@@ -243,6 +243,7 @@ ranged_f32!(finite, f64::MIN, f64::MAX, "must be a finite number");
 ranged_f32!(fraction, 0.0, 1.0, "must be in 0..=1");
 ranged_f32!(unit_interval, 0.0, 1.0, "must be in 0..=1");
 ranged_f32!(spot_angle, 0.0, 90.0, "spot cone half-angle must be in 0..=90 degrees");
+ranged_f32!(resolution_scale, 1e-3, 1.0, "must be in 0.001..=1");
 
 /// `samples`: 1, 4, 8 or 16.
 pub fn samples<'de, D: Deserializer<'de>>(d: D) -> Result<Option<u32>, D::Error> {

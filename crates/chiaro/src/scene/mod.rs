@@ -41,6 +41,10 @@ pub struct RendererSettings {
     pub exposure: f32,
     /// three.js `renderer.shadowMap`: `enabled` (default off) and `type` (default PCF).
     pub shadow_map: ShadowMapSettings,
+    /// Size of the transmission target relative to the image, (0, 1]
+    /// (three.js `renderer.transmissionResolutionScale`, default 1); only
+    /// used when a visible material has `transmission` > 0.
+    pub transmission_resolution_scale: f32,
 }
 
 impl Default for RendererSettings {
@@ -55,6 +59,7 @@ impl Default for RendererSettings {
             tone_mapping: crate::tonemap::ToneMapping::None,
             exposure: 1.0,
             shadow_map: Default::default(),
+            transmission_resolution_scale: 1.0,
         }
     }
 }
@@ -184,6 +189,15 @@ impl Default for Material {
             bump_scale: 1.0,
             bump_filter: Default::default(),
         }
+    }
+}
+
+impl Material {
+    /// Whether three.js would put the material in its transmissive list: a
+    /// standard/physical material with `transmission` > 0 (the factor; a
+    /// map only scales it). Such objects sample the transmission target.
+    pub fn is_transmissive(&self) -> bool {
+        self.kind == MaterialKind::Standard && self.standard.physical.as_deref().is_some_and(|p| p.transmission > 0.0)
     }
 }
 

@@ -1,6 +1,7 @@
 //! three.js `MeshPhysicalMaterial`'s parameters beyond the standard material
 //! (names and defaults as there), set by scene files' `type = "physical"` and
-//! glTF's KHR_materials_ior / _specular / _clearcoat / _sheen / _iridescence.
+//! glTF's KHR_materials_ior / _specular / _clearcoat / _sheen / _iridescence /
+//! _anisotropy / _transmission / _volume.
 
 use glam::{Vec2, Vec3};
 
@@ -63,6 +64,24 @@ pub struct PhysicalParams {
     /// Linear data: red/green a direction in tangent space (× 2 − 1), blue
     /// the strength (glTF `anisotropyTexture`).
     pub anisotropy_map: Option<TextureMap>,
+    /// Fraction of light transmitted through the surface, [0, 1] (three.js
+    /// `transmission`, default 0 = opaque). Above 0 the renderer draws the
+    /// opaque objects first into a transmission target that this surface
+    /// samples behind itself (docs/threejs-r187-transmission.md).
+    pub transmission: f32,
+    /// Red channel multiplies `transmission` (linear data).
+    pub transmission_map: Option<TextureMap>,
+    /// Thickness of the volume under the surface in the object's units (three.js
+    /// `thickness`, default 0 = thin-walled); the refracted ray travels this far.
+    pub thickness: f32,
+    /// Green channel multiplies `thickness` (linear data).
+    pub thickness_map: Option<TextureMap>,
+    /// Distance at which light in the volume keeps `attenuation_color` of
+    /// itself (three.js `attenuationDistance`, default +inf = no absorption).
+    pub attenuation_distance: f32,
+    /// Linear colour that white light becomes after `attenuation_distance`
+    /// in the volume (three.js `attenuationColor`, default white).
+    pub attenuation_color: Vec3,
 }
 
 impl Default for PhysicalParams {
@@ -92,6 +111,12 @@ impl Default for PhysicalParams {
             anisotropy: 0.0,
             anisotropy_rotation: 0.0,
             anisotropy_map: None,
+            transmission: 0.0,
+            transmission_map: None,
+            thickness: 0.0,
+            thickness_map: None,
+            attenuation_distance: f32::INFINITY,
+            attenuation_color: Vec3::ONE,
         }
     }
 }

@@ -41,6 +41,12 @@ pub struct ShadeContext<'a> {
     /// Set when the environment is shown as the background.
     pub background_rays: Option<crate::environment::BackgroundRays>,
     pub shadows: &'a crate::shadow::ShadowSet,
+    /// The camera's projection × view: where refracted rays land in the
+    /// transmission target.
+    pub view_proj: glam::Mat4,
+    /// The opaque scene behind transmissive surfaces (set when the frame has
+    /// any; a transmissive surface without one sees the flat background).
+    pub transmission: Option<&'a crate::transmission::TransmissionTarget>,
 }
 
 /// A pixel's uv sets, each with its screen derivatives: (uv, ∂uv/∂x, ∂uv/∂y).
@@ -79,6 +85,8 @@ pub fn reads_uv1(m: &Material) -> bool {
             &p.iridescence_map,
             &p.iridescence_thickness_map,
             &p.anisotropy_map,
+            &p.transmission_map,
+            &p.thickness_map,
         ]
     });
     core.into_iter().chain(physical).any(|t| t.as_ref().is_some_and(|t| t.channel == 1))
@@ -239,7 +247,13 @@ impl ShadeContext<'_> {
                 match &standard {
                     Some(surface) => {
                         layers += self.standard_indirect(surface, material, normal, view_dir, irradiance);
-                        surface.compose(layers, emissive)
+                        match &surface.transmission {
+                            Some(t) => {
+                                let transmitted = self.volume_refraction(surface, t, object, position, normal);
+                                surface.compose_transmitted(layers, emissive, transmitted, t.factor)
+                            }
+                            None => surface.compose(layers, emissive),
+                        }
                     }
                     None => direct_diffuse + direct_specular + irradiance * brdf_lambert(diffuse) + emissive,
                 }
@@ -265,6 +279,37 @@ impl ShadeContext<'_> {
             (Some(env), Some(rays)) => env.background(rays.direction(x, y)),
             _ => self.background,
         }
+    }
+
+    /// `getIBLVolumeRefraction` (three.js r187, without dispersion): the
+    /// transmission target seen along the ray refracted through the volume
+    /// under `position`, blurred by roughness, tinted by the diffuse colour and
+    /// Beer–Lambert absorption, less the specular reflection (1 − F).
+    fn volume_refraction(
+        &self,
+        surface: &standard::Surface,
+        t: &standard::Transmission,
+        object: &Object,
+        position: Vec3,
+        n: Vec3,
+    ) -> Vec3 {
+        use crate::transmission as tr;
+        // transmission_fragment: v = normalize(cameraPosition − position), orthographic too.
+        let v = (self.camera_position - position).normalize_or_zero();
+        // The model matrix's column lengths: |scale| for T × R × S.
+        let ray = tr::volume_transmission_ray(n, v, t.thickness, t.ior, object.transform.scale.abs());
+        let light = match self.transmission {
+            Some(target) => {
+                let (u, w) = tr::project_to_uv(self.view_proj, position + ray);
+                target.transmission_sample(u, w, surface.roughness, t.ior)
+            }
+            None => self.background,
+        };
+        let transmittance =
+            surface.diffuse * tr::volume_attenuation(ray.length(), t.attenuation_color, t.attenuation_distance);
+        let dfg = dfg::dfg(surface.roughness, n.dot(v).clamp(0.0, 1.0));
+        let f = physical::environment_brdf(dfg, surface.specular_blended, surface.f90);
+        (Vec3::ONE - f) * (transmittance * light)
     }
 
     /// The standard material's indirect light: ambient and hemisphere

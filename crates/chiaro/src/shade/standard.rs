@@ -46,6 +46,21 @@ pub struct Surface {
     pub iridescence: Option<Iridescence>,
     /// The physical material's anisotropy (strength > 0).
     pub anisotropy: Option<Anisotropy>,
+    /// The physical material's transmission (factor > 0 before its map).
+    pub transmission: Option<Transmission>,
+}
+
+/// Transmission and volume at one point (`transmission_fragment`, `USE_TRANSMISSION`).
+#[derive(Clone, Copy, Debug)]
+pub struct Transmission {
+    /// Factor × the map's red channel.
+    pub factor: f32,
+    /// Thickness in object units × the map's green channel.
+    pub thickness: f32,
+    /// The material's ior, clamped to [1, 2.333].
+    pub ior: f32,
+    pub attenuation_distance: f32,
+    pub attenuation_color: Vec3,
 }
 
 /// Anisotropic roughness at one point (`lights_physical_fragment`, `USE_ANISOTROPY`).
@@ -109,6 +124,10 @@ pub struct Sheen {
 pub struct Reflected {
     /// Diffuse + specular of the base.
     pub base: Vec3,
+    /// `base`'s diffuse and specular parts (three.js `totalDiffuse`,
+    /// `totalSpecular`), which transmission needs apart.
+    pub diffuse: Vec3,
+    pub specular: Vec3,
     pub sheen: Vec3,
     pub clearcoat: Vec3,
 }
@@ -116,6 +135,8 @@ pub struct Reflected {
 impl std::ops::AddAssign for Reflected {
     fn add_assign(&mut self, o: Reflected) {
         self.base += o.base;
+        self.diffuse += o.diffuse;
+        self.specular += o.specular;
         self.sheen += o.sheen;
         self.clearcoat += o.clearcoat;
     }
@@ -236,6 +257,24 @@ impl Surface {
                     f0_metallic: Vec3::ZERO,
                 });
             }
+            // transmission_fragment: USE_TRANSMISSION is set by the factor alone.
+            if p.transmission > 0.0 {
+                let mut factor = p.transmission;
+                if let Some(t) = sample(&p.transmission_map) {
+                    factor *= t.x;
+                }
+                let mut thickness = p.thickness;
+                if let Some(t) = sample(&p.thickness_map) {
+                    thickness *= t.y;
+                }
+                s.transmission = Some(Transmission {
+                    factor,
+                    thickness,
+                    ior,
+                    attenuation_distance: p.attenuation_distance,
+                    attenuation_color: p.attenuation_color,
+                });
+            }
         }
         s
     }
@@ -259,6 +298,7 @@ impl Surface {
             sheen: None,
             iridescence: None,
             anisotropy: None,
+            transmission: None,
         }
     }
 
@@ -332,7 +372,9 @@ impl Surface {
             irradiance *= 1.0 - sh.color.max_element() * albedo_v.max(albedo_l);
         }
         let (d, s) = self.direct_brdf(l, v, n);
-        out.base = irradiance * d + irradiance * s;
+        out.diffuse = irradiance * d;
+        out.specular = irradiance * s;
+        out.base = out.diffuse + out.specular;
         out
     }
 
@@ -371,12 +413,15 @@ impl Surface {
     /// ambient occlusion applied.
     pub fn indirect(&self, irradiance: Vec3, env: EnvLight, dot_nv: f32) -> Reflected {
         let (diffuse, specular) = self.indirect_base(irradiance, env.irradiance, env.radiance, dot_nv);
-        let mut out = Reflected { base: diffuse + specular, ..Default::default() };
+        let mut out = Reflected { base: diffuse + specular, diffuse, specular, ..Default::default() };
         if let Some(sh) = &self.sheen {
             // The sheen's share is taken from the base (1 − max(colour) × albedo)
             // and added for ambient and environment irradiance alike.
             let albedo = super::physical::ibl_sheen_brdf(dot_nv, sh.roughness);
-            out.base *= 1.0 - sh.color.max_element() * albedo;
+            let k = 1.0 - sh.color.max_element() * albedo;
+            out.base *= k;
+            out.diffuse *= k;
+            out.specular *= k;
             out.sheen = (irradiance + env.irradiance) * sh.color * (albedo * (1.0 / PI)) * self.ao;
         }
         if let Some(c) = &self.clearcoat {
@@ -409,7 +454,20 @@ impl Surface {
     /// The outgoing radiance (`meshphysical.glsl.js`): base + emissive + sheen,
     /// under the coat: × (1 − coat × Fcc) + coat × coat specular.
     pub fn compose(&self, r: Reflected, emissive: Vec3) -> Vec3 {
-        let under = r.base + emissive + r.sheen;
+        self.coat(r.base + emissive + r.sheen, r)
+    }
+
+    /// [`Surface::compose`] for a transmissive surface (`transmission_fragment`):
+    /// totalDiffuse = mix(totalDiffuse, transmitted, transmission), then
+    /// totalDiffuse + totalSpecular + emissive + sheen under the coat.
+    pub fn compose_transmitted(&self, r: Reflected, emissive: Vec3, transmitted: Vec3, factor: f32) -> Vec3 {
+        // GLSL mix(x, y, a) = x (1 − a) + y a.
+        let diffuse = r.diffuse * (1.0 - factor) + transmitted * factor;
+        self.coat(diffuse + r.specular + emissive + r.sheen, r)
+    }
+
+    /// The clear coat over the layers beneath (`under`).
+    fn coat(&self, under: Vec3, r: Reflected) -> Vec3 {
         match &self.clearcoat {
             Some(c) => {
                 let fcc = f_schlick(Vec3::splat(super::physical::CLEARCOAT_F0), 1.0, c.dot_nv);
