@@ -122,7 +122,8 @@ impl TransmissionTarget {
             return a;
         }
         let b = self.levels[hi].bicubic(u, v);
-        a + (b - a) * f
+        // GLSL mix(a, b, f) = a (1 − f) + b f.
+        a * (1.0 - f) + b * f
     }
 
     /// `getTransmissionSample`: lod = log2(width) × applyIorToRoughness(roughness, ior).
