@@ -82,6 +82,11 @@ pub struct Renderer {
     tone_mapping: Option<String>,
     #[pyo3(get, set)]
     exposure: Option<f32>,
+    /// The transmission target's size relative to the image, (0, 1]
+    /// (three.js `transmissionResolutionScale`; scene key
+    /// `renderer.transmission_resolution_scale`).
+    #[pyo3(get, set)]
+    transmission_resolution_scale: Option<f32>,
     #[pyo3(get)]
     shadow_map: Py<ShadowMap>,
     /// The library's renderer (its thread pool and kept buffers) for `threads`,
@@ -258,6 +263,7 @@ impl Renderer {
             threads,
             tone_mapping: None,
             exposure: None,
+            transmission_resolution_scale: None,
             shadow_map: Py::new(py, ShadowMap { enabled: None, kind: None })?,
             engine: Mutex::new(None),
         })
@@ -306,6 +312,9 @@ impl Renderer {
         }
         if let Some(x) = self.exposure {
             settings.exposure = x;
+        }
+        if let Some(x) = self.transmission_resolution_scale {
+            settings.transmission_resolution_scale = x;
         }
         {
             let sm = self.shadow_map.borrow(py);

@@ -297,3 +297,37 @@ fn a_half_resolution_target_still_shows_the_scene_behind() {
     let expected = pixel(&b, 25, 48) * (1.0 - f);
     assert!((pixel(&a, 25, 48) - expected).abs().max_element() < 1e-4);
 }
+
+#[test]
+fn double_sided_glass_sees_its_own_back_faces() {
+    // r187 draws the back faces of double-sided transmissive objects into the
+    // target (shaded against the opaque-only target) before the frame. A thin
+    // (ior 1) glass box of colour c: front-sided, a pixel shows the opaque
+    // scene × c (1 − F); double-sided, its front face sees the far face's
+    // back, which itself shows the opaque scene × c (1 − F'), so the ratio
+    // double / front is c (1 − F'), F' = dfg.y(0.045, N·V) on the far face.
+    let c = Vec3::new(0.9, 0.6, 0.3);
+    let frame_for = |side: Side| {
+        let p = PhysicalParams { transmission: 1.0, ior: 1.0, ..Default::default() };
+        let mut m = glass(p, 0.0);
+        m.color = c;
+        m.side = side;
+        let mut scene = scene_with(None, 0.0);
+        let g = add_material(&mut scene, m);
+        let mesh = chiaro::primitives::BoxGeometry { width: 2.0, height: 2.0, depth: 2.0, ..Default::default() }.mesh();
+        add_object(&mut scene, mesh, g, at(Vec3::ZERO));
+        render(&scene)
+    };
+    let (front, double) = (frame_for(Side::Front), frame_for(Side::Double));
+    for (x, y) in [(30, 48), (62, 50)] {
+        // The far face at z = −1, where the pixel's ray meets it.
+        let camera = perspective_camera(45.0, Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO);
+        let (o, d) = camera_ray(&camera, SIZE, SIZE, x as f64 + 0.5, y as f64 + 0.5);
+        let t = ray_plane(o, d, DVec3::new(0.0, 0.0, -1.0), DVec3::Z).unwrap();
+        let dot_nv = (o - (o + d * t)).normalize().z as f32;
+        let f = environment_f(0.045, dot_nv, 0.0, 1.0);
+        let ratio = pixel(&double, x, y) / pixel(&front, x, y);
+        let expected = c * (1.0 - f);
+        assert!((ratio - expected).abs().max_element() < 1e-3, "({x}, {y}): {ratio} vs {expected}");
+    }
+}

@@ -300,6 +300,7 @@ class Renderer:
     threads: int
     tone_mapping: Optional[Literal["none", "aces", "agx", "neutral", "reinhard"]]
     exposure: Optional[float]
+    transmission_resolution_scale: Optional[float]
     @property
     def shadow_map(self) -> ShadowMap: ...
     def __init__(
