@@ -46,6 +46,10 @@ impl Level {
     /// ((0, 0) the top-left corner of the image, (1, 1) the bottom-right).
     /// three.js computes the same sum as four bilinear fetches.
     fn bicubic(&self, u: f32, v: f32) -> Vec3 {
+        // Far outside, every tap is an edge texel anyway: clamping there keeps
+        // the indices small; a point that does not project (NaN) reads the centre.
+        let keep = |t: f32| if t.is_nan() { 0.5 } else { t.clamp(-1.0, 2.0) };
+        let (u, v) = (keep(u), keep(v));
         let (sx, sy) = (u * self.width as f32 + 0.5, v * self.height as f32 + 0.5);
         let (ix, iy) = (sx.floor(), sy.floor());
         let (wx, wy) = (bspline_weights(sx - ix), bspline_weights(sy - iy));
@@ -217,6 +221,18 @@ mod tests {
         assert!((s.x - 4.0 / 6.0).abs() < 1e-6, "{s}");
         let s = t.sample(1.5 / 5.0, 0.5, 0.0);
         assert!((s.x - 1.0 / 6.0).abs() < 1e-6, "{s}");
+    }
+
+    #[test]
+    fn points_that_do_not_project_sample_something_finite() {
+        let c: Vec<Vec3> = (0..12).map(|i| Vec3::splat(i as f32)).collect();
+        let t = TransmissionTarget::new(4, 3, c);
+        for (u, v) in [(f32::NAN, 0.5), (f32::INFINITY, -f32::INFINITY), (1e30, -1e30)] {
+            assert!(t.sample(u, v, 0.7).is_finite(), "({u}, {v})");
+        }
+        // Clamping far outside changes nothing: the edge texels either way.
+        assert_eq!(t.sample(-5.0, 0.5, 0.0), t.sample(-1.0, 0.5, 0.0));
+        assert_eq!(t.sample(9.0, 0.2, 1.0), t.sample(2.0, 0.2, 1.0));
     }
 
     #[test]
