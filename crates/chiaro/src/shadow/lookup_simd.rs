@@ -58,6 +58,13 @@ fn gather<const N: usize>(depth: &[f32], index: I<N>) -> F<N> {
     crate::texture::sample_simd::gather_checked(depth, index)
 }
 
+/// Loads `(depth[index], depth[index + 1])` per lane (one 64-bit gather
+/// element per pair on AVX2, see [`crate::texture::sample_simd::gather_pairs_checked`]).
+#[inline(always)]
+fn gather_pairs<const N: usize>(depth: &[f32], index: I<N>) -> (F<N>, F<N>) {
+    crate::texture::sample_simd::gather_pairs_checked(depth, index)
+}
+
 /// A packet of receivers prepared for one view (the vector [`Probe`]).
 struct Probes<const N: usize> {
     view: usize,
@@ -328,10 +335,24 @@ impl LightMaps {
         let row = I::splat(map.size as i32);
         let (ra, rb) = (ya * row, yb * row);
         let _ = mask;
-        let s00 = gather(&map.depth, ra + xa);
-        let s10 = gather(&map.depth, ra + xb);
-        let s01 = gather(&map.depth, rb + xa);
-        let s11 = gather(&map.depth, rb + xb);
+        let (s00, s10, s01, s11) = if last >= 1 {
+            // Each row's two texels as one pair (x, x + 1) from x = clamp(x0, 0, last − 1):
+            // left of the map both are texel 0 (the pair's first), right of it
+            // both are the last texel (the pair's second); the same values as
+            // the four clamped fetches, in half the gather elements.
+            let x = xi.clamp(0, last - 1);
+            let (left, right) = (xi.lt(I::splat(0)), xi.gt(I::splat(last - 1)));
+            let (a0, a1) = gather_pairs(&map.depth, ra + x);
+            let (b0, b1) = gather_pairs(&map.depth, rb + x);
+            (right.select(a1, a0), left.select(a0, a1), right.select(b1, b0), left.select(b0, b1))
+        } else {
+            (
+                gather(&map.depth, ra + xa),
+                gather(&map.depth, ra + xb),
+                gather(&map.depth, rb + xa),
+                gather(&map.depth, rb + xb),
+            )
+        };
         let top = lerp(lit(d00, s00), lit(d10, s10), fx);
         let bottom = lerp(lit(d01, s01), lit(d11, s11), fx);
         lerp(top, bottom, fy)
@@ -408,6 +429,52 @@ mod tests {
         scene.lights = vec![sun, spot, point];
         scene.renderer.shadow_map.enabled = true;
         scene
+    }
+
+    /// The packet bilinear compare (paired 64-bit fetches) gives the scalar
+    /// `LightMaps::bilinear` on every footprint position across the map,
+    /// its edges and beyond them (clamped), and for non-finite positions.
+    #[test]
+    fn bilinear_footprints_match_the_scalar_compare_at_the_edges() {
+        let scene = scene();
+        let set = ShadowSet::prepare(&scene, &scene.camera);
+        for k in 0..3 {
+            let maps = set.direct[k].as_ref().unwrap();
+            let size = maps.views[0].size as f32;
+            // A receiver on the ground, seen by view 0.
+            let probe = maps.probe(0, Vec3::new(0.3, 0.0, -0.2), Vec3::Y);
+            let pr = Probes::<8> {
+                view: 0,
+                n: V3::splat(probe.n),
+                tx: F::splat(probe.tx),
+                ty: F::splat(probe.ty),
+                depth: F::splat(probe.depth),
+                tolerance: F::splat(probe.tolerance),
+                texel: F::splat(probe.texel),
+                plane: probe.plane.map(F::splat),
+                n_dot_p: probe.n_dot_p.map(F::splat),
+            };
+            let mut positions: Vec<f32> = (0..=40).map(|i| -3.0 + (size + 6.0) * i as f32 / 40.0).collect();
+            positions.extend([-0.5, 0.0, 0.49, 0.5, 0.51, 1.0, size - 1.0, size - 0.5, size, size + 0.5]);
+            // Far out on either side, and NaN (the packet form reads texel 0 there, as the scalar).
+            positions.extend([f32::NAN, -1e30, -1e9, 1e9]);
+            for &ty in &positions {
+                for chunk in positions.chunks(8) {
+                    let mut tx = F::splat(size * 0.5);
+                    tx.0[..chunk.len()].copy_from_slice(chunk);
+                    let got = maps.bilinear_packet(&pr, tx, F::splat(ty), M::ALL);
+                    for i in 0..8 {
+                        let want = maps.bilinear(&probe, tx.0[i], ty);
+                        assert!(
+                            (got.0[i] - want).abs() < 1e-6 || (got.0[i].is_nan() && want.is_nan()),
+                            "light {k}: ({}, {ty}): {} vs {want}",
+                            tx.0[i],
+                            got.0[i]
+                        );
+                    }
+                }
+            }
+        }
     }
 
     /// The packet lookup equals the scalar `LightMaps::visibility` on random

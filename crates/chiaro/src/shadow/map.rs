@@ -21,12 +21,13 @@ impl ShadowMap {
     #[inline]
     pub fn quad(&self, x: i32, y: i32) -> [f32; 4] {
         let n = self.size as i32;
-        if x >= 0 && y >= 0 && x + 1 < n && y + 1 < n {
+        if x >= 0 && y >= 0 && x < n - 1 && y < n - 1 {
             let i = (y * n + x) as usize;
             let row = self.size as usize;
             [self.depth[i], self.depth[i + 1], self.depth[i + row], self.depth[i + row + 1]]
         } else {
-            [self.texel(x, y), self.texel(x + 1, y), self.texel(x, y + 1), self.texel(x + 1, y + 1)]
+            let (x1, y1) = (x.saturating_add(1), y.saturating_add(1));
+            [self.texel(x, y), self.texel(x1, y), self.texel(x, y1), self.texel(x1, y1)]
         }
     }
 }

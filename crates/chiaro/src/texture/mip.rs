@@ -14,14 +14,56 @@ pub struct MipLevel {
     pub width: u32,
     /// Height in texels: max(1, level 0's height >> level).
     pub height: u32,
-    texels: Vec<Vec4>,
+    texels: Texels,
+}
+
+/// How a level stores its linear texels.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum Texels {
+    /// f32 RGBA: HDR and computed images (`Texture::from_linear_rgba`).
+    F32(Vec<Vec4>),
+    /// 16-bit unsigned normalized RGBA (value / 65535), for images from 8-bit
+    /// sources (`Texture::from_rgba8`): half the bytes of f32, so twice the
+    /// texels per cache line and one 64-bit gather per texel instead of four
+    /// 32-bit ones. An 8-bit linear code c is stored exactly (c · 257); an
+    /// sRGB code's linear value within 2^-17, far below an 8-bit step.
+    Unorm16(Vec<[u16; 4]>),
+}
+
+/// The unorm16 decode, the same multiply on the scalar and the packet paths.
+pub(crate) const UNORM16_SCALE: f32 = 1.0 / 65535.0;
+
+/// A unorm16 texel as linear RGBA.
+#[inline(always)]
+pub(crate) fn decode16(t: [u16; 4]) -> Vec4 {
+    Vec4::new(
+        t[0] as f32 * UNORM16_SCALE,
+        t[1] as f32 * UNORM16_SCALE,
+        t[2] as f32 * UNORM16_SCALE,
+        t[3] as f32 * UNORM16_SCALE,
+    )
+}
+
+/// A linear value in [0, 1] as unorm16, rounded to nearest.
+#[inline]
+fn encode16(v: f32) -> u16 {
+    (v.clamp(0.0, 1.0) * 65535.0 + 0.5) as u16
 }
 
 impl MipLevel {
     /// Wraps a texel buffer; the caller guarantees `texels.len() == width * height`.
     pub(crate) fn new(width: u32, height: u32, texels: Vec<Vec4>) -> Self {
         debug_assert_eq!(texels.len(), width as usize * height as usize);
-        MipLevel { width, height, texels }
+        MipLevel { width, height, texels: Texels::F32(texels) }
+    }
+
+    /// The same level stored as unorm16 (values clamped to [0, 1]).
+    pub(crate) fn to_unorm16(&self) -> MipLevel {
+        let texels = match &self.texels {
+            Texels::F32(t) => t.iter().map(|v| [encode16(v.x), encode16(v.y), encode16(v.z), encode16(v.w)]).collect(),
+            Texels::Unorm16(t) => t.clone(),
+        };
+        MipLevel { width: self.width, height: self.height, texels: Texels::Unorm16(texels) }
     }
 
     /// The texel in column `x`, row `y` counted from the top row.
@@ -31,18 +73,35 @@ impl MipLevel {
     #[inline]
     pub fn texel(&self, x: u32, y: u32) -> Vec4 {
         assert!(x < self.width && y < self.height, "texel out of range");
-        self.texels[y as usize * self.width as usize + x as usize]
+        self.at(x as usize, y as usize)
     }
 
-    /// All texels, row-major from the top row.
+    /// All texels as linear RGBA, row-major from the top row.
+    pub fn texels(&self) -> Vec<Vec4> {
+        match &self.texels {
+            Texels::F32(t) => t.clone(),
+            Texels::Unorm16(t) => t.iter().map(|&t| decode16(t)).collect(),
+        }
+    }
+
+    /// The stored texels.
     #[inline]
-    pub fn texels(&self) -> &[Vec4] {
+    pub(crate) fn storage(&self) -> &Texels {
         &self.texels
+    }
+
+    /// Texel `i` of the row-major buffer, decoded.
+    #[inline(always)]
+    pub(crate) fn at_index(&self, i: usize) -> Vec4 {
+        match &self.texels {
+            Texels::F32(t) => t[i],
+            Texels::Unorm16(t) => decode16(t[i]),
+        }
     }
 
     #[inline]
     pub(super) fn at(&self, x: usize, row: usize) -> Vec4 {
-        self.texels[row * self.width as usize + x]
+        self.at_index(row * self.width as usize + x)
     }
 
     /// Wrapped column for texel index `i` along u.
@@ -154,13 +213,22 @@ fn downsample(src: &MipLevel) -> MipLevel {
     let xs = axis_taps(sw, dw);
     let ys = axis_taps(sh, dh);
     let mut texels = vec![Vec4::ZERO; dw * dh];
+    // Chains are built from f32 levels; a stored unorm16 level is decoded first.
+    let decoded;
+    let source: &[Vec4] = match &src.texels {
+        Texels::F32(t) => t,
+        Texels::Unorm16(_) => {
+            decoded = src.texels();
+            &decoded
+        }
+    };
     let fill_row = |y: usize, row: &mut [Vec4]| {
         let ty = ys[y];
         for (x, out) in row.iter_mut().enumerate() {
             let tx = xs[x];
             let mut sum = Vec4::ZERO;
             for (ky, &wy) in ty.weights[..ty.count].iter().enumerate() {
-                let src_row = &src.texels[(ty.first + ky) * sw..][..sw];
+                let src_row = &source[(ty.first + ky) * sw..][..sw];
                 let mut row_sum = Vec4::ZERO;
                 for (kx, &wx) in tx.weights[..tx.count].iter().enumerate() {
                     row_sum += src_row[tx.first + kx] * wx;

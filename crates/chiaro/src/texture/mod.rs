@@ -59,7 +59,8 @@ pub enum TextureError {
     },
 }
 
-/// An image with its mip chain, ready to sample. Texels are linear RGBA f32.
+/// An image with its mip chain, ready to sample. Texels are linear RGBA, in
+/// f32 or (from 8-bit images) 16-bit unorm.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Texture {
     /// Level 0 is the full image; each next level is half the size (GL sizes).
@@ -76,7 +77,8 @@ impl Texture {
     /// Makes a texture from 8-bit RGBA, row 0 = the image's top row, as image
     /// decoders give it. With [`ColorSpace::Srgb`] the colour channels are
     /// decoded to linear before the mips are built (alpha is always linear),
-    /// as WebGL does for `SRGB8_ALPHA8` uploads.
+    /// as WebGL does for `SRGB8_ALPHA8` uploads. Levels are stored as 16-bit
+    /// linear unorm (see `mip::Texels`).
     pub fn from_rgba8(width: u32, height: u32, rgba: &[u8], color_space: ColorSpace) -> Result<Texture, TextureError> {
         let expected = check_size(width, height)? * 4;
         if rgba.len() != expected {
@@ -94,7 +96,12 @@ impl Texture {
             .chunks_exact(4)
             .map(|p| Vec4::new(table[p[0] as usize], table[p[1] as usize], table[p[2] as usize], alpha[p[3] as usize]))
             .collect();
-        Ok(Self::from_level(MipLevel::new(width, height, texels)))
+        // The chain is filtered in f32 and each level then stored as unorm16.
+        let mut texture = Self::from_level(MipLevel::new(width, height, texels));
+        for level in &mut texture.levels {
+            *level = level.to_unorm16();
+        }
+        Ok(texture)
     }
 
     /// Makes a texture from linear RGBA texels, row 0 = the image's top row.

@@ -10,7 +10,7 @@
 
 use glam::{Affine2, Vec4};
 
-use super::mip::wrap_pair;
+use super::mip::{Texels, UNORM16_SCALE, wrap_pair};
 use super::sampler::{MagFilter, MinFilter, Sampler, Wrap, wrap_index};
 use super::{Texture, TextureMap, UV_LIMIT};
 use crate::simd::math::log2;
@@ -177,6 +177,108 @@ unsafe fn gather<const N: usize, const GATHER: bool>(base: *const f32, offset: I
         out[i] = unsafe { *base.add(offset.0[i] as usize) };
     }
     F(out)
+}
+
+/// The unorm16 texels `base[index[i]]` of every lane, decoded to linear RGBA
+/// channels (`mip::decode16`'s multiply, so the same bits as the scalar
+/// sampler). With `GATHER` and N = 8 each texel is one 64-bit gather element
+/// (two `vpgatherdq`), split into channels by shuffles; else lane by lane.
+///
+/// # Safety
+/// Every `index[i]` must be inside the buffer at `base`; `GATHER` only where
+/// the CPU has AVX2.
+#[inline(always)]
+unsafe fn gather_unorm16<const N: usize, const GATHER: bool>(base: *const [u16; 4], index: I<N>) -> [F<N>; 4] {
+    #[cfg(target_arch = "x86_64")]
+    if GATHER && N == 8 {
+        // SAFETY: the caller's contract; I<8> / F<8> are [i32; 8] / [f32; 8].
+        return unsafe {
+            let c = unorm16_gather8(base.cast::<i64>(), std::mem::transmute_copy(&index));
+            std::mem::transmute_copy::<[[f32; 8]; 4], [F<N>; 4]>(&c)
+        };
+    }
+    let mut out = [[0f32; N]; 4];
+    for i in 0..N {
+        // SAFETY: the caller's contract.
+        let t = unsafe { *base.add(index.0[i] as usize) };
+        for c in 0..4 {
+            out[c][i] = t[c] as f32 * UNORM16_SCALE;
+        }
+    }
+    [F(out[0]), F(out[1]), F(out[2]), F(out[3])]
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn unorm16_gather8(base: *const i64, index: [i32; 8]) -> [[f32; 8]; 4] {
+    use std::arch::x86_64::*;
+    // SAFETY: the caller's contract (see `gather_unorm16`).
+    unsafe {
+        // Each texel is r | g << 16 (even word) and b | a << 16 (odd word).
+        let (rg, ba) = word_pairs8::<8>(base, std::mem::transmute::<[i32; 8], __m256i>(index));
+        let low16 = _mm256_set1_epi32(0xffff);
+        let scale = _mm256_set1_ps(UNORM16_SCALE);
+        let channel = |v: __m256i| std::mem::transmute::<__m256, [f32; 8]>(_mm256_mul_ps(_mm256_cvtepi32_ps(v), scale));
+        [
+            channel(_mm256_and_si256(rg, low16)),
+            channel(_mm256_srli_epi32::<16>(rg)),
+            channel(_mm256_and_si256(ba, low16)),
+            channel(_mm256_srli_epi32::<16>(ba)),
+        ]
+    }
+}
+
+/// The 8 bytes at `base + SCALE · index[i]` bytes for 8 lanes as two
+/// vectors, their low 32-bit words and their high ones, in lane order: two
+/// `vpgatherdq` (four lanes each) and three shuffles.
+///
+/// # Safety
+/// Every `base + SCALE · index[i]` must be a readable 8 bytes; the CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn word_pairs8<const SCALE: i32>(
+    base: *const i64,
+    index: std::arch::x86_64::__m256i,
+) -> (std::arch::x86_64::__m256i, std::arch::x86_64::__m256i) {
+    use std::arch::x86_64::*;
+    // SAFETY: the caller's contract.
+    unsafe {
+        let lo = _mm256_i32gather_epi64::<SCALE>(base, _mm256_castsi256_si128(index));
+        let hi = _mm256_i32gather_epi64::<SCALE>(base, _mm256_extracti128_si256::<1>(index));
+        // Low words to the low 128 bits, high words to the high 128 bits.
+        let split = _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7);
+        let (lo, hi) = (_mm256_permutevar8x32_epi32(lo, split), _mm256_permutevar8x32_epi32(hi, split));
+        (_mm256_permute2x128_si256::<0x20>(lo, hi), _mm256_permute2x128_si256::<0x31>(lo, hi))
+    }
+}
+
+/// `(values[index[i]], values[index[i] + 1])` for every lane, bounds-checked
+/// once for the packet (panics unless every index + 1 is inside `values`):
+/// each pair is one 64-bit gather element where the CPU has AVX2 and N = 8
+/// (half the elements of two 32-bit gathers), else lane by lane; the same
+/// values either way.
+#[inline(always)]
+pub fn gather_pairs_checked<const N: usize>(values: &[f32], index: I<N>) -> (F<N>, F<N>) {
+    assert_in_range(&[index], values.len().saturating_sub(1));
+    #[cfg(target_arch = "x86_64")]
+    if N == 8 && crate::simd::Isa::Avx2.supported() {
+        // SAFETY: index and index + 1 are inside `values` (asserted); AVX2 is present;
+        // I<8> / F<8> are [i32; 8] / [f32; 8].
+        return unsafe {
+            use std::arch::x86_64::*;
+            let (a, b) =
+                word_pairs8::<4>(values.as_ptr().cast::<i64>(), std::mem::transmute_copy::<I<N>, __m256i>(&index));
+            (std::mem::transmute_copy::<__m256i, F<N>>(&a), std::mem::transmute_copy::<__m256i, F<N>>(&b))
+        };
+    }
+    let (mut a, mut b) = ([0f32; N], [0f32; N]);
+    for i in 0..N {
+        let k = index.0[i] as usize;
+        (a[i], b[i]) = (values[k], values[k + 1]);
+    }
+    (F(a), F(b))
 }
 
 /// Panics unless every lane of every index vector is in 0..len: one check per
@@ -390,21 +492,31 @@ impl Texture {
         v: F<N>,
     ) -> Rgba<N> {
         let taps = self.bilinear_taps(I::splat(level as i32), sampler, u, v);
-        let texels = self.levels[level].texels();
-        // Every index is wrapped into the level, so in range; checked once here
-        // instead of per load.
-        assert_in_range(&taps.index, texels.len());
-        let base = texels.as_ptr().cast::<f32>();
         // Channel c of tap k for every lane (no closures or array maps here:
         // those are compiled out of line, without the caller's target features).
         let mut t = [[F::<N>::ZERO; 4]; 4];
-        for k in 0..4 {
-            // Float offsets of each lane's texel (< 4 · 16384² · 4/3 < 2^31).
-            let offset = taps.index[k].shift_left(2);
-            for c in 0..4 {
-                // SAFETY: every offset is a texel inside the level (asserted
-                // above) and c < 4; GATHER only from AVX2 / AVX-512 callers.
-                t[k][c] = unsafe { gather::<N, GATHER>(base.add(c), offset) };
+        match self.levels[level].storage() {
+            Texels::F32(texels) => {
+                // Every index is wrapped into the level, so in range; checked
+                // once here instead of per load.
+                assert_in_range(&taps.index, texels.len());
+                let base = texels.as_ptr().cast::<f32>();
+                for k in 0..4 {
+                    // Float offsets of each lane's texel (< 4 · 16384² · 4/3 < 2^31).
+                    let offset = taps.index[k].shift_left(2);
+                    for c in 0..4 {
+                        // SAFETY: every offset is a texel inside the level (asserted
+                        // above) and c < 4; GATHER only from AVX2 / AVX-512 callers.
+                        t[k][c] = unsafe { gather::<N, GATHER>(base.add(c), offset) };
+                    }
+                }
+            }
+            Texels::Unorm16(texels) => {
+                assert_in_range(&taps.index, texels.len());
+                for k in 0..4 {
+                    // SAFETY: every index is a texel inside the level (asserted above).
+                    t[k] = unsafe { gather_unorm16::<N, GATHER>(texels.as_ptr(), taps.index[k]) };
+                }
             }
         }
         let (a, b) = (taps.a, taps.b);
@@ -573,7 +685,7 @@ impl Texture {
             let index = (h - I::splat(1) - y) * w + x;
             for i in 0..N {
                 if mask.lane(i) {
-                    out[i] = self.levels[level.0[i] as usize].texels()[index.0[i] as usize];
+                    out[i] = self.levels[level.0[i] as usize].at_index(index.0[i] as usize);
                 }
             }
             return out;
@@ -591,11 +703,11 @@ impl Texture {
     /// (`MipLevel::bilinear`'s arithmetic).
     #[inline(always)]
     fn bilinear_lane<const N: usize>(&self, taps: &Bilinear<N>, i: usize) -> Vec4 {
-        let texels = self.levels[taps.level.0[i] as usize].texels();
-        let [i00, i10, i01, i11] = taps.index.map(|k| k.0[i] as usize);
+        let level = &self.levels[taps.level.0[i] as usize];
+        let [i00, i10, i01, i11] = taps.index.map(|k| level.at_index(k.0[i] as usize));
         let (a, b) = (taps.a.0[i], taps.b.0[i]);
-        let lower = texels[i00].lerp(texels[i10], a);
-        let upper = texels[i01].lerp(texels[i11], a);
+        let lower = i00.lerp(i10, a);
+        let upper = i01.lerp(i11, a);
         lower.lerp(upper, b)
     }
 }
@@ -715,12 +827,20 @@ mod tests {
 
     /// The structure-of-arrays trilinear path (with and without the vector
     /// gathers) gives the lane-by-lane path's bits, for every wrap, on
-    /// packets whose lanes share a level and packets that do not.
+    /// packets whose lanes share a level and packets that do not, for both
+    /// storages (unorm16 from 8-bit images, f32 from linear texels).
     #[test]
     fn soa_trilinear_is_bit_identical_to_the_lane_path() {
         let mut rng = Rng(0x5eed_1234);
-        for (w, h) in [(64, 64), (37, 20), (128, 16)] {
-            let tex = texture(w, h, ColorSpace::Srgb, &mut rng);
+        for (w, h, f32_texels) in [(64, 64, false), (37, 20, false), (128, 16, false), (64, 32, true), (21, 40, true)] {
+            let tex = if f32_texels {
+                let texels =
+                    (0..w * h).map(|_| Vec4::new(rng.unit() * 4.0, rng.unit(), rng.unit(), rng.unit())).collect();
+                Texture::from_linear_rgba(w, h, texels).unwrap()
+            } else {
+                texture(w, h, ColorSpace::Srgb, &mut rng)
+            };
+            assert_eq!(matches!(tex.levels[0].storage(), Texels::F32(_)), f32_texels);
             for wrap in [Wrap::Repeat, Wrap::Clamp, Wrap::Mirror] {
                 let sampler = Sampler::default().with_wrap(wrap);
                 for round in 0..200 {

@@ -136,7 +136,7 @@ fn mip_chain_of_checker_averages_to_mean() {
     assert_eq!(sizes, [(4, 4), (2, 2), (1, 1)]);
     for level in 1..3 {
         for texel in t.level(level).texels() {
-            assert_eq!(*texel, Vec4::new(0.5, 0.5, 0.5, 1.0));
+            assert_eq!(texel, Vec4::new(0.5, 0.5, 0.5, 1.0));
         }
     }
 }
