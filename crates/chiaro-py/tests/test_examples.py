@@ -60,3 +60,22 @@ def test_bare_model_with_ground_equals_cli_png(cli_render):
     scene = chiaro.Scene.load(path, width=96, height=64, ground=True)
     assert scene.object_names[-1] == "ground"
     assert np.array_equal(chiaro.Renderer().render(scene)["color"], expected)
+
+
+def test_transmission_resolution_scale_equals_the_scene_key(tmp_path):
+    # glass.toml with the key written into its [renderer] section, rendered
+    # small, against the Python setting on the original scene.
+    path = ROOT / "examples" / "glass.toml"
+    text = path.read_text().replace("[renderer]\n", "[renderer]\ntransmission_resolution_scale = 0.25\n", 1)
+    keyed = tmp_path / "glass.toml"
+    keyed.write_text(text)
+    (tmp_path / "textures").symlink_to(ROOT / "examples" / "textures")
+    want = chiaro.Renderer(width=160, height=90).render(chiaro.Scene.load(keyed))["color"]
+    r = chiaro.Renderer(width=160, height=90)
+    assert r.transmission_resolution_scale is None
+    r.transmission_resolution_scale = 0.25
+    got = r.render(chiaro.Scene.load(path))["color"]
+    assert np.array_equal(got, want)
+    # A quarter-size target blurs what the glass shows: the image changes.
+    full = chiaro.Renderer(width=160, height=90).render(chiaro.Scene.load(path))["color"]
+    assert not np.array_equal(full, got)
