@@ -419,7 +419,7 @@ impl Texture {
                 MinFilter::NearestMipmapLinear => self.packet_between_levels(lambda, false, sampler, u, v, minify),
                 MinFilter::LinearMipmapLinear => {
                     if sampler.max_anisotropy() > 1 {
-                        self.packet_anisotropic(sampler, u, v, uv, px, py, minify)
+                        self.packet_anisotropic::<N, GATHER>(sampler, u, v, uv, px, py, minify)
                     } else {
                         self.packet_between_levels(lambda, true, sampler, u, v, minify)
                     }
@@ -575,7 +575,7 @@ impl Texture {
     /// major axis at λ = log2(Pmax/N). Lanes take as many probes as they need.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn packet_anisotropic<const N: usize>(
+    fn packet_anisotropic<const N: usize, const GATHER: bool>(
         &self,
         sampler: &Sampler,
         u: F<N>,
@@ -597,23 +597,24 @@ impl Texture {
         let lambda = log2(p_max / n);
         let inv_n = F::ONE / n;
         let count = n.0.iter().zip(mask.0).filter(|&(_, m)| m != 0).map(|(&n, _)| n as usize).max().unwrap_or(0);
-        let mut sum = [Vec4::ZERO; N];
+        // Each probe through the structure-of-arrays trilinear path (the lane
+        // path's bits, see `trilinear`), summed per channel.
+        let mut sum = [F::<N>::ZERO; 4];
         for i in 0..count {
             let active = F::splat(i as f32).lt(n) & mask;
             let t = (F::splat(i as f32 + 0.5)) * inv_n - F::splat(0.5);
             let pu = single.select(u, sanitize(u + mu * t));
             let pv = single.select(v, sanitize(v + mv * t));
-            let s = self.packet_between_levels(lambda, true, sampler, pu, pv, active);
-            for k in 0..N {
-                if active.lane(k) {
-                    sum[k] += s[k];
-                }
+            let s = self.trilinear::<N, GATHER>(lambda, sampler, pu, pv, active);
+            for c in 0..4 {
+                sum[c] = active.select(sum[c] + s[c], sum[c]);
             }
         }
+        let mut out = [Vec4::ZERO; N];
         for k in 0..N {
-            sum[k] *= inv_n.0[k];
+            out[k] = Vec4::new(sum[0].0[k], sum[1].0[k], sum[2].0[k], sum[3].0[k]) * inv_n.0[k];
         }
-        sum
+        out
     }
 
     /// The `*_MIPMAP_LINEAR` level split of λ per lane: floor(λ) and the
@@ -704,7 +705,9 @@ impl Texture {
     #[inline(always)]
     fn bilinear_lane<const N: usize>(&self, taps: &Bilinear<N>, i: usize) -> Vec4 {
         let level = &self.levels[taps.level.0[i] as usize];
-        let [i00, i10, i01, i11] = taps.index.map(|k| level.at_index(k.0[i] as usize));
+        // No array `map` here: its closure is compiled out of line, without the kernel's target features.
+        let at = |k: usize| level.at_index(taps.index[k].0[i] as usize);
+        let (i00, i10, i01, i11) = (at(0), at(1), at(2), at(3));
         let (a, b) = (taps.a.0[i], taps.b.0[i]);
         let lower = i00.lerp(i10, a);
         let upper = i01.lerp(i11, a);
