@@ -102,12 +102,8 @@ impl TransmissionTarget {
         TransmissionTarget { levels }
     }
 
-    /// Level 0's size in pixels (three.js `transmissionSamplerSize`).
-    pub fn size(&self) -> (usize, usize) {
-        (self.levels[0].width, self.levels[0].height)
-    }
-
     /// Number of mip levels.
+    #[cfg(test)]
     pub fn level_count(&self) -> usize {
         self.levels.len()
     }
