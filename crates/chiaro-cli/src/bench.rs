@@ -150,12 +150,15 @@ pub fn heavy_scene(width: u32, height: u32) -> Scene {
 
 fn time(scene: &Scene, threads: usize, frames: usize) -> Result<f64> {
     let renderer = chiaro::Renderer::builder().threads(threads).build()?;
-    let render = || renderer.render(scene, &scene.camera, PassSet::default());
-    render()?;
+    // Frame after frame into one kept frame, as a viewer draws (and as a GL
+    // renderer draws into its framebuffer): no fresh pages per frame.
+    let mut frame = renderer.render(scene, &scene.camera, PassSet::default())?;
     let mut ms: Vec<f64> = (0..frames.max(1))
         .map(|_| {
             let start = Instant::now();
-            render().map(|_| start.elapsed().as_secs_f64() * 1e3)
+            renderer
+                .render_into(scene, &scene.camera, PassSet::default(), &mut frame)
+                .map(|_| start.elapsed().as_secs_f64() * 1e3)
         })
         .collect::<Result<_, _>>()?;
     ms.sort_by(f64::total_cmp);

@@ -375,14 +375,17 @@ pub fn run(scene_path: &Path, threads: &[usize], frames: usize, oneshots: usize)
     let peer_png = work.join("llvmpipe.png");
     for &t in threads {
         let renderer = chiaro::Renderer::builder().threads(t).build()?;
-        let render = || renderer.render(&scene, &scene.camera, chiaro::PassSet::default());
-        let first = render()?;
-        chiaro_png.get_or_insert_with(|| first.to_srgb8());
+        let passes = chiaro::PassSet::default();
+        let mut frame = renderer.render(&scene, &scene.camera, passes)?;
+        chiaro_png.get_or_insert_with(|| frame.to_srgb8());
+        // Into one kept frame, as llvmpipe draws into its kept framebuffer.
         let ms = median(
             (0..frames.max(1))
                 .map(|_| {
                     let start = Instant::now();
-                    render().map(|_| start.elapsed().as_secs_f64() * 1e3)
+                    renderer
+                        .render_into(&scene, &scene.camera, passes, &mut frame)
+                        .map(|_| start.elapsed().as_secs_f64() * 1e3)
                 })
                 .collect::<Result<_, _>>()?,
         );

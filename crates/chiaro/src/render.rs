@@ -468,6 +468,7 @@ pub(crate) fn render_in_pool(
     mode: ShadeMode,
     buffers: &SetupBufferSlot,
     cancel: Option<&std::sync::atomic::AtomicBool>,
+    recycled: Recycled,
 ) -> Frame {
     let settings = &scene.renderer;
     let (width, height) = (settings.width, settings.height);
@@ -476,7 +477,8 @@ pub(crate) fn render_in_pool(
     // geometry
     let (vertices, draw) = transform_scene(&scene.objects, &scene.materials, view_proj);
     // shadow pass: each casting light's depth maps
-    let shadows = crate::shadow::ShadowSet::prepare(scene, camera);
+    let mut shadow_scratch = buffers.take_shadow();
+    let shadows = crate::shadow::ShadowSet::prepare_reusing(scene, camera, &mut shadow_scratch);
     let lights = LightSetup::new(&scene.lights);
     let view = View { scene, camera, view_proj, vertices: &vertices, draw: &draw, shadows: &shadows, lights: &lights };
     let run = Run { mode, buffers, cancel };
@@ -488,7 +490,58 @@ pub(crate) fn render_in_pool(
         .any(|o| o.visible && scene.materials.get(o.material).is_some_and(|m| m.is_transmissive()));
     let target = transmissive.then(|| transmission_pass(&view, &run));
     let (w, h, samples) = (width, height, settings.samples);
-    draw_view(&view, &run, Image { width: w, height: h, samples, passes, encode: true }, &|o| Some(side_of(scene, o)), target.as_ref())
+    let image = Image { width: w, height: h, samples, passes, encode: true };
+    let frame = draw_view(&view, &run, image, &|o| Some(side_of(scene, o)), target.as_ref(), recycled);
+    shadows.give_back(&mut shadow_scratch);
+    buffers.give_back_shadow(shadow_scratch);
+    frame
+}
+
+/// The images of an earlier frame, drawn into again by
+/// [`crate::Renderer::render_into`]: an image of this frame's size is reused
+/// (fresh memory costs a page fault per 4 KiB on first touch, several ms for a
+/// 1080p frame), any other is allocated afresh.
+#[derive(Default)]
+pub(crate) struct Recycled {
+    color: Vec<Vec3>,
+    depth: Option<Vec<f32>>,
+    uv: Option<Vec<Vec2>>,
+    normal: Option<Vec<Vec3>>,
+    object_id: Option<Vec<u32>>,
+    albedo: Option<Vec<Vec3>>,
+    shadow: Option<Vec<f32>>,
+    srgb8: Vec<u8>,
+    background: Option<Vec<f32>>,
+}
+
+impl Recycled {
+    /// Moves `frame`'s images out (the frame keeps empty ones).
+    pub(crate) fn take(frame: &mut Frame) -> Recycled {
+        use std::mem::take;
+        Recycled {
+            color: take(&mut frame.color),
+            depth: frame.depth.take(),
+            uv: frame.uv.take(),
+            normal: frame.normal.take(),
+            object_id: frame.object_id.take(),
+            albedo: frame.albedo.take(),
+            shadow: frame.shadow.take(),
+            srgb8: take(&mut frame.srgb8),
+            background: frame.flat_background.take().map(|(_, w)| w),
+        }
+    }
+}
+
+/// An image of `n` values: `old` when it has that size (its values are
+/// stale, and `reused` is set), else fresh zeroed memory.
+fn reuse_or_zeroed<T: Zeroable>(old: Option<Vec<T>>, n: usize, reused: &mut bool) -> Vec<T> {
+    match old {
+        Some(v) if v.len() == n && n > 0 => {
+            *reused = true;
+            v
+        }
+        _ => zeroed(n),
+    }
 }
 
 /// What every pass of a frame shares: the scene, the camera, the transformed
@@ -550,7 +603,7 @@ fn transmission_pass(view: &View, run: &Run) -> crate::transmission::Transmissio
         let m = material(o);
         (!m.is_transmissive() && m.alpha_mode != AlphaMode::Blend).then_some(m.side)
     };
-    let frame = draw_view(view, run, image, &opaque, None);
+    let frame = draw_view(view, run, image, &opaque, None, Recycled::default());
     let target = crate::transmission::TransmissionTarget::new(frame.width, frame.height, frame.color);
     let backs = scene
         .objects
@@ -567,7 +620,7 @@ fn transmission_pass(view: &View, run: &Run) -> crate::transmission::Transmissio
             _ => opaque(o),
         }
     };
-    let frame = draw_view(view, run, image, &with_backs, Some(&target));
+    let frame = draw_view(view, run, image, &with_backs, Some(&target), Recycled::default());
     crate::transmission::TransmissionTarget::new(frame.width, frame.height, frame.color)
 }
 
@@ -579,6 +632,7 @@ fn draw_view(
     image: Image,
     keep: &(dyn Fn(u32) -> Option<crate::scene::Side> + Sync),
     transmission: Option<&crate::transmission::TransmissionTarget>,
+    recycled: Recycled,
 ) -> Frame {
     let View { scene, camera, view_proj, vertices, draw, shadows, lights } = *view;
     let Image { width, height, samples, passes, encode } = image;
@@ -668,20 +722,33 @@ fn draw_view(
         view_proj,
         transmission,
     };
-    // The frame's images, zeroed by the allocator (fresh pages for large
-    // images, so their first touch happens in the tile tasks, in parallel).
+    // The frame's images: reused from an earlier frame of the same size, or
+    // zeroed by the allocator (fresh pages for large images, so their first
+    // touch happens in the tile tasks, in parallel).
     let n = (width * height) as usize;
     let channels = shadows.channels.len();
+    let mut reused = false;
+    let r = &mut reused;
+    let Recycled { color, depth, uv, normal, object_id, albedo, shadow, srgb8, background } = recycled;
+    let color = reuse_or_zeroed(Some(color), n, r);
+    let depth = passes.depth.then(|| reuse_or_zeroed(depth, n, r));
+    let uv = passes.uv.then(|| reuse_or_zeroed(uv, n, r));
+    let normal = passes.normal.then(|| reuse_or_zeroed(normal, n, r));
+    let object_id = passes.object_id.then(|| reuse_or_zeroed(object_id, n, r));
+    let albedo = passes.albedo.then(|| reuse_or_zeroed(albedo, n, r));
+    let shadow = passes.shadow.then(|| reuse_or_zeroed(shadow, n * channels, r));
+    let srgb8 = if encode { reuse_or_zeroed(Some(srgb8), n * 3, r) } else { Vec::new() };
+    let background = ctx.background_rays.is_none().then(|| (settings.background, reuse_or_zeroed(background, n, r)));
     let mut frame = Frame {
         width,
         height,
-        color: zeroed(n),
-        depth: passes.depth.then(|| zeroed(n)),
-        uv: passes.uv.then(|| zeroed(n)),
-        normal: passes.normal.then(|| zeroed(n)),
-        object_id: passes.object_id.then(|| zeroed(n)),
-        albedo: passes.albedo.then(|| zeroed(n)),
-        shadow: passes.shadow.then(|| zeroed(n * channels)),
+        color,
+        depth,
+        uv,
+        normal,
+        object_id,
+        albedo,
+        shadow,
         shadow_channels: channels,
         light_depth: if passes.light_depth {
             (0..channels).map(|c| shadows.depth_image(c)).collect()
@@ -695,9 +762,9 @@ fn draw_view(
         },
         tone_mapping: settings.tone_mapping,
         exposure: settings.exposure,
-        srgb8: if encode { zeroed(n * 3) } else { Vec::new() },
+        srgb8,
         srgb8_encoding: (settings.tone_mapping, settings.exposure),
-        flat_background: ctx.background_rays.is_none().then(|| (settings.background, zeroed(n))),
+        flat_background: background,
     };
     fn base<T>(image: &mut Option<Vec<T>>) -> *mut T {
         image.as_mut().map_or(std::ptr::null_mut(), |v| v.as_mut_ptr())
@@ -736,6 +803,9 @@ fn draw_view(
         // once and tiles are disjoint rectangles inside the frame, so no two
         // views overlap.
         let mut out = unsafe { TileOutput::from_raw(images, x0 as usize, y0 as usize, tw as usize, th as usize) };
+        if reused {
+            out.clear_reused();
+        }
         let mut vis = VisBuffer::new(tw, th, offsets.len() as u32);
         raster_tile(&mut vis, x0, y0, &raster_tris, &bins.lists[tile], offsets);
         if mode.reference {
@@ -769,18 +839,33 @@ pub(crate) struct SetupBuffers {
     shade: Vec<ShadeTriangle>,
 }
 
-/// Where a renderer keeps its [`SetupBuffers`] between frames.
+/// Where a renderer keeps its [`SetupBuffers`] and the last frame's shadow-map
+/// storage between frames.
 #[derive(Default)]
-pub(crate) struct SetupBufferSlot(std::sync::Mutex<Option<SetupBuffers>>);
+pub(crate) struct SetupBufferSlot {
+    setup: std::sync::Mutex<Option<SetupBuffers>>,
+    shadow: std::sync::Mutex<Vec<crate::shadow::depth_pass::DepthScratch>>,
+}
 
 impl SetupBufferSlot {
     fn take(&self) -> SetupBuffers {
-        self.0.lock().unwrap_or_else(|e| e.into_inner()).take().unwrap_or_default()
+        self.setup.lock().unwrap_or_else(|e| e.into_inner()).take().unwrap_or_default()
     }
 
-    /// Frees the kept lists.
+    fn take_shadow(&self) -> Vec<crate::shadow::depth_pass::DepthScratch> {
+        std::mem::take(&mut *self.shadow.lock().unwrap_or_else(|e| e.into_inner()))
+    }
+
+    /// Keeps this frame's shadow-pass storage (only it: what a frame did not
+    /// use is freed, so the kept memory follows the last frame).
+    fn give_back_shadow(&self, storage: Vec<crate::shadow::depth_pass::DepthScratch>) {
+        *self.shadow.lock().unwrap_or_else(|e| e.into_inner()) = storage;
+    }
+
+    /// Frees the kept lists and maps.
     pub(crate) fn clear(&self) {
         drop(self.take());
+        drop(self.take_shadow());
     }
 }
 
@@ -792,7 +877,7 @@ impl SetupBuffers {
         if raster.capacity() <= 4 * raster.len() + SLACK {
             (self.raster, self.shade) = (raster, shade);
         }
-        *slot.0.lock().unwrap_or_else(|e| e.into_inner()) = Some(self);
+        *slot.setup.lock().unwrap_or_else(|e| e.into_inner()) = Some(self);
     }
 
     /// The chunks' lists concatenated in chunk order, each chunk copied by its

@@ -3,7 +3,8 @@
 
 use crate::camera::Camera;
 use crate::render::{
-    Frame, MAX_THREADS, RenderError, SetupBufferSlot, ShadeMode, render_in_pool, validate_camera, validate_settings,
+    Frame, MAX_THREADS, Recycled, RenderError, SetupBufferSlot, ShadeMode, render_in_pool, validate_camera,
+    validate_settings,
 };
 use crate::scene::Scene;
 use crate::shade::PassSet;
@@ -110,7 +111,29 @@ impl Renderer {
     pub fn render(&self, scene: &Scene, camera: &Camera, passes: PassSet) -> Result<Frame, RenderError> {
         validate_settings(scene)?;
         validate_camera(camera)?;
-        Ok(self.pool.install(|| render_in_pool(scene, camera, passes, self.mode, &self.buffers, None)))
+        Ok(self
+            .pool
+            .install(|| render_in_pool(scene, camera, passes, self.mode, &self.buffers, None, Recycled::default())))
+    }
+
+    /// [`Renderer::render`] into `frame`, an earlier frame whose images are
+    /// drawn into again where they have this frame's size: a viewer or a
+    /// benchmark that renders frame after frame then writes no fresh pages
+    /// (page faults cost about an eighth of a 1080p frame otherwise). The
+    /// result is the same, byte for byte, as `render`'s. On an error `frame`
+    /// is left as it was.
+    pub fn render_into(
+        &self,
+        scene: &Scene,
+        camera: &Camera,
+        passes: PassSet,
+        frame: &mut Frame,
+    ) -> Result<(), RenderError> {
+        validate_settings(scene)?;
+        validate_camera(camera)?;
+        let recycled = Recycled::take(frame);
+        *frame = self.pool.install(|| render_in_pool(scene, camera, passes, self.mode, &self.buffers, None, recycled));
+        Ok(())
     }
 
     /// [`Renderer::render`], stopped early when `cancel` is set (from any
@@ -132,7 +155,9 @@ impl Renderer {
         if flag() {
             return Err(RenderError::Cancelled);
         }
-        let frame = self.pool.install(|| render_in_pool(scene, camera, passes, self.mode, &self.buffers, Some(cancel)));
+        let frame = self.pool.install(|| {
+            render_in_pool(scene, camera, passes, self.mode, &self.buffers, Some(cancel), Recycled::default())
+        });
         if flag() { Err(RenderError::Cancelled) } else { Ok(frame) }
     }
 

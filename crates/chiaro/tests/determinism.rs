@@ -185,3 +185,61 @@ fn a_cancelled_render_stops_and_an_uncancelled_one_is_the_same_frame() {
 fn bits(v: &[f32]) -> Vec<u32> {
     v.iter().map(|x| x.to_bits()).collect()
 }
+
+/// `render_into` draws into a frame an earlier render left (other contents,
+/// other passes, other sample counts, other sizes) and gives, pass for pass
+/// and bit for bit, what a fresh render gives; the renderer's kept shadow
+/// storage carries nothing over either.
+#[test]
+fn render_into_a_used_frame_is_a_fresh_frame() {
+    let mut shadowed = busy_scene();
+    // Tone mapped: the encode then reads the flat background's weight per pixel.
+    shadowed.renderer.tone_mapping = chiaro::ToneMapping::Aces;
+    shadowed.renderer.shadow_map.enabled = true;
+    for l in &mut shadowed.lights {
+        l.cast_shadow = true;
+    }
+    for o in &mut shadowed.objects {
+        (o.cast_shadow, o.receive_shadow) = (true, true);
+    }
+    // A blended layer over the flat background (its weight is what reused images must clear).
+    let mut glass = material(MaterialKind::Lambert, Vec3::new(0.2, 0.9, 0.4), Side::Double);
+    (glass.alpha_mode, glass.opacity) = (chiaro::AlphaMode::Blend, 0.4);
+    let glass = add_material(&mut shadowed, glass);
+    add_object(&mut shadowed, PlaneGeometry::default().mesh(), glass, at(Vec3::new(-2.5, 1.5, 1.0)));
+    let mut single = shadowed.clone();
+    single.renderer.samples = 1;
+    let mut moved = shadowed.clone();
+    moved.camera = perspective_camera(40.0, Vec3::new(-3.0, 1.0, 4.0), Vec3::new(0.5, 0.5, 0.0));
+    moved.renderer.shadow_map.kind = chiaro::ShadowType::Vsm;
+    let mut bigger = busy_scene();
+    (bigger.renderer.width, bigger.renderer.height) = (170, 90);
+    let all =
+        PassSet { depth: true, uv: true, normal: true, object_id: true, albedo: true, shadow: true, light_depth: true };
+    let fresh = |scene: &Scene, passes: PassSet| {
+        chiaro::Renderer::builder().threads(2).build().unwrap().render(scene, &scene.camera, passes).unwrap()
+    };
+    let renderer = chiaro::Renderer::builder().threads(2).build().unwrap();
+    let mut frame = renderer.render(&moved, &moved.camera, all).unwrap();
+    for (name, scene, passes) in [
+        ("shadowed", &shadowed, all),
+        ("one sample", &single, all),
+        ("moved, VSM", &moved, PassSet { shadow: true, ..PassSet::default() }),
+        ("shadowed again", &shadowed, all),
+        ("other size", &bigger, all),
+        ("one sample again", &single, all),
+    ] {
+        renderer.render_into(scene, &scene.camera, passes, &mut frame).unwrap();
+        let want = fresh(scene, passes);
+        assert!(frame.srgb8() == want.srgb8() && bits3(&frame.color) == bits3(&want.color), "{name}: colour");
+        let v3 = |f: &Frame| (f.normal.as_deref().map(bits3), f.albedo.as_deref().map(bits3));
+        assert!(v3(&frame) == v3(&want), "{name}: normal or albedo");
+        assert!(frame.depth.as_deref().map(bits) == want.depth.as_deref().map(bits), "{name}: depth");
+        assert!(frame.shadow.as_deref().map(bits) == want.shadow.as_deref().map(bits), "{name}: shadow");
+        let uv =
+            |f: &Frame| f.uv.as_ref().map(|v| v.iter().map(|p| [p.x.to_bits(), p.y.to_bits()]).collect::<Vec<_>>());
+        assert!(uv(&frame) == uv(&want) && frame.object_id == want.object_id, "{name}: uv or ids");
+        assert!(frame.light_depth == want.light_depth, "{name}: light depth");
+        assert_eq!((frame.width, frame.height, frame.shadow_channels), (want.width, want.height, want.shadow_channels));
+    }
+}

@@ -48,7 +48,7 @@ fn view(size: u32) -> ShadowView {
 fn hidden_copies_of_a_caster_cost_nothing_after_the_first() {
     let size = 2048;
     let one = Casters::gather(&[caster(copies(1), Vec3::ZERO)], &[Material::default()], false);
-    let (one_map, one_stats) = render_depth_counted(&one, &view(size));
+    let (one_map, one_stats) = render_depth_counted(&one, &view(size), &mut Default::default());
     let covered = one_map.depth.iter().filter(|d| d.is_finite()).count() as u64;
     // Half of (1 / 1.2)² of the map, give or take the edges.
     let expected = (size as f64 / 1.2).powi(2) / 2.0;
@@ -57,7 +57,7 @@ fn hidden_copies_of_a_caster_cost_nothing_after_the_first() {
 
     let n = 10_000u64;
     let many = Casters::gather(&[caster(copies(n as usize), Vec3::ZERO)], &[Material::default()], false);
-    let (map, stats) = render_depth_counted(&many, &view(size));
+    let (map, stats) = render_depth_counted(&many, &view(size), &mut Default::default());
     assert_eq!(map.depth, one_map.depth, "the map must not change");
     assert_eq!(stats.triangles_set_up, n);
     // Each later copy is skipped in every block: inside, the first copy's plane
@@ -75,7 +75,7 @@ fn casters_outside_the_light_view_are_not_set_up() {
     // reach it (the one at x = 1 by its left corner, x = 1).
     let objects: Vec<Object> = (0..100).map(|i| caster(copies(1), Vec3::new(i as f32, 0.0, 0.0))).collect();
     let casters = Casters::gather(&objects, &[Material::default()], false);
-    let (_, stats) = render_depth_counted(&casters, &view(256));
+    let (_, stats) = render_depth_counted(&casters, &view(256), &mut Default::default());
     assert_eq!(stats.objects_culled, 98);
     assert_eq!(stats.triangles_in_view_objects, 2);
 
@@ -90,7 +90,7 @@ fn casters_outside_the_light_view_are_not_set_up() {
     mesh.normals = vec![Vec3::Z; mesh.positions.len()];
     mesh.uvs = vec![Vec2::ZERO; mesh.positions.len()];
     let casters = Casters::gather(&[caster(mesh, Vec3::ZERO)], &[Material::default()], false);
-    let (map, stats) = render_depth_counted(&casters, &view(256));
+    let (map, stats) = render_depth_counted(&casters, &view(256), &mut Default::default());
     assert_eq!(stats.objects_culled, 0);
     assert_eq!(stats.triangles_in_view_objects, 50);
     // Only the triangle at x = 0 is inside (the next starts at x = 2).
@@ -98,7 +98,7 @@ fn casters_outside_the_light_view_are_not_set_up() {
     assert_eq!(stats.triangles_set_up, 1);
     // The same map as the lone triangle's.
     let lone = Casters::gather(&[caster(copies(1), Vec3::ZERO)], &[Material::default()], false);
-    assert_eq!(map.depth, render_depth_counted(&lone, &view(256)).0.depth);
+    assert_eq!(map.depth, render_depth_counted(&lone, &view(256), &mut Default::default()).0.depth);
 }
 
 #[test]
@@ -124,8 +124,8 @@ fn a_nearer_caster_hides_a_farther_one_whatever_the_order() {
         &[Material::default()],
         false,
     );
-    let (a, sa) = render_depth_counted(&near_first, &view(512));
-    let (b, sb) = render_depth_counted(&far_first, &view(512));
+    let (a, sa) = render_depth_counted(&near_first, &view(512), &mut Default::default());
+    let (b, sb) = render_depth_counted(&far_first, &view(512), &mut Default::default());
     assert_eq!(a.depth, b.depth);
     let covered = a.depth.iter().filter(|d| d.is_finite()).count() as u64;
     // Far first: both are drawn in full. Near first: the far one only where
@@ -148,11 +148,54 @@ fn copies_seen_at_a_slant_are_skipped_too() {
         size,
     );
     let one = Casters::gather(&[caster(copies(1), Vec3::ZERO)], &[Material::default()], false);
-    let (one_map, _) = render_depth_counted(&one, &slanted);
+    let (one_map, _) = render_depth_counted(&one, &slanted, &mut Default::default());
     let covered = one_map.depth.iter().filter(|d| d.is_finite()).count() as u64;
     let n = 2_000u64;
     let many = Casters::gather(&[caster(copies(n as usize), Vec3::ZERO)], &[Material::default()], false);
-    let (map, stats) = render_depth_counted(&many, &slanted);
+    let (map, stats) = render_depth_counted(&many, &slanted, &mut Default::default());
     assert_eq!(map.depth, one_map.depth);
     assert_eq!(stats.texels_rastered, covered, "only the first copy is rasterized");
+}
+
+/// A depth pass's kept storage, last used for another view and another map
+/// size (and holding stale texels), changes nothing in the next map, with
+/// opaque and alpha-tested casters.
+#[test]
+fn reused_depth_storage_gives_the_same_map() {
+    use chiaro::texture::{ColorSpace, MagFilter, MinFilter, Sampler, Texture, TextureMap};
+    // Transparent for u < 0.5, opaque beyond: the cut-out triangle casts half.
+    let rgba = [255, 255, 255, 0, 255, 255, 255, 255];
+    let texture = Arc::new(Texture::from_rgba8(2, 1, &rgba, ColorSpace::Srgb).unwrap());
+    let sampler = Sampler { mag_filter: MagFilter::Nearest, min_filter: MinFilter::Nearest, ..Sampler::default() };
+    let map = TextureMap { texture, sampler, transform: Default::default(), channel: 0 };
+    let masked = Material {
+        alpha_mode: chiaro::AlphaMode::Mask { cutoff: 0.5 },
+        map: Some(map),
+        side: chiaro::Side::Double,
+        ..Material::default()
+    };
+    let uvs = vec![Vec2::ZERO, Vec2::X, Vec2::Y];
+    let mut cut = caster(Mesh { uvs, ..copies(1) }, Vec3::new(-0.4, -0.3, 0.5));
+    cut.material = 1;
+    let materials = [Material::default(), masked];
+    let opaque = caster(copies(1), Vec3::new(0.2, 0.0, 0.0));
+    let casters = Casters::gather(&[opaque.clone(), cut], &materials, false);
+    let mut scratch = Default::default();
+    let (wide, _) = render_depth_counted(&casters, &view(512), &mut scratch);
+    scratch.depth = wide.depth.iter().map(|d| d * 0.5 - 1.0).collect();
+    let (reused, stats) = render_depth_counted(&casters, &view(256), &mut scratch);
+    let (fresh, fresh_stats) = render_depth_counted(&casters, &view(256), &mut Default::default());
+    assert_eq!(reused, fresh);
+    assert_eq!(stats, fresh_stats);
+    // The cut-out caster adds texels, but only some of its triangle's.
+    let alone = Casters::gather(&[opaque], &materials, false);
+    let (without, _) = render_depth_counted(&alone, &view(256), &mut Default::default());
+    let covered = |m: &chiaro::shadow::map::ShadowMap| m.depth.iter().filter(|d| d.is_finite()).count();
+    assert!(covered(&fresh) > covered(&without) + 100, "{} vs {}", covered(&fresh), covered(&without));
+    let full = render_depth_counted(
+        &Casters::gather(&[caster(copies(1), Vec3::new(-0.4, -0.3, 0.5))], &materials, false),
+        &view(256),
+        &mut Default::default(),
+    );
+    assert!(covered(&fresh) < covered(&without) + covered(&full.0), "the cut-out half was drawn");
 }

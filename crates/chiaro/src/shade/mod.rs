@@ -610,6 +610,28 @@ impl<'a> TileOutput<'a> {
         unsafe { std::slice::from_raw_parts_mut(self.shadow.add(offset * c), c) }
     }
 
+    /// Zeroes the tile's values that shading only writes where it has
+    /// something to say (the flat background's weight on surface pixels, and
+    /// the shadow pass), for images reused from an earlier frame: with them,
+    /// the tile's result is that of fresh zeroed images. Every other image is
+    /// written at every pixel (`put`, `encode_srgb8`).
+    pub(crate) fn clear_reused(&mut self) {
+        for y in 0..self.height {
+            let row = y * self.stride;
+            // SAFETY: row `y` of the tile's rectangle in each image (see `pixel`);
+            // all-zero bytes are 0.0 f32s.
+            unsafe {
+                if !self.background_weight.is_null() {
+                    self.background_weight.add(row).write_bytes(0, self.width);
+                }
+                if !self.shadow.is_null() {
+                    let c = self.shadow_channels;
+                    self.shadow.add(row * c).write_bytes(0, self.width * c);
+                }
+            }
+        }
+    }
+
     /// Sets the flat background's weight in pixel (x, y) (no-op with an
     /// environment background).
     #[inline]

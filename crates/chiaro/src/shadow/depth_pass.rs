@@ -115,8 +115,38 @@ const BAND_ROWS: u32 = 16;
 /// Interpolation planes are not needed for opaque casters' depth.
 const NO_PLANES: [[f64; 3]; 3] = [[0.0; 3]; 3];
 
+/// A depth pass's lists and map storage, kept from frame to frame by a
+/// [`crate::Renderer`]: fresh memory costs a page fault per 4 KiB on first
+/// touch (most of a 2048² pass's setup time on a VM), reused memory does not.
+/// What it holds between passes does not change any result.
+#[derive(Default)]
+pub struct DepthScratch {
+    /// The map's texels (moved into the [`ShadowMap`], given back after the frame).
+    pub depth: Vec<f32>,
+    clip: Vec<Vec4>,
+    live: Vec<u32>,
+    parts: Vec<SetupPart>,
+    triangles: Vec<RasterTriangle>,
+    /// Per set-up triangle, its index in `cut` (or [`NO_CUTOUT`]); empty when
+    /// no triangle is cut out.
+    cut_of: Vec<u32>,
+    cut: Vec<CutoutTriangle>,
+}
+
+/// One parallel chunk's set-up triangles, and its cut-out ones by local index.
+#[derive(Default)]
+struct SetupPart {
+    triangles: Vec<RasterTriangle>,
+    cut: Vec<(u32, CutoutTriangle)>,
+    culled: u64,
+}
+
+/// `DepthScratch::cut_of` for an opaque triangle.
+const NO_CUTOUT: u32 = u32::MAX;
+
 /// A set-up cut-out triangle: which cut-out, its vertices' uvs, and the
 /// perspective-correct barycentric planes that locate a texel's uv.
+#[derive(Clone, Copy)]
 struct CutoutTriangle {
     cutout: u32,
     uv: [Vec2; 3],
@@ -139,21 +169,20 @@ fn outside_one_plane(points: &[Vec4]) -> bool {
 /// Renders the casters' nearest depth into a map of `view.size`² texels.
 /// Both faces of every caster are drawn whatever its material's side: the
 /// surface nearest the light casts, so open meshes and one-sided planes cast
-/// too, and contacts do not leak light (three.js's back-face rule does).
-pub fn render_depth(casters: &Casters, view: &ShadowView) -> ShadowMap {
-    render_depth_counted(casters, view).0
-}
-
-/// [`render_depth`], with what it did. Casters are culled against the view
+/// too, and contacts do not leak light (three.js's back-face rule does);
+/// returned with what the pass did. Casters are culled against the view
 /// per object (world bounds) and per triangle (before clipping and setup),
 /// and each map tile keeps the farthest depth of its 8x8 blocks, so a
 /// triangle behind what a block already holds is not rasterized there: the
 /// map is the same, the cost follows what is in view and not hidden.
-pub fn render_depth_counted(casters: &Casters, view: &ShadowView) -> (ShadowMap, DepthStats) {
+/// The map is written into `spare` (an earlier map's storage, or empty), whose
+/// contents do not matter: reused pages cost no page faults.
+pub fn render_depth_counted(casters: &Casters, view: &ShadowView, scratch: &mut DepthScratch) -> (ShadowMap, DepthStats) {
     let size = view.size;
     let viewport = Viewport { width: size, height: size };
     let view_proj: Mat4 = view.view_proj();
     let mut stats = DepthStats::default();
+    let DepthScratch { depth: spare, clip, live, parts, triangles, cut_of, cut } = scratch;
 
     // Objects whose bounds miss the view keep zeroed clip positions: none of
     // their triangles is looked at.
@@ -172,7 +201,8 @@ pub fn render_depth_counted(casters: &Casters, view: &ShadowView) -> (ShadowMap,
             !outside_one_plane(&corners)
         })
         .collect();
-    let mut clip = vec![Vec4::ZERO; casters.world.len()];
+    clip.clear();
+    clip.resize(casters.world.len(), Vec4::ZERO);
     {
         let mut slices = Vec::with_capacity(casters.objects.len());
         let mut rest = clip.as_mut_slice();
@@ -189,67 +219,75 @@ pub fn render_depth_counted(casters: &Casters, view: &ShadowView) -> (ShadowMap,
             }
         });
     }
-    let live: Vec<u32> = casters
-        .objects
-        .iter()
-        .zip(&in_view)
-        .filter(|&(_, &v)| v)
-        .flat_map(|(o, _)| o.triangles.clone())
-        .collect();
+    live.clear();
+    live.extend(casters.objects.iter().zip(&in_view).filter(|&(_, &v)| v).flat_map(|(o, _)| o.triangles.clone()));
     stats.objects_culled = in_view.iter().filter(|&&v| !v).count() as u64;
     stats.triangles_in_view_objects = live.len() as u64;
 
+    // Set up in parallel chunks, each into its kept list, then joined in order.
     const CHUNK: usize = 4096;
-    type Part = (Vec<RasterTriangle>, Vec<Option<CutoutTriangle>>, u64);
-    let parts: Vec<Part> = live
-        .par_chunks(CHUNK)
-        .map(|chunk| {
-            let mut out = Vec::with_capacity(chunk.len());
-            let mut cut = Vec::with_capacity(chunk.len());
-            let mut culled = 0u64;
-            let mut poly = [ClipVertex { clip: Vec4::ZERO, bary: Vec3::ZERO }; MAX_CLIPPED + 3];
-            for &index in chunk {
-                let t = casters.triangles[index as usize];
-                let cutout = casters.cutouts[index as usize];
-                let tri_clip = t.map(|v| clip[v as usize]);
-                if outside_one_plane(&tri_clip) {
-                    culled += 1;
-                    continue;
-                }
-                let n = clip_triangle(tri_clip, &mut poly);
-                // Only cut-out triangles need interpolation planes.
-                let planes = match cutout {
-                    Some(_) => match perspective_planes(tri_clip, viewport) {
-                        Some(p) => p,
-                        None => continue,
-                    },
-                    None => NO_PLANES,
-                };
-                for k in 1..n.saturating_sub(1) {
-                    let sub = [poly[0], poly[k], poly[k + 1]];
-                    if let Some((r, _)) = setup_triangle(sub, Some(&planes), 0, [0; 3], viewport, |_| true) {
-                        out.push(r);
-                        cut.push(cutout.map(|cutout| CutoutTriangle {
-                            cutout,
-                            uv: t.map(|v| casters.uvs[v as usize]),
-                            planes,
-                        }));
+    let clip = &*clip;
+    let chunks = live.len().div_ceil(CHUNK);
+    parts.truncate(chunks);
+    parts.resize_with(chunks, Default::default);
+    live.par_chunks(CHUNK).zip(parts.par_iter_mut()).for_each(|(chunk, part)| {
+        part.triangles.clear();
+        part.cut.clear();
+        part.culled = 0;
+        let mut poly = [ClipVertex { clip: Vec4::ZERO, bary: Vec3::ZERO }; MAX_CLIPPED + 3];
+        for &index in chunk {
+            let t = casters.triangles[index as usize];
+            let cutout = casters.cutouts[index as usize];
+            let tri_clip = t.map(|v| clip[v as usize]);
+            if outside_one_plane(&tri_clip) {
+                part.culled += 1;
+                continue;
+            }
+            let n = clip_triangle(tri_clip, &mut poly);
+            // Only cut-out triangles need interpolation planes.
+            let planes = match cutout {
+                Some(_) => match perspective_planes(tri_clip, viewport) {
+                    Some(p) => p,
+                    None => continue,
+                },
+                None => NO_PLANES,
+            };
+            for k in 1..n.saturating_sub(1) {
+                let sub = [poly[0], poly[k], poly[k + 1]];
+                if let Some((r, _)) = setup_triangle(sub, Some(&planes), 0, [0; 3], viewport, |_| true) {
+                    if let Some(cutout) = cutout {
+                        let uv = t.map(|v| casters.uvs[v as usize]);
+                        part.cut.push((part.triangles.len() as u32, CutoutTriangle { cutout, uv, planes }));
                     }
+                    part.triangles.push(r);
                 }
             }
-            (out, cut, culled)
-        })
-        .collect();
-    drop(clip);
-    let mut triangles: Vec<RasterTriangle> = Vec::new();
-    let mut cutouts: Vec<Option<CutoutTriangle>> = Vec::new();
-    for (r, c, culled) in parts {
-        triangles.extend(r);
-        cutouts.extend(c);
-        stats.triangles_culled += culled;
+        }
+    });
+    triangles.clear();
+    cut.clear();
+    cut_of.clear();
+    let any_cutouts = parts.iter().any(|p| !p.cut.is_empty());
+    for part in parts.iter() {
+        let base = triangles.len();
+        triangles.extend_from_slice(&part.triangles);
+        if any_cutouts {
+            cut_of.resize(triangles.len(), NO_CUTOUT);
+            for (local, c) in &part.cut {
+                cut_of[base + *local as usize] = cut.len() as u32;
+                cut.push(*c);
+            }
+        }
+        stats.triangles_culled += part.culled;
     }
+    // The cut-out of set-up triangle `index`, if it has one.
+    let (cut_of, cut, triangles) = (&*cut_of, &*cut, &*triangles);
+    let cutout_of = |index: u32| match cut_of.get(index as usize) {
+        Some(&c) if c != NO_CUTOUT => Some(&cut[c as usize]),
+        _ => None,
+    };
     stats.triangles_set_up = triangles.len() as u64;
-    let bins = bin_triangles(&triangles, size, size);
+    let bins = bin_triangles(triangles, size, size);
 
     // Each band of BAND_ROWS map rows is one job: its tiles' triangles are
     // rasterized tile by tile into a reused buffer (window depth), converted to
@@ -261,7 +299,8 @@ pub fn render_depth_counted(casters: &Casters, view: &ShadowView) -> (ShadowMap,
     let stride = size as usize;
     let skipped = AtomicU64::new(0);
     let rastered = AtomicU64::new(0);
-    let mut depth = Vec::new();
+    let mut depth = std::mem::take(spare);
+    depth.clear();
     depth.par_extend(rayon::iter::repeat_n(f32::INFINITY, stride * stride).with_min_len(1 << 16));
     depth.par_chunks_mut(stride * BAND_ROWS as usize).enumerate().for_each(|(band_index, band)| {
         let y0 = band_index as u32 * BAND_ROWS;
@@ -285,13 +324,12 @@ pub fn render_depth_counted(casters: &Casters, view: &ShadowView) -> (ShadowMap,
                 if t.min_y > (y0 as usize + th - 1) as i32 || t.max_y < y0 as i32 {
                     continue;
                 }
-                let (live, hidden, rect) = blocks.live(t, &triangles);
+                let (live, hidden, rect) = blocks.live(t, triangles);
                 band_skipped += hidden;
                 if live == 0 {
                     continue;
                 }
-                let cutout =
-                    cutouts[index as usize].as_ref().map(|c| (c, &casters.cutout_materials[c.cutout as usize]));
+                let cutout = cutout_of(index).map(|c| (c, &casters.cutout_materials[c.cutout as usize]));
                 let within = (rect.0 as u32, rect.2 as u32, (rect.1 - rect.0 + 1) as u32, (rect.3 - rect.2 + 1) as u32);
                 band_rastered += raster_depth(tile, region, within, t, cutout, live, blocks.columns);
                 blocks.update(tile, live, t, index, cutout.is_none());

@@ -25,7 +25,7 @@ pub use crate::scene::shadow::{LightShadow, ShadowType};
 use crate::camera::Camera;
 use crate::scene::{Light, LightKind, Scene};
 use camera::ShadowView;
-use depth_pass::{Casters, render_depth};
+use depth_pass::{Casters, DepthScratch, render_depth_counted};
 use map::ShadowMap;
 use vsm::Moments;
 
@@ -125,7 +125,19 @@ impl ShadowSet {
 
     /// Renders the shadow maps the scene asks for (none unless
     /// `renderer.shadow_map.enabled`).
+    #[cfg(any(test, feature = "internals"))]
     pub fn prepare(scene: &Scene, camera: &Camera) -> ShadowSet {
+        ShadowSet::prepare_reusing(scene, camera, &mut Vec::new())
+    }
+
+    /// [`ShadowSet::prepare`] with the depth passes' lists and maps in
+    /// `scratch` (an earlier frame's, one per light view, see
+    /// [`ShadowSet::give_back`]): the same maps, without the page faults of
+    /// fresh memory. On return `scratch` holds this frame's, one per view in
+    /// order, their maps lent to the set.
+    pub fn prepare_reusing(scene: &Scene, camera: &Camera, scratch: &mut Vec<DepthScratch>) -> ShadowSet {
+        let mut spare = std::mem::take(scratch);
+        spare.reverse();
         let mut set = ShadowSet::none(scene);
         if !scene.renderer.shadow_map.enabled || set.channels.is_empty() {
             return set;
@@ -133,9 +145,18 @@ impl ShadowSet {
         let casters = Casters::gather(&scene.objects, &scene.materials, set.kind == ShadowType::Vsm);
         let direct: Vec<&Light> = scene.lights.iter().filter(|l| can_cast(&l.kind)).collect();
         for &k in &set.channels {
-            set.direct[k] = Some(light_maps(scene, camera, direct[k], &casters, set.kind));
+            set.direct[k] = Some(light_maps(scene, camera, direct[k], &casters, set.kind, &mut spare, scratch));
         }
         set
+    }
+
+    /// Returns the maps' storage to the `scratch` that
+    /// [`ShadowSet::prepare_reusing`] filled, for the next frame.
+    pub fn give_back(self, scratch: &mut [DepthScratch]) {
+        let maps = self.direct.into_iter().flatten().flat_map(|m| m.maps);
+        for (s, map) in scratch.iter_mut().zip(maps) {
+            s.depth = map.depth;
+        }
     }
 
     /// Visibility (1 lit, 0 shadowed) of world point `p` with geometric normal
@@ -155,7 +176,15 @@ impl ShadowSet {
 }
 
 /// The light cameras of one light, and their rendered maps.
-fn light_maps(scene: &Scene, camera: &Camera, light: &Light, casters: &Casters, kind: ShadowType) -> LightMaps {
+fn light_maps(
+    scene: &Scene,
+    camera: &Camera,
+    light: &Light,
+    casters: &Casters,
+    kind: ShadowType,
+    spare: &mut Vec<DepthScratch>,
+    used: &mut Vec<DepthScratch>,
+) -> LightMaps {
     let s = light.shadow;
     let size = s.map_size.max(1);
     let mut to_light = None;
@@ -183,7 +212,10 @@ fn light_maps(scene: &Scene, camera: &Camera, light: &Light, casters: &Casters, 
         }
         LightKind::Ambient | LightKind::Hemisphere { .. } => unreachable!("filtered by can_cast"),
     };
-    let maps: Vec<ShadowMap> = views.par_iter().map(|v| render_depth(casters, v)).collect();
+    let first = used.len();
+    used.extend(views.iter().map(|_| spare.pop().unwrap_or_default()));
+    let maps: Vec<ShadowMap> =
+        views.par_iter().zip(&mut used[first..]).map(|(v, s)| render_depth_counted(casters, v, s).0).collect();
     let moments = (kind == ShadowType::Vsm && views.len() == 1)
         .then(|| Moments::build(&maps[0], &views[0], s.radius.max(0.0), s.blur_samples));
     LightMaps {
