@@ -242,4 +242,10 @@ fn render_into_a_used_frame_is_a_fresh_frame() {
         assert!(frame.light_depth == want.light_depth, "{name}: light depth");
         assert_eq!((frame.width, frame.height, frame.shadow_channels), (want.width, want.height, want.shadow_channels));
     }
+    // A refused render leaves the frame as it was.
+    let before = frame.srgb8().into_owned();
+    let mut bad = single.camera.clone();
+    bad.near = -1.0;
+    assert!(renderer.render_into(&single, &bad, all, &mut frame).is_err());
+    assert!(*frame.srgb8() == *before && frame.depth.is_some());
 }
