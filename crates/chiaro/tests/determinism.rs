@@ -244,7 +244,7 @@ fn render_into_a_used_frame_is_a_fresh_frame() {
     }
     // A refused render leaves the frame as it was.
     let before = frame.srgb8().into_owned();
-    let mut bad = single.camera.clone();
+    let mut bad = single.camera;
     bad.near = -1.0;
     assert!(renderer.render_into(&single, &bad, all, &mut frame).is_err());
     assert!(*frame.srgb8() == *before && frame.depth.is_some());
