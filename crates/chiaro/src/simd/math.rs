@@ -1,7 +1,8 @@
-//! Vector `exp2`, `log2`, `pow` and `sin_cos` from polynomials built of the
-//! lane operations only, so every ISA path and packet width gives the same
-//! bits. Accuracy is far below half an 8-bit step of the final colour
-//! (tests: `exp2` and `log2` within 4e-7 relative / absolute of libm).
+//! Vector `exp2`, `log2`, `pow`, `sin_cos`, `atan2` and `asin` from
+//! polynomials built of the lane operations only, so every ISA path and packet
+//! width gives the same bits. Accuracy is far below half an 8-bit step of the
+//! final colour (tests: `exp2` and `log2` within 4e-7 relative / absolute of
+//! libm, `atan2` and `asin` within 4e-7 radians of f64).
 
 use super::vector::{F, I};
 
@@ -90,6 +91,39 @@ pub fn sin_cos<const N: usize>(x: F<N>) -> (F<N>, F<N>) {
     (neg_sin.select(-sin, sin), neg_cos.select(-cos, cos))
 }
 
+/// atan2(y, x) in [−π, π], error < 4e-7 radians (atan2(±0, ±0) = 0; finite
+/// inputs). Cephes `atanf`'s reduction and polynomial on the octant ratio
+/// min(|x|, |y|) / max(|x|, |y|) in [0, 1], then the octant and quadrant by selects.
+#[inline(always)]
+pub fn atan2<const N: usize>(y: F<N>, x: F<N>) -> F<N> {
+    use std::f32::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+    let (ax, ay) = (x.abs(), y.abs());
+    let (lo, hi) = (ax.min(ay), ax.max(ay));
+    let a = hi.gt(F::ZERO).select(lo / hi, F::ZERO);
+    // Above tan(π/8): atan a = π/4 + atan((a − 1)/(a + 1)), the argument within ±tan(π/8).
+    let big = a.gt(F::splat(0.414_213_57));
+    let t = big.select((a - F::ONE) / (a + F::ONE), a);
+    let z = t * t;
+    let p = F::splat(8.053_744_5e-2);
+    let p = p * z - F::splat(1.387_768_6e-1);
+    let p = p * z + F::splat(1.997_771_1e-1);
+    let p = p * z - F::splat(3.333_295e-1);
+    let r = (p * z) * t + t;
+    let r = big.select(r + F::splat(FRAC_PI_4), r);
+    let r = ay.gt(ax).select(F::splat(FRAC_PI_2) - r, r);
+    let r = x.lt(F::ZERO).select(F::splat(PI) - r, r);
+    // The sign of y (its sign bit, so −0 gives −π on the negative x axis as libm).
+    y.to_bits().lt(I::splat(0)).select(-r, r)
+}
+
+/// asin(x) for x in [−1, 1] (clamped), error < 4e-7 radians: atan2(x, √((1 − x)(1 + x))),
+/// whose factors are exact near ±1 where 1 − x² would cancel.
+#[inline(always)]
+pub fn asin<const N: usize>(x: F<N>) -> F<N> {
+    let x = x.clamp(-1.0, 1.0);
+    atan2(x, ((F::ONE - x) * (F::ONE + x)).sqrt())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -160,5 +194,47 @@ mod tests {
             worst = worst.max((s.0[0] - x.sin()).abs()).max((c.0[0] - x.cos()).abs());
         }
         assert!(worst < 3e-7, "sin_cos error {worst}");
+    }
+
+    #[test]
+    fn atan2_matches_f64() {
+        let mut worst = 0.0f64;
+        // Every direction on a fine circle at several radii, and the axes.
+        for r in [1e-3f32, 0.7, 1.0, 3.0, 1e4] {
+            for i in 0..=20_000 {
+                let phi = (i as f64 / 20_000.0 - 0.5) * 2.0 * std::f64::consts::PI;
+                let (y, x) = ((phi.sin() * r as f64) as f32, (phi.cos() * r as f64) as f32);
+                let got = atan2(F::<4>::splat(y), F::splat(x)).0[0] as f64;
+                let want = (y as f64).atan2(x as f64);
+                worst = worst.max((got - want).abs());
+            }
+        }
+        assert!(worst < 4e-7, "atan2 error {worst}");
+        let at = |y: f32, x: f32| atan2(F::<4>::splat(y), F::splat(x)).0[0];
+        assert_eq!(at(0.0, 0.0), 0.0);
+        assert_eq!(at(0.0, 1.0), 0.0);
+        assert!((at(1.0, 0.0) - std::f32::consts::FRAC_PI_2).abs() < 1e-7);
+        assert!((at(0.0, -1.0) - std::f32::consts::PI).abs() < 1e-7);
+        assert!((at(-0.0, -1.0) + std::f32::consts::PI).abs() < 1e-7);
+    }
+
+    #[test]
+    fn asin_matches_f64() {
+        let mut worst = 0.0f64;
+        for i in -100_000..=100_000 {
+            let x = i as f32 / 100_000.0;
+            let got = asin(F::<4>::splat(x)).0[0] as f64;
+            worst = worst.max((got - (x as f64).asin()).abs());
+        }
+        // Near ±1, where asin is steepest.
+        for i in 0..10_000 {
+            let x = 1.0 - i as f32 * 1e-7;
+            for x in [x, -x] {
+                let got = asin(F::<4>::splat(x)).0[0] as f64;
+                worst = worst.max((got - (x as f64).asin()).abs());
+            }
+        }
+        assert!(worst < 4e-7, "asin error {worst}");
+        assert_eq!(asin(F::<4>::splat(2.0)).0[0], std::f32::consts::FRAC_PI_2);
     }
 }
