@@ -11,6 +11,8 @@ use std::f32::consts::PI;
 
 use glam::Vec3;
 
+use crate::simd::vector::{F, I, M, V3};
+
 /// A linear RGB equirectangular image, row 0 at the top (+Y).
 #[derive(Clone, Debug)]
 pub struct Equirect {
@@ -213,6 +215,105 @@ impl Environment {
     }
 }
 
+/// The environment's lookups for N lanes, with the scalar ones' operations
+/// in lane form (the shade stage's packet kernel for the standard material):
+/// the equirect angles from the polynomial `atan2` / `asin` (`simd::math`),
+/// texel indices and bilinear weights as vectors, texels fetched per lane.
+impl Environment {
+    /// [`Environment::irradiance`] at unit normals `n`.
+    #[inline(always)]
+    pub fn irradiance_packet<const N: usize>(&self, n: V3<N>) -> V3<N> {
+        let b = sh_basis_packet(n);
+        let mut e = V3::ZERO;
+        for (c, b) in self.sh.iter().zip(b) {
+            e += V3::splat(*c).scale(b);
+        }
+        let zero = F::ZERO;
+        let k = F::splat(self.intensity);
+        V3::new(e.x.max(zero) * k, e.y.max(zero) * k, e.z.max(zero) * k)
+    }
+
+    /// [`Environment::radiance`] along `dir` at perceptual `roughness`, for the lanes of `mask`.
+    #[inline(always)]
+    pub fn radiance_packet<const N: usize>(&self, dir: V3<N>, roughness: F<N>, mask: M<N>) -> V3<N> {
+        let lvl = roughness.clamp(0.0, 1.0) * (LEVELS - 1) as f32;
+        let k = lvl.floor().min(F::splat((LEVELS - 2) as f32));
+        let t = lvl - k;
+        let level = k.to_i32();
+        let (u, v) = equirect_uv(dir);
+        let a = self.sample_levels(u, v, level, mask);
+        let b = self.sample_levels(u, v, level + I::splat(1), mask);
+        // glam's lerp, a·(1 − t) + b·t, then the intensity.
+        let (s, i) = (F::ONE - t, F::splat(self.intensity));
+        V3::new((a.x * s + b.x * t) * i, (a.y * s + b.y * t) * i, (a.z * s + b.z * t) * i)
+    }
+
+    /// [`Equirect::sample`] at (u, v) of each lane's level.
+    #[inline(always)]
+    fn sample_levels<const N: usize>(&self, u: F<N>, v: F<N>, level: I<N>, mask: M<N>) -> V3<N> {
+        let (mut w, mut h) = (F::<N>::ONE, F::<N>::ONE);
+        for i in 0..N {
+            let e = &self.levels[level.0[i] as usize];
+            (w.0[i], h.0[i]) = (e.width as f32, e.height as f32);
+        }
+        let fx = u * w - F::splat(0.5);
+        let fy = (F::ONE - v) * h - F::splat(0.5);
+        let (x0, y0) = (fx.floor(), fy.floor());
+        let (tx, ty) = (fx - x0, fy - y0);
+        let mut t = [V3::<N>::ZERO; 4];
+        for i in 0..N {
+            if !mask.lane(i) {
+                continue;
+            }
+            let e = &self.levels[level.0[i] as usize];
+            let (w, h) = (e.width as i64, e.height as i64);
+            let (x0, y0) = (x0.0[i] as i64, y0.0[i] as i64);
+            // Wrapping in u, clamped in v, as `Equirect::sample`.
+            let at = |x: i64, y: i64| e.texels[y.clamp(0, h - 1) as usize * w as usize + x.rem_euclid(w) as usize];
+            for (k, (x, y)) in [(x0, y0), (x0 + 1, y0), (x0, y0 + 1), (x0 + 1, y0 + 1)].into_iter().enumerate() {
+                t[k].set_lane(i, at(x, y));
+            }
+        }
+        let (sx, sy) = (F::ONE - tx, F::ONE - ty);
+        let top = lerp3(t[0], t[1], sx, tx);
+        let bottom = lerp3(t[2], t[3], sx, tx);
+        lerp3(top, bottom, sy, ty)
+    }
+}
+
+/// glam's `Vec3::lerp` per lane, a·(1 − t) + b·t with `s` = 1 − t (a
+/// function, not a closure: closures are compiled without the kernel's target features).
+#[inline(always)]
+fn lerp3<const N: usize>(a: V3<N>, b: V3<N>, s: F<N>, t: F<N>) -> V3<N> {
+    V3::new(a.x * s + b.x * t, a.y * s + b.y * t, a.z * s + b.z * t)
+}
+
+/// The equirect coordinates of directions (`Equirect::sample`'s u, v).
+#[inline(always)]
+fn equirect_uv<const N: usize>(dir: V3<N>) -> (F<N>, F<N>) {
+    use crate::simd::math::{asin, atan2};
+    let d = dir.normalize_or(V3::splat(Vec3::Y));
+    let u = atan2(d.z, d.x) * (0.5 / PI) + F::splat(0.5);
+    let v = asin(d.y) / F::splat(PI) + F::splat(0.5);
+    (u, v)
+}
+
+/// [`sh_basis`] for N lanes.
+#[inline(always)]
+fn sh_basis_packet<const N: usize>(d: V3<N>) -> [F<N>; 9] {
+    [
+        F::splat(0.282095),
+        d.y * 0.488603,
+        d.z * 0.488603,
+        d.x * 0.488603,
+        (d.x * 1.092548) * d.y,
+        (d.y * 1.092548) * d.z,
+        ((d.z * 3.0) * d.z - F::ONE) * 0.315392,
+        (d.x * 1.092548) * d.z,
+        (d.x * d.x - d.y * d.y) * 0.546274,
+    ]
+}
+
 /// Maps pixels to world view directions, for an environment background.
 #[derive(Clone, Copy, Debug)]
 pub struct BackgroundRays {
@@ -314,5 +415,38 @@ mod tests {
         assert!((direction_of(0.5, 1.0) - Vec3::Y).length() < 1e-5);
         assert!((direction_of(0.5, 0.5) - Vec3::X).length() < 1e-5);
         assert!((direction_of(0.75, 0.5) - Vec3::Z).length() < 1e-5);
+    }
+
+    #[test]
+    fn packet_lookups_match_the_scalar_ones() {
+        // Polynomial atan2 / asin against libm's: the bilinear weights move by
+        // about 1e-4 texel at most, so values agree to a few 1e-6 relative.
+        let env = Environment::neutral();
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut unit = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let mut worst = 0.0f32;
+        for _ in 0..4000 {
+            let d = Vec3::new(unit() * 2.0 - 1.0, unit() * 2.0 - 1.0, unit() * 2.0 - 1.0) * 3.0;
+            let roughness = unit() * 1.2 - 0.1;
+            let dirs = V3::<4>::new(F::splat(d.x), F::splat(d.y), F::splat(d.z));
+            let got = env.radiance_packet(dirs, F::splat(roughness), M::ALL).lane(1);
+            let want = env.radiance(d, roughness);
+            worst = worst.max(((got - want).abs() / want.abs().max(Vec3::ONE)).max_element());
+            let n = d.normalize();
+            let got = env.irradiance_packet(V3::<4>::splat(n)).lane(2);
+            assert!((got - env.irradiance(n)).abs().max_element() < 1e-5, "{got} vs {}", env.irradiance(n));
+        }
+        assert!(worst < 2e-5, "radiance differs by {worst}");
+        // The poles and the seam (u = 0 = 1).
+        for d in [Vec3::Y, -Vec3::Y, -Vec3::X, Vec3::new(-1.0, 0.0, -0.0), Vec3::new(-1.0, 0.2, 1e-7)] {
+            let got = env.radiance_packet(V3::<4>::splat(d), F::splat(0.0), M::ALL).lane(0);
+            let want = env.radiance(d, 0.0);
+            assert!(((got - want).abs() / want).max_element() < 1e-4, "{d}: {got} vs {want}");
+        }
     }
 }

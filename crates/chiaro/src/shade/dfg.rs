@@ -13,6 +13,8 @@
 
 use glam::Vec2;
 
+use crate::simd::vector::F;
+
 /// Texels per side.
 const SIZE: usize = 16;
 
@@ -93,6 +95,34 @@ pub fn dfg(roughness: f32, dot_nv: f32) -> Vec2 {
     top * (1.0 - fy) + bottom * fy
 }
 
+/// [`dfg`] for N lanes (scale, bias): the same clamps, texel indices and
+/// bilinear weights in lane operations, the four texels fetched per lane.
+#[inline(always)]
+pub fn dfg_packet<const N: usize>(roughness: F<N>, dot_nv: F<N>) -> (F<N>, F<N>) {
+    let last = (SIZE - 1) as f32;
+    let tx = (roughness.clamp(0.0, 1.0) * SIZE as f32 - F::splat(0.5)).clamp(0.0, last);
+    let ty = (dot_nv.clamp(0.0, 1.0) * SIZE as f32 - F::splat(0.5)).clamp(0.0, last);
+    // tx, ty are in [0, 15] (NaN clamps to 0 through f32::max), so truncation is `as usize`.
+    let (x0, y0) = (tx.trunc(), ty.trunc());
+    let (fx, fy) = (tx - x0, ty - y0);
+    let (xi, yi) = (x0.to_i32(), y0.to_i32());
+    let mut t = [[F::<N>::ZERO; 2]; 4];
+    for i in 0..N {
+        let (x0, y0) = (xi.0[i] as usize, yi.0[i] as usize);
+        let (x1, y1) = ((x0 + 1).min(SIZE - 1), (y0 + 1).min(SIZE - 1));
+        for (k, (x, y)) in [(x0, y0), (x1, y0), (x0, y1), (x1, y1)].into_iter().enumerate() {
+            let [s, b] = TABLE[y * SIZE + x];
+            t[k][0].0[i] = s;
+            t[k][1].0[i] = b;
+        }
+    }
+    let (gx, gy) = (F::ONE - fx, F::ONE - fy);
+    // Written out, not as a closure (closures are compiled without the kernel's target features).
+    let top = (t[0][0] * gx + t[1][0] * fx, t[0][1] * gx + t[1][1] * fx);
+    let bottom = (t[2][0] * gx + t[3][0] * fx, t[2][1] * gx + t[3][1] * fx);
+    (top.0 * gy + bottom.0 * fy, top.1 * gy + bottom.1 * fy)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -126,6 +156,19 @@ mod tests {
             for j in 0..=20 {
                 let f = dfg(i as f32 / 20.0, j as f32 / 20.0);
                 assert!(f.x >= 0.0 && f.y >= 0.0 && f.x + f.y <= 1.0 + 1e-3, "{f}");
+            }
+        }
+    }
+
+    #[test]
+    fn packet_lookup_matches_the_scalar_one() {
+        // Same clamps, indices and weights in the same f32 operations: the same bits.
+        for i in -4..=68 {
+            for j in -4..=68 {
+                let (r, nv) = (i as f32 / 64.0, j as f32 / 64.0 + 0.003);
+                let (s, b) = dfg_packet(F::<4>::splat(r), F::splat(nv));
+                let want = dfg(r, nv);
+                assert_eq!((s.0[2], b.0[2]), (want.x, want.y), "{r} {nv}");
             }
         }
     }
