@@ -10,6 +10,7 @@ pub mod normal_map;
 pub mod packet;
 pub mod physical;
 pub mod standard;
+mod standard_simd;
 
 use glam::{Vec2, Vec3};
 

@@ -11,10 +11,12 @@
 //! shadows) are decided once per triangle, as llvmpipe compiles one shader per
 //! state and ispc separates uniform from varying values.
 //!
-//! Materials the packet kernel does not cover (`standard`, bump maps) are
-//! shaded by the scalar reference ([`ShadeContext::shade`]) item by item, and
-//! so are cube / PCSS / VSM shadow lookups lane by lane: those give the same
-//! bits on every path by construction. Results are resolved per pixel in the
+//! The plain standard material is shaded in the same packets by
+//! [`super::standard_simd`]. Materials the packet kernel does not cover (the
+//! physical material's layers, standard materials with bump maps) are shaded
+//! by the scalar reference ([`ShadeContext::shade`]) item by item, and so are
+//! cube / PCSS / VSM shadow lookups lane by lane: those give the same bits on
+//! every path by construction. Results are resolved per pixel in the
 //! scalar `shade_tile`'s order, so MSAA weights and passes are unchanged.
 
 // Lane loops index several parallel arrays by lane on purpose.
@@ -25,6 +27,7 @@ use glam::{Mat3, Vec2, Vec3, Vec4};
 use crate::interpolate::Bary;
 use super::lights::DirectLight;
 use super::normal_map::NormalMapType;
+use super::standard_simd::{self, Point, StandardUniforms};
 use super::{Fragment, PassSet, ShadeContext, TileOutput, detail};
 use crate::raster::{NO_TRIANGLE, VisBuffer, sample_offsets};
 use crate::scene::{Material, MaterialKind};
@@ -569,6 +572,8 @@ struct Uniforms<'a> {
     smooth: Option<SmoothTriangle>,
     phong: bool,
     lit: bool,
+    /// The standard material's maps and factors (shade/standard_simd.rs).
+    standard: Option<StandardUniforms<'a>>,
 }
 
 impl<'a> Uniforms<'a> {
@@ -578,9 +583,14 @@ impl<'a> Uniforms<'a> {
         let object = &ctx.objects[tri.object as usize];
         let material = &ctx.materials[object.material];
         // Maps on the second uv set are read by the scalar shader too (rare: glTF texCoord 1).
-        if material.kind == MaterialKind::Standard || (!ctx.vertices.uv1.is_empty() && super::reads_uv1(material)) {
+        if !ctx.vertices.uv1.is_empty() && super::reads_uv1(material) {
             return None;
         }
+        // Standard materials with physical layers or bump maps stay scalar (StandardUniforms::new).
+        let standard = match material.kind {
+            MaterialKind::Standard => Some(StandardUniforms::new(material)?),
+            _ => None,
+        };
         let vertices = tri.vertices.map(|v| v as usize);
         let vb = ctx.vertices;
         // Planes relative to the tile origin, normalised by S at the tile centre
@@ -646,6 +656,7 @@ impl<'a> Uniforms<'a> {
             smooth,
             phong: material.kind == MaterialKind::Phong,
             lit: material.kind != MaterialKind::Basic,
+            standard,
         })
     }
 }
@@ -804,7 +815,10 @@ fn shade_packet<const N: usize>(
         let texel = map.sample(&uv, mask);
         emissive = emissive.mul_elem(V3::new(texel[0], texel[1], texel[2]));
     }
-    let color = if !u.lit {
+    let color = if let Some(s) = &u.standard {
+        let p = Point { position, normal, view: view_dir, base: diffuse, emissive, w: &w, dx: &dx, dy: &dy, uv: &uv, vertex_normals: u.normal, receiver: u.receiver, smooth, lx, ly, tile: (x0, y0), mask };
+        standard_simd::shade(ctx, s, &p)
+    } else if !u.lit {
         diffuse
     } else {
         let lambert = diffuse.scale(F::splat(1.0 / std::f32::consts::PI));
@@ -867,7 +881,7 @@ fn shade_packet<const N: usize>(
 /// [`DirectLight::incident`] per lane: unit direction to the light, its
 /// radiance, and which lanes it reaches (spot cones).
 #[inline(always)]
-fn incident<const N: usize>(light: &DirectLight, p: V3<N>) -> (V3<N>, V3<N>, M<N>) {
+pub(super) fn incident<const N: usize>(light: &DirectLight, p: V3<N>) -> (V3<N>, V3<N>, M<N>) {
     match *light {
         DirectLight::Directional { to_light, color } => (V3::splat(to_light), V3::splat(color), M::ALL),
         DirectLight::Point { position, color, distance, decay } => {
