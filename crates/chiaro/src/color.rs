@@ -37,22 +37,21 @@ pub fn linear_to_srgb8(c: f32) -> u8 {
     Srgb8Encoder::get().encode(c)
 }
 
-/// The 8-bit sRGB encode as tables, fetched once for a run of pixels.
+/// The 8-bit sRGB encode as a table, fetched once for a run of pixels.
 #[derive(Clone, Copy)]
 pub struct Srgb8Encoder {
-    /// The byte at each bucket start i/4096, i in 0..=4096 (u32 for vector gathers).
-    buckets: &'static [u32; 4097],
-    /// thresholds[b] = the smallest linear value that encodes to byte b + 1;
-    /// thresholds[255] = +∞.
-    thresholds: &'static [f32; 256],
+    /// Per bucket i (values from i/4096), its first byte b in the low 32 bits
+    /// and, in the high 32, the bits of thresholds[b]: the smallest linear
+    /// value that encodes to byte b + 1 (+∞ for b = 255). One 64-bit entry
+    /// is one vector gather element: both lookups at once, not one after the other.
+    buckets: &'static [u64; 4097],
 }
 
 impl Srgb8Encoder {
-    /// The shared tables (built once per process).
+    /// The shared table (built once per process).
     #[inline]
     pub fn get() -> Srgb8Encoder {
-        let (buckets, thresholds) = srgb8_tables();
-        Srgb8Encoder { buckets, thresholds }
+        Srgb8Encoder { buckets: srgb8_buckets() }
     }
 
     /// [`linear_to_srgb8`]. Byte steps are at least 1/(255·12.92) ≈ 3.0e-4
@@ -64,8 +63,9 @@ impl Srgb8Encoder {
     pub fn encode(self, c: f32) -> u8 {
         let c = if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };
         // c * 4096 is exact, so bucket i starts at i/4096 <= c.
-        let b = self.buckets[((c * 4096.0) as usize).min(4096)];
-        (b + (c >= self.thresholds[b as usize]) as u32) as u8
+        let entry = self.buckets[((c * 4096.0) as usize).min(4096)];
+        let (b, threshold) = (entry as u32, f32::from_bits((entry >> 32) as u32));
+        (b + (c >= threshold) as u32) as u8
     }
 
     /// [`Srgb8Encoder::encode`] of every value (`out.len() == values.len()`):
@@ -90,17 +90,24 @@ impl Srgb8Encoder {
         let n = values.len() / 8 * 8;
         let (zero, one, scale) = (_mm256_setzero_ps(), _mm256_set1_ps(1.0), _mm256_set1_ps(4096.0));
         let last = _mm256_set1_epi32(4096);
+        let table = self.buckets.as_ptr().cast::<i64>();
+        // Gathered entries hold (byte, threshold) per 64 bits: these permutes
+        // move the bytes to the low 128 bits and the thresholds to the high.
+        let split = _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7);
         for i in (0..n).step_by(8) {
             // SAFETY: i + 8 <= n <= len for the loads and stores; gather
-            // indices are in 0..=4096 (buckets) and 0..=255 (thresholds).
+            // indices are in 0..=4096, inside the table.
             unsafe {
                 let v = _mm256_loadu_ps(values.as_ptr().add(i));
                 // NaN -> 0, then clamp to [0, 1] (max, then min, as f32::clamp).
                 let v = _mm256_and_ps(v, _mm256_cmp_ps::<_CMP_ORD_Q>(v, v));
                 let v = _mm256_min_ps(_mm256_max_ps(v, zero), one);
                 let index = _mm256_min_epi32(_mm256_cvttps_epi32(_mm256_mul_ps(v, scale)), last);
-                let b = _mm256_i32gather_epi32::<4>(self.buckets.as_ptr().cast(), index);
-                let t = _mm256_i32gather_ps::<4>(self.thresholds.as_ptr(), b);
+                let lo = _mm256_i32gather_epi64::<8>(table, _mm256_castsi256_si128(index));
+                let hi = _mm256_i32gather_epi64::<8>(table, _mm256_extracti128_si256::<1>(index));
+                let (lo, hi) = (_mm256_permutevar8x32_epi32(lo, split), _mm256_permutevar8x32_epi32(hi, split));
+                let b = _mm256_permute2x128_si256::<0x20>(lo, hi);
+                let t = _mm256_castsi256_ps(_mm256_permute2x128_si256::<0x31>(lo, hi));
                 // A true compare is all ones (−1): subtracting it steps up once.
                 let b = _mm256_sub_epi32(b, _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GE_OQ>(v, t)));
                 let words = _mm_packus_epi32(_mm256_castsi256_si128(b), _mm256_extracti128_si256::<1>(b));
@@ -123,23 +130,23 @@ pub fn linear_to_srgb8_reference(c: f32) -> u8 {
 /// or more. Found by bisection on the f32 bit pattern (monotonic for c >= 0).
 #[cfg(test)]
 fn srgb8_thresholds() -> &'static [f32; 255] {
-    srgb8_tables().1[..255].try_into().expect("255 thresholds")
+    static FOUND: std::sync::OnceLock<[f32; 255]> = std::sync::OnceLock::new();
+    FOUND.get_or_init(srgb8_threshold_search)
 }
 
-/// The byte at each of 4097 bucket starts i/4096, and the thresholds (+∞ after the last).
-fn srgb8_tables() -> (&'static [u32; 4097], &'static [f32; 256]) {
-    static TABLES: std::sync::OnceLock<([u32; 4097], [f32; 256])> = std::sync::OnceLock::new();
-    let (buckets, thresholds) = TABLES.get_or_init(|| {
+/// Each of the 4097 bucket starts i/4096: its byte, and the threshold past it.
+fn srgb8_buckets() -> &'static [u64; 4097] {
+    static TABLE: std::sync::OnceLock<[u64; 4097]> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
         let found = srgb8_threshold_search();
-        let mut buckets = [0u32; 4097];
-        for (i, b) in buckets.iter_mut().enumerate() {
-            *b = found.partition_point(|&t| t <= i as f32 / 4096.0) as u32;
+        let mut buckets = [0u64; 4097];
+        for (i, entry) in buckets.iter_mut().enumerate() {
+            let b = found.partition_point(|&t| t <= i as f32 / 4096.0);
+            let threshold = found.get(b).copied().unwrap_or(f32::INFINITY);
+            *entry = b as u64 | (threshold.to_bits() as u64) << 32;
         }
-        let mut thresholds = [f32::INFINITY; 256];
-        thresholds[..255].copy_from_slice(&found);
-        (buckets, thresholds)
-    });
-    (buckets, thresholds)
+        buckets
+    })
 }
 
 fn srgb8_threshold_search() -> [f32; 255] {

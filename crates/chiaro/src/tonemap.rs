@@ -174,6 +174,13 @@ pub(crate) fn encode_srgb8(
             }
         }
     };
+    if !tone {
+        // Untouched colours go straight through the vector encoder as one flat run of channels.
+        // SAFETY: glam's Vec3 is `#[repr(C)]` { x, y, z: f32 }, 12 bytes, align 4,
+        // so n of them are exactly 3n consecutive f32.
+        let flat = unsafe { std::slice::from_raw_parts(colors.as_ptr().cast::<f32>(), 3 * colors.len()) };
+        return encoder.encode_slice(flat, &mut bytes[..flat.len()]);
+    }
     // Every channel is encoded alike, so runs of pixels go as flat runs of
     // channels through the vector encoder (tone mapped first, in a row buffer).
     const RUN: usize = 64;
