@@ -4,9 +4,10 @@
 //! colours, metalness / roughness maps, AO maps, emissive maps, tangent /
 //! derivative / object-space normal maps, metals and dielectrics, rough and
 //! smooth, the neutral environment, shadowed directional, spot and point
-//! lights, ambient and hemisphere light, double-sided faces; and the
-//! materials it leaves to the scalar shader (a clear coat, a bump map), at 1
-//! and 4 samples. Then the same bytes on every SIMD path and thread count.
+//! lights, ambient and hemisphere light, double-sided faces, bump maps (more
+//! of them in tests/bump_packets.rs); and the material it leaves to the
+//! scalar shader (a clear coat), at 1 and 4 samples. Then the same bytes on
+//! every SIMD path and thread count.
 //!
 //! Tolerance: the packet kernel differs from the reference by f32
 //! barycentrics and by the polynomial exp2 / pow / atan2 / asin (each within
@@ -106,10 +107,11 @@ fn showroom(samples: u32, shadow: ShadowType) -> Staged {
     let rough_metal = add_material(&mut scene, rough_metal);
     // A half-metal box with vertex colours.
     let tinted = add_material(&mut scene, standard(Vec3::ONE, 0.5, 0.4));
-    // Left to the scalar shader: a clear coat, and a bump map.
+    // Left to the scalar shader: a clear coat.
     let mut coated = standard(Vec3::new(0.7, 0.1, 0.1), 0.0, 0.5);
     coated.standard.physical = Some(Box::new(PhysicalParams { clearcoat: 1.0, ..PhysicalParams::default() }));
     let coated = add_material(&mut scene, coated);
+    // A bump map (in packets: shade/packet.rs `Detail::Bump`).
     let mut bumped = standard(Vec3::new(0.8, 0.8, 0.6), 0.2, 0.4);
     bumped.bump_map = Some(noise_map(32, 19, 0, ColorSpace::Linear));
     bumped.bump_scale = 0.05;
@@ -131,7 +133,7 @@ fn showroom(samples: u32, shadow: ShadowType) -> Staged {
         (knot, rough_metal, at(Vec3::new(0.3, 1.5, -1.0)), true),
         (cube, tinted, at(Vec3::new(1.7, 0.45, 0.6)), true),
         (sphere.clone(), coated, at(Vec3::new(-2.4, 0.7, -1.6)), false),
-        (sphere, bumped, at(Vec3::new(2.6, 0.7, -1.4)), false),
+        (sphere, bumped, at(Vec3::new(2.6, 0.7, -1.4)), true),
     ];
     let mut packet_objects = Vec::new();
     for (mesh, m, t, packets) in objects {

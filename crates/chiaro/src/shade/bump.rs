@@ -13,6 +13,8 @@
 
 use glam::Vec3;
 
+use crate::simd::vector::{F, V3};
+
 /// The normal `n` bumped by a height field with screen derivatives `dh_dx`,
 /// `dh_dy` (world units per pixel) on a surface with `dp_dx`, `dp_dy`.
 #[inline]
@@ -25,6 +27,23 @@ pub fn perturb(n: Vec3, dp_dx: Vec3, dp_dy: Vec3, dh_dx: f32, dh_dy: f32) -> Vec
     }
     let surface_gradient = (r1 * dh_dx + r2 * dh_dy) / det;
     (n - surface_gradient).normalize_or(n)
+}
+
+/// [`perturb`] for N lanes (the packet kernel's bump maps): the same
+/// expressions in the same order, and the same degenerate cases (a tiny or
+/// non-finite determinant, a zero-length result) keep `n`.
+#[inline(always)]
+pub fn perturb_packet<const N: usize>(n: V3<N>, dp_dx: V3<N>, dp_dy: V3<N>, dh_dx: F<N>, dh_dy: F<N>) -> V3<N> {
+    let r1 = dp_dy.cross(n);
+    let r2 = n.cross(dp_dx);
+    let det = dp_dx.dot(r1);
+    let ok = det.abs().ge(F::splat(1e-30)) & det.is_finite();
+    let surface_gradient = V3::new(
+        (r1.x * dh_dx + r2.x * dh_dy) / det,
+        (r1.y * dh_dx + r2.y * dh_dy) / det,
+        (r1.z * dh_dx + r2.z * dh_dy) / det,
+    );
+    (n - surface_gradient).normalize_or(n).select(ok, n)
 }
 
 #[cfg(test)]
@@ -42,5 +61,42 @@ mod tests {
         // The same surface seen with the screen axes flipped gives the same normal.
         let n2 = perturb(Vec3::Z, -dx, dy, -0.5 * 0.01, 0.0);
         assert!((n2 - expect).length() < 1e-5, "{n2}");
+    }
+
+    /// The packet form gives the scalar form's bits, degenerate cases included.
+    #[test]
+    fn packet_perturb_matches_the_scalar_bits() {
+        let mut state = 0x1234_5678u64;
+        let mut r = move || crate::test_rng::unit(&mut state) * 2.0 - 1.0;
+        let mut cases: Vec<(Vec3, Vec3, Vec3, f32, f32)> = (0..400)
+            .map(|_| {
+                let n = Vec3::new(r(), r(), r()).normalize_or(Vec3::Z);
+                let s = 10f32.powf(r() * 3.0 - 2.0);
+                (n, Vec3::new(r(), r(), r()) * s, Vec3::new(r(), r(), r()) * s, r() * s, r() * s)
+            })
+            .collect();
+        // Degenerate: parallel derivatives (det 0), tiny, NaN and infinite ones, a cancelling gradient.
+        cases.push((Vec3::Z, Vec3::X, Vec3::X, 0.3, 0.1));
+        cases.push((Vec3::Z, Vec3::X * 1e-20, -Vec3::Y * 1e-20, 0.3, 0.1));
+        cases.push((Vec3::Z, Vec3::new(f32::NAN, 0.0, 0.0), -Vec3::Y, 0.3, 0.1));
+        cases.push((Vec3::Z, Vec3::new(f32::INFINITY, 0.0, 0.0), -Vec3::Y, 0.3, 0.1));
+        cases.push((Vec3::Z, Vec3::X, -Vec3::Y, f32::NAN, 0.0));
+        cases.push((Vec3::Z, Vec3::X, Vec3::Y, 0.0, 0.0));
+        for chunk in cases.chunks(4) {
+            let mut p = [V3::<4>::ZERO; 3];
+            let (mut hx, mut hy) = (F::<4>::ZERO, F::<4>::ZERO);
+            for (i, c) in chunk.iter().enumerate() {
+                p[0].set_lane(i, c.0);
+                p[1].set_lane(i, c.1);
+                p[2].set_lane(i, c.2);
+                hx.0[i] = c.3;
+                hy.0[i] = c.4;
+            }
+            let got = perturb_packet(p[0], p[1], p[2], hx, hy);
+            for (i, c) in chunk.iter().enumerate() {
+                let want = perturb(c.0, c.1, c.2, c.3, c.4);
+                assert_eq!(got.lane(i).to_array().map(f32::to_bits), want.to_array().map(f32::to_bits), "{c:?}");
+            }
+        }
     }
 }

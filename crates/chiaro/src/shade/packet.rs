@@ -11,11 +11,13 @@
 //! shadows) are decided once per triangle, as llvmpipe compiles one shader per
 //! state and ispc separates uniform from varying values.
 //!
-//! The plain standard material is shaded in the same packets by
-//! [`super::standard_simd`]. Materials the packet kernel does not cover (the
-//! physical material's layers, standard materials with bump maps) are shaded
-//! by the scalar reference ([`ShadeContext::shade`]) item by item, and so are
-//! cube / PCSS / VSM shadow lookups lane by lane: those give the same bits on
+//! Normal and bump maps perturb the normal in lane form ([`Detail`]; bump
+//! maps through the packet height gradient, `texture::gradient_simd`, and
+//! [`bump::perturb_packet`]). The plain standard material (bump-mapped or
+//! not) is shaded in the same packets by [`super::standard_simd`]. Materials
+//! the packet kernel does not cover (the physical material's layers) are
+//! shaded by the scalar reference ([`ShadeContext::shade`]) item by item, and
+//! so are cube / PCSS / VSM shadow lookups lane by lane: those give the same bits on
 //! every path by construction. Results are resolved per pixel in the
 //! scalar `shade_tile`'s order, so MSAA weights and passes are unchanged.
 
@@ -24,11 +26,10 @@
 
 use glam::{Mat3, Vec2, Vec3, Vec4};
 
-use crate::interpolate::Bary;
 use super::lights::DirectLight;
 use super::normal_map::NormalMapType;
 use super::standard_simd::{self, Point, StandardUniforms};
-use super::{Fragment, PassSet, ShadeContext, TileOutput, detail};
+use super::{Fragment, PassSet, ShadeContext, TileOutput, bump};
 use crate::raster::{NO_TRIANGLE, VisBuffer, sample_offsets};
 use crate::scene::{Material, MaterialKind};
 use crate::shadow::lookup_simd::packet_filter;
@@ -37,6 +38,7 @@ use crate::simd::Isa;
 use crate::simd::math::pow;
 use crate::simd::vector::{F, I, M, V3};
 use crate::tangent::TangentSource;
+use crate::texture::BumpFilter;
 use crate::texture::sample_simd::{PacketMap, UvPacket};
 
 /// Shades and resolves a rasterized tile with the packet kernels of `isa`;
@@ -543,8 +545,13 @@ enum Detail<'a> {
         map: PacketMap<'a>,
         normal_matrix: Mat3,
     },
-    /// Bump maps: the scalar detail hook, lane by lane.
-    Scalar,
+    /// Bump map (`detail::shading_normal`'s bump branch): the height's screen
+    /// derivatives from its analytic gradient, Mikkelsen's perturbation.
+    Bump {
+        map: PacketMap<'a>,
+        filter: BumpFilter,
+        scale: f32,
+    },
 }
 
 /// Everything constant over one triangle, hoisted out of the lane loop.
@@ -559,9 +566,7 @@ struct Uniforms<'a> {
     normal: [Vec3; 3],
     uv: [Vec2; 3],
     color: Option<[Vec4; 3]>,
-    vertices: [usize; 3],
     material: &'a Material,
-    object: &'a crate::scene::Object,
     map: Option<PacketMap<'a>>,
     emissive_map: Option<PacketMap<'a>>,
     detail: Detail<'a>,
@@ -586,7 +591,7 @@ impl<'a> Uniforms<'a> {
         if !ctx.vertices.uv1.is_empty() && super::reads_uv1(material) {
             return None;
         }
-        // Standard materials with physical layers or bump maps stay scalar (StandardUniforms::new).
+        // Standard materials with physical layers stay scalar (StandardUniforms::new).
         let standard = match material.kind {
             MaterialKind::Standard => Some(StandardUniforms::new(material)?),
             _ => None,
@@ -622,8 +627,8 @@ impl<'a> Uniforms<'a> {
                     Detail::Tangent { map, mesh_tangents, scale: material.normal_scale }
                 }
             }
-        } else if material.bump_map.is_some() {
-            Detail::Scalar
+        } else if let Some(map) = &material.bump_map {
+            Detail::Bump { map: PacketMap::new(map), filter: material.bump_filter, scale: material.bump_scale }
         } else {
             Detail::None
         };
@@ -645,9 +650,7 @@ impl<'a> Uniforms<'a> {
             normal: vertices.map(|v| vb.normal[v]),
             uv: vertices.map(|v| vb.uv[v]),
             color: (!vb.color.is_empty()).then(|| vertices.map(|v| vb.color[v])),
-            vertices,
             material,
-            object,
             map: material.map.as_ref().map(PacketMap::new),
             emissive_map: material.emissive_map.as_ref().map(PacketMap::new),
             detail,
@@ -768,28 +771,13 @@ fn shade_packet<const N: usize>(
             );
             normal = mapped.normalize_or(normal);
         }
-        Detail::Scalar => {
-            let vb = ctx.vertices;
-            for i in 0..N {
-                if !mask.lane(i) {
-                    continue;
-                }
-                let bary = Bary {
-                    w: [w[0].0[i], w[1].0[i], w[2].0[i]],
-                    dx: [dx[0].0[i], dx[1].0[i], dx[2].0[i]],
-                    dy: [dy[0].0[i], dy[1].0[i], dy[2].0[i]],
-                };
-                let point = detail::SurfacePoint {
-                    bary: &bary,
-                    vertices: u.vertices,
-                    buffer: vb,
-                    normal: normal.lane(i),
-                    uv: Vec2::new(uv.u.0[i], uv.v.0[i]),
-                    duv_dx: Vec2::new(uv.dudx.0[i], uv.dvdx.0[i]),
-                    duv_dy: Vec2::new(uv.dudy.0[i], uv.dvdy.0[i]),
-                };
-                normal.set_lane(i, detail::shading_normal(u.material, u.object, &point));
-            }
+        Detail::Bump { map, filter, scale } => {
+            let height = map.red_with_screen_derivatives(*filter, &uv, mask);
+            // SurfacePoint::position_derivatives: the world position's screen derivatives.
+            let dp_dx = V3::lerp3(&dx, u.world);
+            let dp_dy = V3::lerp3(&dy, u.world);
+            let s = F::splat(*scale);
+            normal = bump::perturb_packet(normal, dp_dx, dp_dy, s * height.dh_dx, s * height.dh_dy);
         }
     }
     if u.flip {

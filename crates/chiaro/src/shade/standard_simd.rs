@@ -6,13 +6,14 @@
 //! is the same on every ISA path and packet width.
 //!
 //! Covered: base colour (map, vertex colour), metalness / roughness (factors
-//! and maps: blue / green channels, glTF's metallicRoughness), normal maps
-//! (the packet kernel's tangent and object-space paths run before this),
+//! and maps: blue / green channels, glTF's metallicRoughness), normal and
+//! bump maps (the packet kernel's tangent, object-space and bump paths run
+//! before this),
 //! emissive (map, intensity), the AO map, every direct light with its shadow,
 //! ambient and hemisphere light and the environment (SH irradiance,
 //! prefiltered radiance, DFG table, multi-scattering). The physical
-//! material's layers (`StandardParams::physical`), and bump maps, are left to
-//! the scalar shader ([`StandardUniforms::new`] says so per triangle).
+//! material's layers (`StandardParams::physical`) are left to the scalar
+//! shader ([`StandardUniforms::new`] says so per triangle).
 
 // Lane loops index several parallel arrays by lane on purpose.
 #![allow(clippy::needless_range_loop)]
@@ -41,10 +42,10 @@ pub(super) struct StandardUniforms<'a> {
 impl<'a> StandardUniforms<'a> {
     /// `None` where the material needs the scalar shader: the physical
     /// material's parameters (ior, specular, coat, sheen, iridescence,
-    /// anisotropy, transmission), or a bump map that no normal map overrides.
+    /// anisotropy, transmission).
     pub(super) fn new(material: &'a Material) -> Option<StandardUniforms<'a>> {
         let params = &material.standard;
-        if params.physical.is_some() || (material.bump_map.is_some() && material.normal_map.is_none()) {
+        if params.physical.is_some() {
             return None;
         }
         Some(StandardUniforms {

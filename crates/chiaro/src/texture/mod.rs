@@ -9,6 +9,7 @@
 //!   stored top row first, as images are.
 
 mod gradient;
+pub(crate) mod gradient_simd;
 mod mip;
 pub(crate) mod sample_simd;
 mod sampler;

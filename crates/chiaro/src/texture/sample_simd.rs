@@ -49,26 +49,37 @@ impl<'a> PacketMap<'a> {
     pub fn sample<const N: usize>(&self, uv: &UvPacket<N>, mask: M<N>) -> Rgba<N> {
         match self.transform {
             None => self.map.texture.sample_packet(&self.map.sampler, uv, mask),
-            Some(a) => {
-                let (m, t) = (a.matrix2, a.translation);
-                let (ax, ay) = (m.x_axis, m.y_axis);
-                let p = UvPacket {
-                    u: uv.u * ax.x + uv.v * ay.x + F::splat(t.x),
-                    v: uv.u * ax.y + uv.v * ay.y + F::splat(t.y),
-                    dudx: uv.dudx * ax.x + uv.dvdx * ay.x,
-                    dvdx: uv.dudx * ax.y + uv.dvdx * ay.y,
-                    dudy: uv.dudy * ax.x + uv.dvdy * ay.x,
-                    dvdy: uv.dudy * ax.y + uv.dvdy * ay.y,
-                };
-                self.map.texture.sample_packet(&self.map.sampler, &p, mask)
-            }
+            Some(a) => self.map.texture.sample_packet(&self.map.sampler, &transformed(a, uv), mask),
         }
+    }
+
+    /// The map's uv transform, if it has one (as an affine matrix).
+    #[inline(always)]
+    pub(super) fn transform(&self) -> Option<Affine2> {
+        self.transform
+    }
+}
+
+/// uv through an affine uv transform, its linear part applied to the
+/// derivatives (the chain rule), in glam's `transform_point2` /
+/// `transform_vector2` order.
+#[inline(always)]
+pub(super) fn transformed<const N: usize>(a: Affine2, uv: &UvPacket<N>) -> UvPacket<N> {
+    let (m, t) = (a.matrix2, a.translation);
+    let (ax, ay) = (m.x_axis, m.y_axis);
+    UvPacket {
+        u: uv.u * ax.x + uv.v * ay.x + F::splat(t.x),
+        v: uv.u * ax.y + uv.v * ay.y + F::splat(t.y),
+        dudx: uv.dudx * ax.x + uv.dvdx * ay.x,
+        dvdx: uv.dudx * ax.y + uv.dvdx * ay.y,
+        dudy: uv.dudy * ax.x + uv.dvdy * ay.x,
+        dvdy: uv.dudy * ax.y + uv.dvdy * ay.y,
     }
 }
 
 /// NaN -> 0 and ±∞ -> ±2^24 (as the scalar `sanitize_uv`).
 #[inline(always)]
-fn sanitize<const N: usize>(x: F<N>) -> F<N> {
+pub(super) fn sanitize<const N: usize>(x: F<N>) -> F<N> {
     x.is_nan().select(F::ZERO, x.clamp(-UV_LIMIT, UV_LIMIT))
 }
 
@@ -84,7 +95,7 @@ struct Bilinear<const N: usize> {
 /// Wrapped indices i and i + 1 along one axis for each lane (`wrap_pair`):
 /// clamp and power-of-two repeat as vector operations, the rest per lane.
 #[inline(always)]
-fn wrap_pairs<const N: usize>(i: F<N>, size: I<N>, pow2: bool, wrap: Wrap) -> (I<N>, I<N>) {
+pub(super) fn wrap_pairs<const N: usize>(i: F<N>, size: I<N>, pow2: bool, wrap: Wrap) -> (I<N>, I<N>) {
     // Far-out coordinates saturate (beyond ±2^30 texels, single precision has no fraction left).
     let i = i.clamp(-1_073_741_824.0, 1_073_741_824.0).to_i32();
     let last = size - I::splat(1);
@@ -127,7 +138,7 @@ fn wrap_one<const N: usize>(i: F<N>, size: I<N>, pow2: bool, wrap: Wrap) -> I<N>
 /// A mask of N lanes as one of K lanes (N == K, checked by the caller).
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-fn cast_mask<const N: usize, const K: usize>(m: M<N>) -> M<K> {
+pub(super) fn cast_mask<const N: usize, const K: usize>(m: M<N>) -> M<K> {
     let mut r = [0u32; K];
     r.copy_from_slice(&m.0);
     M(r)
@@ -152,7 +163,7 @@ unsafe fn sample_avx512(t: &Texture, s: &Sampler, uv: &UvPacket<16>, mask: M<16>
 /// Every `base + offset[i]` must be a readable f32; `GATHER` only where the
 /// CPU has AVX2 (N = 8) or AVX-512 F (N = 16).
 #[inline(always)]
-unsafe fn gather<const N: usize, const GATHER: bool>(base: *const f32, offset: I<N>) -> F<N> {
+pub(super) unsafe fn gather<const N: usize, const GATHER: bool>(base: *const f32, offset: I<N>) -> F<N> {
     #[cfg(target_arch = "x86_64")]
     if GATHER {
         use std::arch::x86_64::*;
@@ -284,7 +295,7 @@ pub fn gather_pairs_checked<const N: usize>(values: &[f32], index: I<N>) -> (F<N
 /// Panics unless every lane of every index vector is in 0..len: one check per
 /// packet in place of one per load.
 #[inline(always)]
-fn assert_in_range<const N: usize>(indices: &[I<N>], len: usize) {
+pub(super) fn assert_in_range<const N: usize>(indices: &[I<N>], len: usize) {
     // Vector compares (the scalar min/max reduction cost 7% of a shadowed frame).
     let last = I::splat(len.min(i32::MAX as usize) as i32 - 1);
     let mut bad = M::NONE;
@@ -620,7 +631,7 @@ impl Texture {
     /// The `*_MIPMAP_LINEAR` level split of λ per lane: floor(λ) and the
     /// fraction towards the next level; the last level alone past it.
     #[inline(always)]
-    fn level_pair<const N: usize>(&self, lambda: F<N>) -> (I<N>, F<N>) {
+    pub(super) fn level_pair<const N: usize>(&self, lambda: F<N>) -> (I<N>, F<N>) {
         let last = (self.levels.len() - 1) as f32;
         let lambda = lambda.max(F::ZERO);
         let beyond = lambda.ge(F::splat(last));
