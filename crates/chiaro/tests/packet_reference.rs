@@ -3,9 +3,10 @@
 //! (textures with every filter and wrap, sRGB and linear, anisotropy, uv
 //! transforms, tangent / derivative / object-space normal maps, bump maps,
 //! Basic / Lambert / Phong, all five light types, PCF, PCF-soft and basic
-//! shadows from directional, spot and point lights, double-sided faces) and the
-//! ones it hands to the scalar path (standard material, alpha-tested and
-//! blended materials, cube and PCSS shadows), at 1, 4 and 16 samples, every pass.
+//! shadows from directional, spot and point lights, double-sided faces; the
+//! standard material has its own, tests/standard_packets.rs) and the ones it
+//! hands to the scalar path (the physical material's layers, alpha-tested and
+//! blended materials, PCSS shadows), at 1, 4 and 16 samples, every pass.
 //!
 //! Tolerance: the kernels differ from the reference only by f32 instead of f64
 //! barycentrics and by the polynomial exp2 / log2 / pow / sin_cos (each within
