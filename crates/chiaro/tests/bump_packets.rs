@@ -194,20 +194,6 @@ fn wall(samples: u32) -> Scene {
     scene
 }
 
-fn passes() -> PassSet {
-    PassSet { depth: true, uv: true, normal: true, object_id: true, albedo: true, shadow: false, light_depth: false }
-}
-
-fn render_with(scene: &Scene, reference: bool, simd: SimdPath, threads: usize) -> Frame {
-    chiaro::Renderer::builder()
-        .threads(threads)
-        .simd(simd)
-        .reference_shading(reference)
-        .build()
-        .and_then(|r| r.render(scene, &scene.camera, passes()))
-        .unwrap()
-}
-
 fn check(samples: u32) {
     let scene = wall(samples);
     let p = render_with(&scene, false, SimdPath::Auto, 2);

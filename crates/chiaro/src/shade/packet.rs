@@ -17,8 +17,8 @@
 //! not) is shaded in the same packets by [`super::standard_simd`]. Materials
 //! the packet kernel does not cover (the physical material's layers) are
 //! shaded by the scalar reference ([`ShadeContext::shade`]) item by item, and
-//! so are cube / PCSS / VSM shadow lookups lane by lane: those give the same bits on
-//! every path by construction. Results are resolved per pixel in the
+//! PCSS and VSM (with moments) shadow lookups lane by lane: those give the
+//! same bits on every path by construction. Results are resolved per pixel in the
 //! scalar `shade_tile`'s order, so MSAA weights and passes are unchanged.
 
 // Lane loops index several parallel arrays by lane on purpose.

@@ -10,6 +10,31 @@ use chiaro::texture::{ColorSpace, Texture, TextureMap};
 use chiaro::{Camera, Light, LightKind, Material, MaterialKind, Mesh, Object, Projection, Scene, Side, Transform};
 use glam::{DVec3, Vec3};
 
+/// Every pass the packet kernels write per pixel (the packet-vs-reference tests compare them all).
+pub fn surface_passes() -> chiaro::PassSet {
+    chiaro::PassSet {
+        depth: true,
+        uv: true,
+        normal: true,
+        object_id: true,
+        albedo: true,
+        shadow: false,
+        light_depth: false,
+    }
+}
+
+/// `scene` from its own camera with [`surface_passes`]: the packet kernels or
+/// the scalar reference shader (`reference`), on one SIMD path and thread count.
+pub fn render_with(scene: &Scene, reference: bool, simd: chiaro::SimdPath, threads: usize) -> chiaro::Frame {
+    chiaro::Renderer::builder()
+        .threads(threads)
+        .simd(simd)
+        .reference_shading(reference)
+        .build()
+        .and_then(|r| r.render(scene, &scene.camera, surface_passes()))
+        .unwrap()
+}
+
 /// A scene with no objects, no lights, a black background and the given camera.
 pub fn empty_scene(width: u32, height: u32, camera: Camera) -> Scene {
     let mut scene = Scene { camera, ..Default::default() };
