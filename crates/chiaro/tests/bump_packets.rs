@@ -27,9 +27,7 @@ use std::sync::Arc;
 
 use chiaro::primitives::{BoxGeometry, PlaneGeometry, SphereGeometry, TorusKnotGeometry};
 use chiaro::texture::{BumpFilter, ColorSpace, Texture, TextureMap, UvTransform, Wrap};
-use chiaro::{
-    Frame, LightKind, Material, MaterialKind, PassSet, Scene, ShadowType, Side, SimdPath, StandardParams, Transform,
-};
+use chiaro::{Frame, LightKind, Material, MaterialKind, Scene, ShadowType, Side, SimdPath, StandardParams, Transform};
 use common::*;
 use glam::{Vec2, Vec3, Vec4};
 

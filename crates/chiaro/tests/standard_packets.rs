@@ -24,9 +24,7 @@ use chiaro::scene::PhysicalParams;
 use chiaro::shade::normal_map::NormalMapType;
 use chiaro::tangent::TangentSource;
 use chiaro::texture::{ColorSpace, Texture, TextureMap, Wrap};
-use chiaro::{
-    Frame, LightKind, Material, MaterialKind, PassSet, Scene, ShadowType, Side, SimdPath, StandardParams, Transform,
-};
+use chiaro::{Frame, LightKind, Material, MaterialKind, Scene, ShadowType, Side, SimdPath, StandardParams, Transform};
 use common::*;
 use glam::Vec3;
 
