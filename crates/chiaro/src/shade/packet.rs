@@ -153,6 +153,9 @@ struct Scratch {
     counts: Vec<u32>,
     next: Vec<u32>,
     order: Vec<u32>,
+    /// One-sample tiles: runs of one triangle along a row, as
+    /// (slot, packed (y, x) of the first pixel, length).
+    runs: Vec<[u32; 3]>,
     /// Attributes per item, only when a pass needs them.
     shaded: Vec<Shaded>,
     colors: Vec<Vec3>,
@@ -196,7 +199,7 @@ fn tile_with<const N: usize>(
     if vis.samples == 1 {
         return tile_single::<N>(ctx, vis, x0, y0, passes, list, scratch, out);
     }
-    let Scratch { items, first, slot, counts, next, order, shaded, colors } = scratch;
+    let Scratch { items, first, slot, counts, next, order, shaded, colors, .. } = scratch;
     let pixels = (vis.width * vis.height) as usize;
     let samples = vis.samples as usize;
     let offsets = sample_offsets(vis.samples);
@@ -412,24 +415,50 @@ fn tile_single<const N: usize>(
     scratch: &mut Scratch,
     out: &mut TileOutput,
 ) {
-    let Scratch { slot, counts, next, order, .. } = scratch;
+    let Scratch { runs, counts, next, order, .. } = scratch;
     let tile_width = vis.width as usize;
     let pixels = tile_width * vis.height as usize;
     let ids = &vis.id[..pixels];
-    // Group pixels by triangle (the counting sort of `tile_with`), sorting packed (y, x).
-    let (background_slot, unlisted_slot, slots) = count_slots(list, ids.iter().copied(), slot, counts);
+    // Group pixels by triangle (the counting sort of `tile_with`), sorting
+    // packed (y, x): runs of one id along each row are counted and placed
+    // whole (a per-pixel scatter was a tenth of the kernel), in the same
+    // order as pixel by pixel.
+    let (background_slot, unlisted_slot) = (list.len(), list.len() + 1);
+    let slots = list.len() + 2;
+    counts.clear();
+    counts.resize(slots + 1, 0);
+    runs.clear();
+    let mut last = (NO_TRIANGLE, background_slot as u32);
+    for (y, row) in ids.chunks_exact(tile_width).enumerate() {
+        let mut x = 0;
+        while x < row.len() {
+            let tri = row[x];
+            let mut end = x + 1;
+            while end < row.len() && row[end] == tri {
+                end += 1;
+            }
+            if tri != last.0 {
+                let s = if tri == NO_TRIANGLE { background_slot } else { list.binary_search(&tri).unwrap_or(unlisted_slot) };
+                last = (tri, s as u32);
+            }
+            runs.push([last.1, ((y as u32) << 16) | x as u32, (end - x) as u32]);
+            counts[last.1 as usize + 1] += (end - x) as u32;
+            x = end;
+        }
+    }
+    for s in 0..slots {
+        counts[s + 1] += counts[s];
+    }
     order.clear();
     order.resize(pixels, 0);
     next.clear();
     next.extend_from_slice(counts);
-    let (mut x, mut y) = (0u32, 0u32);
-    for &s in slot.iter() {
-        order[next[s as usize] as usize] = (y << 16) | x;
-        next[s as usize] += 1;
-        x += 1;
-        if x as usize == tile_width {
-            (x, y) = (0, y + 1);
+    for &[s, packed, len] in runs.iter() {
+        let at = next[s as usize] as usize;
+        for (k, o) in order[at..at + len as usize].iter_mut().enumerate() {
+            *o = packed + k as u32;
         }
+        next[s as usize] += len;
     }
     let attrs = passes.albedo || passes.depth || passes.uv || passes.normal;
     let constant_background = ctx.environment.is_none() || ctx.background_rays.is_none();
@@ -579,6 +608,9 @@ struct Uniforms<'a> {
     lit: bool,
     /// The standard material's maps and factors (shade/standard_simd.rs).
     standard: Option<StandardUniforms<'a>>,
+    /// The colour map and the normal map read the same texels
+    /// ([`PacketMap::shares_footprint`]): sampled together.
+    paired: bool,
 }
 
 impl<'a> Uniforms<'a> {
@@ -640,6 +672,11 @@ impl<'a> Uniforms<'a> {
             Some(g) if !flip => SmoothTriangle::new(vertices.map(|v| vb.world[v]), vertices.map(|v| vb.normal[v]), g),
             _ => None,
         };
+        let map = material.map.as_ref().map(PacketMap::new);
+        let paired = match (&map, &detail) {
+            (Some(m), Detail::Tangent { map: d, .. } | Detail::Object { map: d, .. }) => m.shares_footprint(d),
+            _ => false,
+        };
         Some(Uniforms {
             a,
             b,
@@ -651,7 +688,8 @@ impl<'a> Uniforms<'a> {
             uv: vertices.map(|v| vb.uv[v]),
             color: (!vb.color.is_empty()).then(|| vertices.map(|v| vb.color[v])),
             material,
-            map: material.map.as_ref().map(PacketMap::new),
+            map,
+            paired,
             emissive_map: material.emissive_map.as_ref().map(PacketMap::new),
             detail,
             flip,
@@ -718,10 +756,22 @@ fn shade_packet<const N: usize>(
         (Some(t), Some(g)) => Some(SmoothPacket::new(&t, &w, position, normal, g)),
         _ => None,
     };
+    // The colour map and the normal map sampled together when they share a footprint.
+    let (mut colour_texel, mut detail_texel) = (None, None);
+    if u.paired
+        && let (Some(colour), Detail::Tangent { map, .. } | Detail::Object { map, .. }) = (&u.map, &u.detail)
+    {
+        let (c, d) = colour.sample_pair(map, &uv, mask);
+        (colour_texel, detail_texel) = (Some(c), Some(d));
+    }
     match &u.detail {
         Detail::None => {}
         Detail::Tangent { map, mesh_tangents, scale } => {
-            let decoded = decode_normal(map.sample(&uv, mask));
+            let texel = match detail_texel.take() {
+                Some(t) => t,
+                None => map.sample(&uv, mask),
+            };
+            let decoded = decode_normal(texel);
             // The mesh frame (normal_map::mesh_frame) where the tangent is usable...
             let (mut t, mut b, mut z, mut ok) = (V3::ZERO, V3::ZERO, normal, M::NONE);
             if let Some(tan) = mesh_tangents {
@@ -762,7 +812,11 @@ fn shade_packet<const N: usize>(
             normal = perturbed.select(ok, normal);
         }
         Detail::Object { map, normal_matrix } => {
-            let d = decode_normal(map.sample(&uv, mask));
+            let texel = match detail_texel.take() {
+                Some(t) => t,
+                None => map.sample(&uv, mask),
+            };
+            let d = decode_normal(texel);
             let (cx, cy, cz) = (normal_matrix.x_axis, normal_matrix.y_axis, normal_matrix.z_axis);
             let mapped = V3::new(
                 d.x * cx.x + d.y * cy.x + d.z * cz.x,
@@ -791,7 +845,10 @@ fn shade_packet<const N: usize>(
     let m = u.material;
     let mut diffuse = V3::splat(m.color);
     if let Some(map) = &u.map {
-        let texel = map.sample(&uv, mask);
+        let texel = match colour_texel.take() {
+            Some(t) => t,
+            None => map.sample(&uv, mask),
+        };
         diffuse = diffuse.mul_elem(V3::new(texel[0], texel[1], texel[2]));
     }
     if let Some(c) = &u.color {

@@ -11,7 +11,7 @@ use crate::geometry::{ClipVertex, MAX_CLIPPED, clip_triangle};
 use crate::scene::{AlphaMode, Material, Object};
 use crate::setup::{RasterTriangle, SUBPIXEL_ONE, Viewport, perspective_planes, setup_triangle};
 use crate::shadow::camera::{ShadowView, ViewLens};
-use crate::shadow::map::ShadowMap;
+use crate::shadow::map::{self, ShadowMap};
 
 /// World-space triangles of every visible shadow-casting object, in scene order.
 #[derive(Default)]
@@ -111,6 +111,8 @@ impl Casters {
 /// Map rows per parallel job of the depth pass (a quarter of a tile: enough
 /// jobs to balance two or more threads when casters fill only part of the map).
 const BAND_ROWS: u32 = 16;
+// A band holds whole blocks of the map's depth ranges.
+const _: () = assert!((BAND_ROWS as usize).is_multiple_of(map::RANGE_BLOCK));
 
 /// Interpolation planes are not needed for opaque casters' depth.
 const NO_PLANES: [[f64; 3]; 3] = [[0.0; 3]; 3];
@@ -302,7 +304,13 @@ pub fn render_depth_counted(casters: &Casters, view: &ShadowView, scratch: &mut 
     let mut depth = std::mem::take(spare);
     depth.clear();
     depth.par_extend(rayon::iter::repeat_n(f32::INFINITY, stride * stride).with_min_len(1 << 16));
-    depth.par_chunks_mut(stride * BAND_ROWS as usize).enumerate().for_each(|(band_index, band)| {
+    // Each band's 8x8 blocks' depth ranges (for the map's windows), written
+    // as its tiles are: untouched tiles keep [+inf, +inf].
+    let blocks_x = stride.div_ceil(map::RANGE_BLOCK);
+    let band_blocks = (BAND_ROWS as usize / map::RANGE_BLOCK) * blocks_x;
+    let mut blocks = vec![[f32::INFINITY; 2]; blocks_x * blocks_x];
+    let bands = depth.par_chunks_mut(stride * BAND_ROWS as usize).zip(blocks.par_chunks_mut(band_blocks));
+    bands.enumerate().for_each(|(band_index, (band, band_blocks))| {
         let y0 = band_index as u32 * BAND_ROWS;
         let th = band.len() / stride;
         let mut buffer = [f32::INFINITY; (TILE_SIZE * BAND_ROWS) as usize];
@@ -340,6 +348,7 @@ pub fn render_depth_counted(casters: &Casters, view: &ShadowView, scratch: &mut 
                 for (row, src) in rows.zip(tile.chunks_exact(tw)) {
                     to_linear.convert(src, row);
                 }
+                map::block_ranges(band, stride, x0 as usize, tw, band_blocks);
             }
         }
         skipped.fetch_add(band_skipped, Ordering::Relaxed);
@@ -347,7 +356,7 @@ pub fn render_depth_counted(casters: &Casters, view: &ShadowView, scratch: &mut 
     });
     stats.blocks_skipped = skipped.into_inner();
     stats.texels_rastered = rastered.into_inner();
-    (ShadowMap { size, depth }, stats)
+    (ShadowMap::new(size, depth, &blocks), stats)
 }
 
 /// What the pass knows of each 8x8 block of one band's tile (at most 64 x 16

@@ -167,6 +167,33 @@ impl LightMaps {
         phi: F<N>,
         mask: M<N>,
     ) -> F<N> {
+        let probes = self.probes(view, p, n);
+        let (v, size) = (&self.views[view], self.views[view].size as f32);
+        let (tx, ty, depth) = (probes.tx, probes.ty, probes.depth);
+        // Outside the light's frustum or the map: lit (three.js). A cube
+        // face's lanes are inside it by the choice of face.
+        let mut inside = depth.ge(F::splat(v.near)) & depth.le(F::splat(v.far));
+        if !self.is_cube() {
+            inside = inside & tx.ge(F::ZERO) & ty.ge(F::ZERO) & tx.le(F::splat(size)) & ty.le(F::splat(size));
+        }
+        let active = inside & mask;
+        if !active.any() {
+            return F::ONE;
+        }
+        let radius = self.params.radius.max(0.0);
+        let vis = match kind {
+            ShadowType::Basic => self.tap_packet(&probes, tx, ty, false, active),
+            ShadowType::PcfSoft => self.pcf_packet(&probes, 16, 2.0 * radius + 1.0, phi, active),
+            // PCF, and VSM where no moments exist (as `filtered`).
+            _ => self.pcf_packet(&probes, 5, radius, phi, active),
+        };
+        active.select(vis, F::ONE)
+    }
+
+    /// Receivers at world points `p` (unit normals `n`, facing the light,
+    /// normal bias applied) prepared for view `view` (as `LightMaps::probe`).
+    #[inline(always)]
+    fn probes<const N: usize>(&self, view: usize, p: V3<N>, n: V3<N>) -> Probes<N> {
         let v = &self.views[view];
         let pv = point(&v.view, p);
         let nv = vector(&v.view, n).normalize_or_zero();
@@ -212,31 +239,25 @@ impl LightMaps {
                 ([d0, nv.x * 2.0 * tan_half / sz, -(nv.y * 2.0) * tan_half / sz], Some(nv.dot(pv)))
             }
         };
-        let probes = Probes { view, n: nv, tx, ty, depth, tolerance, texel, plane, n_dot_p };
-        // Outside the light's frustum or the map: lit (three.js). A cube
-        // face's lanes are inside it by the choice of face.
-        let mut inside = depth.ge(F::splat(v.near)) & depth.le(F::splat(v.far));
-        if !self.is_cube() {
-            inside = inside & tx.ge(F::ZERO) & ty.ge(F::ZERO) & tx.le(F::splat(size)) & ty.le(F::splat(size));
-        }
-        let active = inside & mask;
-        if !active.any() {
-            return F::ONE;
-        }
-        let radius = self.params.radius.max(0.0);
-        let vis = match kind {
-            ShadowType::Basic => self.tap_packet(&probes, tx, ty, false, active),
-            ShadowType::PcfSoft => self.pcf_packet(&probes, 16, 2.0 * radius + 1.0, phi, active),
-            // PCF, and VSM where no moments exist (as `filtered`).
-            _ => self.pcf_packet(&probes, 5, radius, phi, active),
-        };
-        active.select(vis, F::ONE)
+        Probes { view, n: nv, tx, ty, depth, tolerance, texel, plane, n_dot_p }
     }
 
     /// Percentage-closer filtering (as `filter::pcf`): `taps` bilinear compares
-    /// on the Vogel disk of `radius` texels rotated by `phi`.
+    /// on the Vogel disk of `radius` texels rotated by `phi`. A packet whose
+    /// every footprint [`LightMaps::decided_packet`] settles skips the compares.
     #[inline(always)]
     fn pcf_packet<const N: usize>(&self, pr: &Probes<N>, taps: usize, radius: f32, phi: F<N>, mask: M<N>) -> F<N> {
+        if !self.is_cube()
+            && let Some(vis) = self.decided_packet(pr, taps, radius, mask)
+        {
+            return vis;
+        }
+        self.pcf_taps(pr, taps, radius, phi, mask)
+    }
+
+    /// The PCF compares themselves (see [`LightMaps::pcf_packet`]).
+    #[inline(always)]
+    fn pcf_taps<const N: usize>(&self, pr: &Probes<N>, taps: usize, radius: f32, phi: F<N>, mask: M<N>) -> F<N> {
         let (s, c) = sin_cos(phi);
         let mut sum = F::ZERO;
         for &(x, y) in super::filter::vogel_disk(taps) {
@@ -245,6 +266,87 @@ impl LightMaps {
             sum += self.tap_packet(pr, pr.tx + ox * radius, pr.ty + oy * radius, true, mask);
         }
         sum / F::splat(taps as f32)
+    }
+
+    /// PCF's result for the lanes of `mask`, when every one of them is
+    /// settled by its map window's depth range ([`ShadowMap::ranges`]): the
+    /// receiver's depths over the texels its taps can reach all lie at or
+    /// above the least stored depth there (every compare lit: exactly 1, as
+    /// the taps would sum) or all below the greatest (every compare
+    /// shadowed: exactly 0). `None` when some lane is not settled: a
+    /// penumbra, a footprint at the map's edge or across a window, or a
+    /// receiver plane that is not finite over it. The same bits as
+    /// [`LightMaps::pcf_taps`] whenever it answers (tested).
+    ///
+    /// [`ShadowMap::ranges`]: super::map::ShadowMap::ranges
+    #[inline(always)]
+    fn decided_packet<const N: usize>(&self, pr: &Probes<N>, taps: usize, radius: f32, mask: M<N>) -> Option<F<N>> {
+        let map = &self.maps[pr.view];
+        // Every tap's offset is within the disk's outer tap radius, sqrt((n − ½)/n)
+        // (`filter::vogel`), times `radius`; the slack covers the rotation's rounding.
+        let reach = radius * (((taps as f32 - 0.5) / taps as f32).sqrt() + 1e-4);
+        // Texel columns xa..=xb and rows ya..=yb hold every tap's 2×2 footprint.
+        let xa = (pr.tx - F::splat(reach + 0.5)).floor();
+        let xb = (pr.tx + F::splat(reach - 0.5)).floor() + F::ONE;
+        let ya = (pr.ty - F::splat(reach + 0.5)).floor();
+        let yb = (pr.ty + F::splat(reach - 0.5)).floor() + F::ONE;
+        // Inside the map, so no fetch is clamped (NaN positions fail here).
+        let last = F::splat(map.size as f32 - 1.0);
+        let inside = xa.ge(F::ZERO) & ya.ge(F::ZERO) & xb.le(last) & yb.le(last);
+        if !(inside | !mask).all() {
+            return None;
+        }
+        let (ia, ib) = (xa.to_i32(), xb.to_i32());
+        let (ja, jb) = (ya.to_i32(), yb.to_i32());
+        // The window of the footprint's first block must reach its last texel.
+        let (bx, by) = (ia.shift_right(3), ja.shift_right(3));
+        let span = I::splat(2 * super::map::RANGE_BLOCK as i32);
+        let fits = (ib - bx.shift_left(3)).lt(span) & (jb - by.shift_left(3)).lt(span);
+        let window = by * I::splat(map.blocks() as i32) + bx;
+        // Lanes left out read window 0 (their answer is not used).
+        let window = (inside & fits).select(window.from_bits(), F::ZERO).to_bits();
+        let (stored_lo, stored_hi) = gather_pairs(&map.ranges, window.shift_left(1));
+        // The receiver's depth along each texel ray, at the footprint's corner
+        // texel centres: linear in (cx, cy) (orthographic), or n·p over a
+        // linear q (perspective), so its extremes over the footprint are there.
+        let (cx0, cx1) = (xa + F::splat(0.5), xb + F::splat(0.5));
+        let (cy0, cy1) = (ya + F::splat(0.5), yb + F::splat(0.5));
+        let [p0, p1, p2] = pr.plane;
+        let q = [p0 + p1 * cx0 + p2 * cy0, p0 + p1 * cx1 + p2 * cy0, p0 + p1 * cx0 + p2 * cy1, p0 + p1 * cx1 + p2 * cy1];
+        // Rounding of the plane's terms (the compares evaluate it another way).
+        let terms = p0.abs() + (p1.abs() + p2.abs()) * F::splat(map.size as f32 + 2.0);
+        let (t, finite, error) = match pr.n_dot_p {
+            None => {
+                let finite = q[0].is_finite() & q[1].is_finite() & q[2].is_finite() & q[3].is_finite();
+                (q, finite, terms)
+            }
+            Some(ndp) => {
+                // q keeps one sign over the footprint, so n·p / q is monotonic there.
+                let positive = q[0].gt(F::ZERO) & q[1].gt(F::ZERO) & q[2].gt(F::ZERO) & q[3].gt(F::ZERO);
+                let negative = q[0].lt(F::ZERO) & q[1].lt(F::ZERO) & q[2].lt(F::ZERO) & q[3].lt(F::ZERO);
+                let t = [ndp / q[0], ndp / q[1], ndp / q[2], ndp / q[3]];
+                let finite = (positive | negative)
+                    & t[0].is_finite()
+                    & t[1].is_finite()
+                    & t[2].is_finite()
+                    & t[3].is_finite();
+                let q_min = q[0].abs().min(q[1].abs()).min(q[2].abs()).min(q[3].abs());
+                let t_max = t[0].abs().max(t[1].abs()).max(t[2].abs()).max(t[3].abs());
+                (t, finite, t_max * terms / q_min)
+            }
+        };
+        let t_lo = t[0].min(t[1]).min(t[2]).min(t[3]);
+        let t_hi = t[0].max(t[1]).max(t[2]).max(t[3]);
+        // Each compare's receiver depth is its clamped t minus the tolerance;
+        // the clamp's range always holds the receiver's own depth, so it lies
+        // in [min(t, depth), max(t, depth)] − tolerance.
+        let margin = (error + pr.depth.abs() + pr.tolerance.abs()) * 1e-5;
+        let receiver_lo = t_lo.min(pr.depth) - pr.tolerance - margin;
+        let receiver_hi = t_hi.max(pr.depth) - pr.tolerance + margin;
+        let sound = inside & fits & finite & pr.texel.is_positive_finite() & margin.is_finite();
+        let lit = sound & receiver_hi.le(stored_lo);
+        let shadowed = sound & receiver_lo.gt(stored_hi);
+        if ((lit | shadowed) | !mask).all() { Some(lit.select(F::ONE, F::ZERO)) } else { None }
     }
 
     /// A filter tap at texel position (tx, ty) (as `LightMaps::tap`): bilinear
@@ -471,6 +573,72 @@ mod tests {
                             tx.0[i],
                             got.0[i]
                         );
+                    }
+                }
+            }
+        }
+    }
+
+    /// Where the window-range decision answers, it gives the PCF taps' own
+    /// bits, and it answers most packets away from shadow edges: lit ground
+    /// (when the ground casts no shadow of its own) and ground deep in the
+    /// box's shadow, on the directional and the spot map, with partial masks.
+    #[test]
+    fn decided_packets_equal_their_taps() {
+        let mut state = 0x5851_F42D_4C95_7F2Du64;
+        let mut unit = move || crate::test_rng::unit(&mut state);
+        for ground_casts in [false, true] {
+            let mut scene = scene();
+            scene.objects[0].cast_shadow = ground_casts;
+            // Fine maps, so a 16-texel window fits inside the box's shadow.
+            scene.lights[0].shadow.map_size = 1024;
+            scene.lights[1].shadow.map_size = 1024;
+            for kind in [ShadowType::Pcf, ShadowType::PcfSoft] {
+                scene.renderer.shadow_map.kind = kind;
+                // PCF soft at three.js's default radius (a 3-texel disk, so its footprint fits a window).
+                if kind == ShadowType::PcfSoft {
+                    scene.lights.iter_mut().for_each(|l| l.shadow.radius = 1.0);
+                }
+                let set = ShadowSet::prepare(&scene, &scene.camera);
+                for k in 0..2 {
+                    let maps = set.direct[k].as_ref().unwrap();
+                    assert!(!maps.is_cube());
+                    let r = maps.params.radius;
+                    let (taps, radius) = if kind == ShadowType::PcfSoft { (16, 2.0 * r + 1.0) } else { (5, r) };
+                    let (mut lit, mut shadowed, mut open, mut rounds) = (0, 0, 0, 0);
+                    for round in 0..3000 {
+                        // Eight receivers in a row on the ground, close together
+                        // (as a packet's pixels) or spread apart.
+                        let start = Vec3::new(unit() * 6.0 - 3.0, 0.0, unit() * 6.0 - 3.0);
+                        let step = if round % 5 == 0 { 0.3 } else { 0.01 };
+                        let mut p = V3::<8>::ZERO;
+                        let mut phi = [0f32; 8];
+                        for i in 0..8 {
+                            p.set_lane(i, start + Vec3::new(i as f32 * step, 0.0, 0.0));
+                            phi[i] = unit() * std::f32::consts::TAU;
+                        }
+                        let pr = maps.probes(0, p, V3::splat(Vec3::Y));
+                        let mask = M::first(if round % 4 == 0 { 3 } else { 8 });
+                        let full = maps.pcf_taps(&pr, taps, radius, F(phi), mask);
+                        rounds += 1;
+                        let Some(vis) = maps.decided_packet(&pr, taps, radius, mask) else {
+                            open += 1;
+                            continue;
+                        };
+                        for i in (0..8).filter(|&i| mask.lane(i)) {
+                            assert_eq!(vis.0[i].to_bits(), full.0[i].to_bits(), "{kind:?} light {k} lane {i}");
+                            if vis.0[i] == 1.0 {
+                                lit += 1;
+                            } else {
+                                shadowed += 1;
+                            }
+                        }
+                    }
+                    let what = format!("{kind:?} light {k}, ground casts {ground_casts}: {lit} lit, {shadowed} shadowed lanes, {open} of {rounds} packets open");
+                    // Lanes deep in the box's shadow are settled either way.
+                    assert!(shadowed > 100, "{what}");
+                    if !ground_casts {
+                        assert!(lit > rounds * 3, "{what}");
                     }
                 }
             }

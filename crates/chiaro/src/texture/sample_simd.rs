@@ -53,6 +53,29 @@ impl<'a> PacketMap<'a> {
         }
     }
 
+    /// Whether `other` reads the same texel positions with the same weights
+    /// for every uv: the same uv set and transform, sampler and level sizes
+    /// (an albedo map and its normal map usually do).
+    pub fn shares_footprint(&self, other: &PacketMap) -> bool {
+        let (a, b) = (self.map, other.map);
+        a.channel == b.channel
+            && a.sampler == b.sampler
+            && a.transform == b.transform
+            && a.texture.same_levels(&b.texture)
+    }
+
+    /// `(self.sample(uv), other.sample(uv))` for maps that
+    /// [`PacketMap::shares_footprint`]: the level of detail, wraps and weights
+    /// once for both; the same bits as the two samples.
+    #[inline(always)]
+    pub fn sample_pair<const N: usize>(&self, other: &PacketMap, uv: &UvPacket<N>, mask: M<N>) -> (Rgba<N>, Rgba<N>) {
+        let (a, b, s) = (&self.map.texture, &other.map.texture, &self.map.sampler);
+        match self.transform {
+            None => a.sample_pair_packet(b, s, uv, mask),
+            Some(t) => a.sample_pair_packet(b, s, &transformed(t, uv), mask),
+        }
+    }
+
     /// The map's uv transform, if it has one (as an affine matrix).
     #[inline(always)]
     pub(super) fn transform(&self) -> Option<Affine2> {
@@ -135,6 +158,21 @@ fn wrap_one<const N: usize>(i: F<N>, size: I<N>, pow2: bool, wrap: Wrap) -> I<N>
     }
 }
 
+/// The lower level shared by every lane of `mask` (the first lane's when
+/// the mask is empty), or `None` when the lanes differ.
+#[inline(always)]
+fn uniform_level<const N: usize>(di: I<N>, mask: M<N>) -> Option<usize> {
+    let mut first = None;
+    let mut uniform = true;
+    for i in 0..N {
+        if mask.lane(i) {
+            let l = *first.get_or_insert(di.0[i]);
+            uniform &= di.0[i] == l;
+        }
+    }
+    uniform.then_some(first.unwrap_or(0) as usize)
+}
+
 /// A mask of N lanes as one of K lanes (N == K, checked by the caller).
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
@@ -154,6 +192,18 @@ unsafe fn sample_avx2(t: &Texture, s: &Sampler, uv: &UvPacket<8>, mask: M<8>) ->
 #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
 unsafe fn sample_avx512(t: &Texture, s: &Sampler, uv: &UvPacket<16>, mask: M<16>) -> Rgba<16> {
     t.sample_body::<16, true>(s, uv, mask)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+unsafe fn sample_pair_avx2(t: &Texture, o: &Texture, s: &Sampler, uv: &UvPacket<8>, mask: M<8>) -> [Rgba<8>; 2] {
+    t.sample_pair_body::<8, true>(o, s, uv, mask)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+unsafe fn sample_pair_avx512(t: &Texture, o: &Texture, s: &Sampler, uv: &UvPacket<16>, mask: M<16>) -> [Rgba<16>; 2] {
+    t.sample_pair_body::<16, true>(o, s, uv, mask)
 }
 
 /// `base[offset[i]]` for every lane: one vector gather on AVX2 (N = 8) and
@@ -383,6 +433,130 @@ impl Texture {
         self.sample_body::<N, false>(sampler, uv, mask)
     }
 
+    /// Whether `other`'s mip chain has the same level sizes as this one's:
+    /// every level's size follows from level 0's (GL's halving), so the same
+    /// level 0 and the same number of levels.
+    #[inline]
+    pub fn same_levels(&self, other: &Texture) -> bool {
+        self.levels.len() == other.levels.len()
+            && self.levels[0].width == other.levels[0].width
+            && self.levels[0].height == other.levels[0].height
+    }
+
+    /// `(self.sample_packet(uv), other.sample_packet(uv))` for a texture with
+    /// the same level sizes ([`Texture::same_levels`], checked), one sampler
+    /// and one uv: the trilinear footprint is computed once for both.
+    #[inline]
+    pub fn sample_pair_packet<const N: usize>(
+        &self,
+        other: &Texture,
+        sampler: &Sampler,
+        uv: &UvPacket<N>,
+        mask: M<N>,
+    ) -> (Rgba<N>, Rgba<N>) {
+        assert!(self.same_levels(other), "paired textures need the same level sizes");
+        #[cfg(target_arch = "x86_64")]
+        {
+            use crate::simd::Isa;
+            if N == 8 && Isa::Avx2.supported() {
+                // SAFETY: N == 8, so the types have the same layout; AVX2 is present.
+                let [a, b] = unsafe {
+                    sample_pair_avx2(self, other, sampler, &*(uv as *const _ as *const UvPacket<8>), cast_mask(mask))
+                };
+                return unsafe { (std::mem::transmute_copy(&a), std::mem::transmute_copy(&b)) };
+            }
+            if N == 16 && Isa::Avx512.supported() {
+                // SAFETY: N == 16, as above; AVX-512 is present.
+                let [a, b] = unsafe {
+                    sample_pair_avx512(self, other, sampler, &*(uv as *const _ as *const UvPacket<16>), cast_mask(mask))
+                };
+                return unsafe { (std::mem::transmute_copy(&a), std::mem::transmute_copy(&b)) };
+            }
+        }
+        let [a, b] = self.sample_pair_lanes(other, sampler, uv, mask);
+        (a, b)
+    }
+
+    #[inline(never)]
+    fn sample_pair_lanes<const N: usize>(
+        &self,
+        other: &Texture,
+        sampler: &Sampler,
+        uv: &UvPacket<N>,
+        mask: M<N>,
+    ) -> [Rgba<N>; 2] {
+        self.sample_pair_body::<N, false>(other, sampler, uv, mask)
+    }
+
+    /// The pair's body: trilinear packets whose lanes share their lower
+    /// level take one footprint for both textures; anything else samples
+    /// each texture on its own.
+    #[inline(always)]
+    fn sample_pair_body<const N: usize, const GATHER: bool>(
+        &self,
+        other: &Texture,
+        sampler: &Sampler,
+        uv: &UvPacket<N>,
+        mask: M<N>,
+    ) -> [Rgba<N>; 2] {
+        if Self::is_trilinear(sampler) {
+            let (u, v, lambda) = self.trilinear_lod(uv);
+            let (di, f) = self.level_pair(lambda);
+            if let Some(level) = uniform_level(di, mask) {
+                let taps = self.bilinear_taps(I::splat(level as i32), sampler, u, v);
+                let mut a = self.blend_level::<N, GATHER>(level, &taps);
+                let mut b = other.blend_level::<N, GATHER>(level, &taps);
+                let blend = f.gt(F::ZERO) & mask;
+                if blend.any() {
+                    let taps = self.bilinear_taps(I::splat(level as i32 + 1), sampler, u, v);
+                    let upper_a = self.blend_level::<N, GATHER>(level + 1, &taps);
+                    let upper_b = other.blend_level::<N, GATHER>(level + 1, &taps);
+                    let g = F::ONE - f;
+                    for c in 0..4 {
+                        a[c] = blend.select(a[c] * g + upper_a[c] * f, a[c]);
+                        b[c] = blend.select(b[c] * g + upper_b[c] * f, b[c]);
+                    }
+                }
+                for c in 0..4 {
+                    a[c] = mask.select(a[c], F::ZERO);
+                    b[c] = mask.select(b[c], F::ZERO);
+                }
+                return [a, b];
+            }
+        }
+        [self.sample_body::<N, GATHER>(sampler, uv, mask), other.sample_body::<N, GATHER>(sampler, uv, mask)]
+    }
+
+    /// Trilinear with linear magnification and no anisotropy: the path of
+    /// [`Texture::trilinear`].
+    #[inline(always)]
+    fn is_trilinear(sampler: &Sampler) -> bool {
+        sampler.min_filter == MinFilter::LinearMipmapLinear
+            && sampler.mag_filter == MagFilter::Linear
+            && sampler.max_anisotropy() == 1
+    }
+
+    /// The sanitised uv and the trilinear path's λ (0 where magnified: λ = 0
+    /// is exactly bilinear level 0), as `sample_body` computes them.
+    #[inline(always)]
+    fn trilinear_lod<const N: usize>(&self, uv: &UvPacket<N>) -> (F<N>, F<N>, F<N>) {
+        let (u, v) = (sanitize(uv.u), sanitize(uv.v));
+        let (_, _, lambda) = self.footprint(uv);
+        let magnify = lambda.is_nan() | lambda.le(F::ZERO);
+        (u, v, magnify.select(F::ZERO, lambda))
+    }
+
+    /// The footprint's side lengths in texels along x and y (px, py) and λ = log2(max).
+    #[inline(always)]
+    fn footprint<const N: usize>(&self, uv: &UvPacket<N>) -> (F<N>, F<N>, F<N>) {
+        let (w, h) = (self.size.x, self.size.y);
+        let (ax, ay) = (uv.dudx * w, uv.dvdx * h);
+        let (bx, by) = (uv.dudy * w, uv.dvdy * h);
+        let px = (ax * ax + ay * ay).sqrt();
+        let py = (bx * bx + by * by).sqrt();
+        (px, py, log2(px.max(py)))
+    }
+
     #[inline(always)]
     /// `GATHER`: the caller runs with AVX2 (N = 8) or AVX-512 (N = 16), so
     /// texel loads may use the vector gathers.
@@ -393,19 +567,11 @@ impl Texture {
         mask: M<N>,
     ) -> Rgba<N> {
         let (u, v) = (sanitize(uv.u), sanitize(uv.v));
-        let (w, h) = (self.size.x, self.size.y);
-        let (ax, ay) = (uv.dudx * w, uv.dvdx * h);
-        let (bx, by) = (uv.dudy * w, uv.dvdy * h);
-        let px = (ax * ax + ay * ay).sqrt();
-        let py = (bx * bx + by * by).sqrt();
-        let lambda = log2(px.max(py));
+        let (px, py, lambda) = self.footprint(uv);
         // λ ≤ 0 or NaN magnifies (GL 4.6 core §8.15).
         let magnify = lambda.is_nan() | lambda.le(F::ZERO);
         let linear = sampler.min_filter.is_linear_within_level();
-        if sampler.min_filter == MinFilter::LinearMipmapLinear
-            && sampler.mag_filter == MagFilter::Linear
-            && sampler.max_anisotropy() == 1
-        {
+        if Self::is_trilinear(sampler) {
             // Trilinear with linear magnification: λ = 0 is exactly bilinear level 0.
             return self.trilinear::<N, GATHER>(magnify.select(F::ZERO, lambda), sampler, u, v, mask);
         }
@@ -461,20 +627,9 @@ impl Texture {
         mask: M<N>,
     ) -> Rgba<N> {
         let (di, f) = self.level_pair(lambda);
-        // The first active lane's level, and whether every active lane has it.
-        let mut first = None;
-        let mut uniform = true;
-        for i in 0..N {
-            if mask.lane(i) {
-                let l = *first.get_or_insert(di.0[i]);
-                uniform &= di.0[i] == l;
-            }
-        }
-        let first = first.unwrap_or(0);
-        if !uniform {
+        let Some(level) = uniform_level(di, mask) else {
             return to_soa(&self.packet_between_levels(lambda, true, sampler, u, v, mask));
-        }
-        let level = first as usize;
+        };
         let lower = self.bilinear_soa::<N, GATHER>(level, sampler, u, v);
         let blend = f.gt(F::ZERO) & mask;
         let mut out = lower;
@@ -503,6 +658,13 @@ impl Texture {
         v: F<N>,
     ) -> Rgba<N> {
         let taps = self.bilinear_taps(I::splat(level as i32), sampler, u, v);
+        self.blend_level::<N, GATHER>(level, &taps)
+    }
+
+    /// The bilinear blend of footprint `taps` within level `level` (its
+    /// texels loaded per channel).
+    #[inline(always)]
+    fn blend_level<const N: usize, const GATHER: bool>(&self, level: usize, taps: &Bilinear<N>) -> Rgba<N> {
         // Channel c of tap k for every lane (no closures or array maps here:
         // those are compiled out of line, without the caller's target features).
         let mut t = [[F::<N>::ZERO; 4]; 4];
@@ -837,6 +999,72 @@ mod tests {
             }
         }
         n
+    }
+
+    /// Two textures with the same level sizes sampled as a pair give the
+    /// bits of two separate samples, for every filter (trilinear shares the
+    /// footprint, the others fall back), wrap and storage pairing (unorm16 and
+    /// f32 texels), on packets within one level and across several, with
+    /// partial masks; and a texture of other sizes is refused.
+    #[test]
+    fn paired_samples_equal_separate_samples() {
+        let mut rng = Rng(0x0dd_ba11_5eed);
+        let (w, h) = (64, 32);
+        let srgb = texture(w, h, ColorSpace::Srgb, &mut rng);
+        let linear = texture(w, h, ColorSpace::Linear, &mut rng);
+        let texels = (0..w * h).map(|_| Vec4::new(rng.unit() * 4.0, rng.unit(), rng.unit(), rng.unit())).collect();
+        let float = Texture::from_linear_rgba(w, h, texels).unwrap();
+        assert!(matches!(float.levels[0].storage(), Texels::F32(_)));
+        let mut shared = 0;
+        for (a, b) in [(&srgb, &linear), (&linear, &float), (&float, &srgb)] {
+            assert!(a.same_levels(b));
+            for wrap in [Wrap::Repeat, Wrap::Clamp, Wrap::Mirror] {
+                for (min, anisotropy) in
+                    [(MinFilter::LinearMipmapLinear, 1), (MinFilter::LinearMipmapLinear, 4), (MinFilter::Linear, 1)]
+                {
+                    let sampler = Sampler { min_filter: min, anisotropy, ..Sampler::default().with_wrap(wrap) };
+                    for round in 0..100 {
+                        let mut uv = UvPacket {
+                            u: F::<8>::ZERO,
+                            v: F::ZERO,
+                            dudx: F::ZERO,
+                            dvdx: F::ZERO,
+                            dudy: F::ZERO,
+                            dvdy: F::ZERO,
+                        };
+                        let base = rng.unit() * 8.0 - 4.0;
+                        for i in 0..8 {
+                            // Odd rounds spread the lanes' levels; even ones keep them close.
+                            let lod = if round % 2 == 0 { base + rng.unit() * 0.2 } else { rng.unit() * 9.0 - 3.0 };
+                            let scale = 2f32.powf(lod) / w as f32;
+                            uv.u.0[i] = rng.unit() * 4.0 - 2.0;
+                            uv.v.0[i] = rng.unit() * 4.0 - 2.0;
+                            uv.dudx.0[i] = scale;
+                            uv.dvdy.0[i] = scale * (0.5 + rng.unit());
+                        }
+                        let mask = M::first(if round % 3 == 0 { 5 } else { 8 });
+                        let (pa, pb) = a.sample_pair_packet(b, &sampler, &uv, mask);
+                        let (sa, sb) = (a.sample_packet(&sampler, &uv, mask), b.sample_packet(&sampler, &uv, mask));
+                        for c in 0..4 {
+                            assert_eq!(pa[c].0.map(f32::to_bits), sa[c].0.map(f32::to_bits), "{sampler:?} channel {c}");
+                            assert_eq!(pb[c].0.map(f32::to_bits), sb[c].0.map(f32::to_bits), "{sampler:?} channel {c}");
+                        }
+                        let (di, _) = a.level_pair(a.trilinear_lod(&uv).2);
+                        shared += usize::from(Texture::is_trilinear(&sampler) && uniform_level(di, mask).is_some());
+                    }
+                }
+            }
+        }
+        // The shared-footprint path itself ran, not only the fallback.
+        assert!(shared > 300, "{shared}");
+        let other = texture(32, 32, ColorSpace::Srgb, &mut rng);
+        assert!(!srgb.same_levels(&other));
+        let refused = std::panic::catch_unwind(|| {
+            let uv =
+                UvPacket { u: F::<8>::ZERO, v: F::ZERO, dudx: F::ZERO, dvdx: F::ZERO, dudy: F::ZERO, dvdy: F::ZERO };
+            srgb.sample_pair_packet(&other, &Sampler::default(), &uv, M::ALL)
+        });
+        assert!(refused.is_err());
     }
 
     /// The structure-of-arrays trilinear path (with and without the vector
