@@ -53,7 +53,9 @@ fn sparse_accessors_are_charged_before_they_are_expanded() {
         e.contains("meshes[0].primitives[0]: accessors[0] (67108864 elements of 3 floats) needs 1.5 GiB, which passes the memory budget of 512.0 MiB by 1.0 GiB"),
         "{e}"
     );
-    assert!(peak_rss() - before < 64 << 20, "peak grew by {} MiB", (peak_rss() - before) >> 20);
+    // Saturating: VmHWM is read from per-thread counters that may lag, so it can read a few pages lower.
+    let grew = peak_rss().saturating_sub(before);
+    assert!(grew < 64 << 20, "peak grew by {} MiB", grew >> 20);
 }
 
 /// A PNG that is only a header (signature and IHDR) declaring `w` x `h`.
@@ -160,7 +162,9 @@ fn hdr_environments_are_charged_before_decoding() {
     let budget = chiaro_io::memory_budget::MemoryBudget::new(512 << 20);
     let before = peak_rss();
     let e = chiaro_io::hdr::read_hdr_within(&path, &budget).unwrap_err().to_string();
-    assert!(peak_rss() - before < 64 << 20, "peak grew by {} MiB", (peak_rss() - before) >> 20);
+    // Saturating: VmHWM is read from per-thread counters that may lag, so it can read a few pages lower.
+    let grew = peak_rss().saturating_sub(before);
+    assert!(grew < 64 << 20, "peak grew by {} MiB", grew >> 20);
     // 2^26 texels x 12 bytes, a scanline of RGBE and 4 MiB of filtered levels.
     let needed = (1u64 << 26) * 12 + 16384 * 4 + (4 << 20);
     assert_eq!(needed, 809_566_208);
